@@ -1,0 +1,37 @@
+cmake_minimum_required(VERSION 3.25)
+project(diastereo VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(DiastereoDependencies)
+include(DiastereoModule)
+include(DiastereoVersion)
+
+option(DIASTEREO_BUILD_TESTS "Build the unit and end-to-end tests" ON)
+set(DIASTEREO_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
+    CACHE PATH "Default folder of the real test data (overridden by DIASTEREO_TEST_DATA at run time)")
+
+# Modules, lowest first (ARCHITECTURE.md §2): a module links only modules listed before it.
+diastereo_add_module(core DEPS Eigen3::Eigen)
+diastereo_add_module(io DEPS diastereo_core GDAL::GDAL nlohmann_json::nlohmann_json)
+diastereo_add_module(rpc DEPS diastereo_core diastereo_io GDAL::GDAL Eigen3::Eigen nlohmann_json::nlohmann_json)
+# The command-line layer every executable shares (not a pipeline stage).
+diastereo_add_module(cli DEPS diastereo_core diastereo_io GDAL::GDAL PROJ::proj ${OpenCV_LIBS} CLI11::CLI11)
+target_include_directories(diastereo_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_compile_definitions(diastereo_cli PRIVATE
+  DIASTEREO_TORCH_VERSION="${DIASTEREO_TORCH_VERSION}"
+  DIASTEREO_GIT_SHA="${DIASTEREO_GIT_SHA}")
+
+add_subdirectory(apps)
+
+if(DIASTEREO_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,23 @@
+# Warnings are errors on our own code only; dependency headers come in as SYSTEM includes.
+set(DIASTEREO_WARNINGS -Wall -Wextra -Werror -Wno-error=deprecated-declarations)
+
+# diastereo_add_module(<name> DEPS <targets>...): the static library diastereo_<name> built from
+# src/<name>/*.cpp with public headers in include/diastereo/<name>/.
+function(diastereo_add_module name)
+  cmake_parse_arguments(ARG "" "" "DEPS" ${ARGN})
+  file(GLOB _sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/${name}/*.cpp")
+  add_library(diastereo_${name} STATIC ${_sources})
+  target_include_directories(diastereo_${name} PUBLIC "${PROJECT_SOURCE_DIR}/include")
+  target_link_libraries(diastereo_${name} PUBLIC ${ARG_DEPS} OpenMP::OpenMP_CXX)
+  target_compile_options(diastereo_${name} PRIVATE ${DIASTEREO_WARNINGS})
+  set_target_properties(diastereo_${name} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+endfunction()
+
+# diastereo_add_tool(<executable> LIBS <targets>...): apps/<executable>.cpp.
+function(diastereo_add_tool name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name} "${PROJECT_SOURCE_DIR}/apps/${name}.cpp")
+  target_link_libraries(${name} PRIVATE diastereo_cli ${ARG_LIBS})
+  target_compile_options(${name} PRIVATE ${DIASTEREO_WARNINGS})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+endfunction()

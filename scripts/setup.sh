@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Installs every Debian 12 package diastereo's build and tests need. Idempotent (installs only
+# what is missing), non-interactive and quiet; fails loudly.
+set -euo pipefail
+
+PACKAGES=(
+  build-essential cmake git pkg-config
+  libgdal-dev gdal-bin libproj-dev proj-bin
+  libeigen3-dev libopencv-dev
+  nlohmann-json3-dev libcli11-dev
+  libgtest-dev libgmock-dev
+  libtorch-dev libopenblas0-pthread   # LibTorch is 10x slower on Debian's reference BLAS
+)
+
+missing=()
+for p in "${PACKAGES[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$p")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#PACKAGES[@]} packages already installed"
+  exit 0
+fi
+
+SUDO=""
+if [ "$(id -u)" -ne 0 ]; then
+  command -v sudo >/dev/null || { echo "setup: need root or sudo to install: ${missing[*]}" >&2; exit 1; }
+  SUDO="sudo"
+fi
+
+echo "setup: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+if ! $SUDO apt-get update -qq; then
+  echo "setup: apt-get update failed" >&2
+  exit 1
+fi
+if ! $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/tmp/diastereo-setup.log 2>&1; then
+  tail -n 40 /tmp/diastereo-setup.log >&2
+  echo "setup: apt-get install failed (full log: /tmp/diastereo-setup.log)" >&2
+  exit 1
+fi
+echo "setup: done"

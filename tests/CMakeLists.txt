@@ -1,0 +1,31 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One test executable per module: tests/<module>/*_test.cpp.
+function(diastereo_add_module_tests module)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  file(GLOB _sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${module}/*_test.cpp")
+  if(NOT _sources)
+    return()
+  endif()
+  set(_target ${module}_tests)
+  add_executable(${_target} ${_sources} support/test_support.cpp)
+  target_include_directories(${_target} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_link_libraries(${_target} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main)
+  target_compile_options(${_target} PRIVATE ${DIASTEREO_WARNINGS})
+  target_compile_definitions(${_target} PRIVATE
+    DIASTEREO_DEFAULT_TEST_DATA="${DIASTEREO_TEST_DATA}"
+    DIASTEREO_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
+  gtest_discover_tests(${_target} DISCOVERY_TIMEOUT 60
+                       PROPERTIES LABELS ${module} TIMEOUT 300)
+endfunction()
+
+diastereo_add_module_tests(core LIBS diastereo_core)
+diastereo_add_module_tests(io LIBS diastereo_io)
+diastereo_add_module_tests(rpc LIBS diastereo_rpc)
+diastereo_add_module_tests(cli LIBS diastereo_cli)
+# End-to-end tests run the real executables; they need them built first.
+diastereo_add_module_tests(e2e LIBS diastereo_rpc diastereo_io)
+if(TARGET e2e_tests)
+  add_dependencies(e2e_tests ${DIASTEREO_TOOLS})
+endif()
