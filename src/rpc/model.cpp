@@ -156,6 +156,30 @@ bool evaluate_inverse(const RpcModel& model, const Point2& pixel, double h, doub
   return std::isfinite(L) && std::isfinite(P);
 }
 
+// One Newton step of localization on the 2×2 system J·δ = −r, in normalised units.
+struct NewtonStep {
+  bool finite = false, invertible = false;
+  double residual_norm = 0, residual_px = 0, dL = 0, dP = 0;
+};
+
+NewtonStep newton_step(const RpcModel& model, double L, double P, double H, double target_col,
+                       double target_row) {
+  const NormalisedImage n = project_normalised(model, L, P, H);
+  const double rc = n.col.value - target_col, rr = n.row.value - target_row;
+  NewtonStep s;
+  s.residual_norm = std::hypot(rc, rr);
+  s.residual_px = std::hypot(rc * model.col_scale, rr * model.row_scale);
+  s.finite = std::isfinite(s.residual_norm);
+  const double a = n.col.d_lon, b = n.col.d_lat, c = n.row.d_lon, d = n.row.d_lat;
+  const double det = a * d - b * c;
+  s.invertible = s.finite && std::isfinite(det) && det != 0.0;
+  if (s.invertible) {
+    s.dL = -(d * rc - b * rr) / det;
+    s.dP = -(-c * rc + a * rr) / det;
+  }
+  return s;
+}
+
 }  // namespace
 
 Localization localize(const RpcModel& model, const Point2& pixel, double h,
@@ -163,41 +187,42 @@ Localization localize(const RpcModel& model, const Point2& pixel, double h,
   const double target_col = (pixel.x - model.col_offset) / model.col_scale;
   const double target_row = (pixel.y - model.row_offset) / model.row_scale;
   const double H = (h - model.alt_offset) / model.alt_scale;
-  const auto pixel_residual = [&](double rc, double rr) {
-    return std::hypot(rc * model.col_scale, rr * model.row_scale);
-  };
-
   Localization result;
   double L = 0.0, P = 0.0;  // the model's centre: inside its domain by construction
   const bool have_inverse = model.inverse && evaluate_inverse(model, pixel, h, L, P);
   if (!have_inverse) L = P = 0.0;
 
   if (options.use_inverse_coefficients && have_inverse) {
-    const NormalisedImage n = project_normalised(model, L, P, H);
     result.lon = L * model.lon_scale + model.lon_offset;
     result.lat = P * model.lat_scale + model.lat_offset;
-    result.residual_px = pixel_residual(n.col.value - target_col, n.row.value - target_row);
+    result.residual_px = newton_step(model, L, P, H, target_col, target_row).residual_px;
     result.converged = std::isfinite(result.residual_px);
     return result;
   }
 
-  for (int it = 0; it <= options.max_iterations; ++it) {
-    const NormalisedImage n = project_normalised(model, L, P, H);
-    const double rc = n.col.value - target_col, rr = n.row.value - target_row;
+  // Once |r| is below the tolerance one more step is taken: convergence is quadratic there,
+  // so it costs one evaluation and takes the residual from ~tolerance·scale (1e-5 px on a
+  // 20000-px Pléiades scale) down to ~1e-12 px.
+  for (int it = 0;; ++it) {
+    const NewtonStep step = newton_step(model, L, P, H, target_col, target_row);
     result.iterations = it;
-    result.residual_px = pixel_residual(rc, rr);
-    if (!std::isfinite(rc) || !std::isfinite(rr)) break;
-    if (std::hypot(rc, rr) < options.tolerance) {
+    result.residual_px = step.residual_px;
+    if (!step.finite) break;
+    if (step.residual_norm < options.tolerance) {
       result.converged = true;
+      if (step.invertible) {
+        const NewtonStep polished =
+            newton_step(model, L + step.dL, P + step.dP, H, target_col, target_row);
+        if (polished.finite && polished.residual_px < step.residual_px) {
+          L += step.dL, P += step.dP;
+          result.residual_px = polished.residual_px;
+        }
+      }
       break;
     }
-    if (it == options.max_iterations) break;
-    // Full Newton step on the 2×2 system J·δ = −r.
-    const double a = n.col.d_lon, b = n.col.d_lat, c = n.row.d_lon, d = n.row.d_lat;
-    const double det = a * d - b * c;
-    if (!std::isfinite(det) || det == 0.0) break;
-    L -= (d * rc - b * rr) / det;
-    P -= (-c * rc + a * rr) / det;
+    if (it >= options.max_iterations || !step.invertible) break;
+    L += step.dL;
+    P += step.dP;
   }
   result.lon = L * model.lon_scale + model.lon_offset;
   result.lat = P * model.lat_scale + model.lat_offset;
