@@ -32,7 +32,9 @@ AtomicFile::~AtomicFile() {
 void AtomicFile::commit() {
   std::error_code ec;
   fs::rename(temp_, final_, ec);
-  if (ec) throw_runtime_error("cannot rename ", temp_.string(), " to ", final_.string(), ": ", ec.message());
+  if (ec)
+    throw_runtime_error("cannot rename ", temp_.string(), " to ", final_.string(), ": ",
+                        ec.message());
   committed_ = true;
 }
 
@@ -40,7 +42,8 @@ void write_file_atomically(const fs::path& path, const std::string& contents) {
   AtomicFile file(path);
   {
     std::ofstream out(file.temp_path(), std::ios::binary | std::ios::trunc);
-    if (!out) throw_runtime_error("cannot create ", file.temp_path().string(), ": ", std::strerror(errno));
+    if (!out)
+      throw_runtime_error("cannot create ", file.temp_path().string(), ": ", std::strerror(errno));
     out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
     out.flush();
     if (!out) throw_resource_error("cannot write ", path.string(), " (disk full?)");
@@ -51,7 +54,8 @@ void write_file_atomically(const fs::path& path, const std::string& contents) {
 std::string read_file(const fs::path& path) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw_input_error(path.string(), ": file not found");
-  if (fs::is_directory(path, ec)) throw_input_error(path.string(), ": is a folder, expected a file");
+  if (fs::is_directory(path, ec))
+    throw_input_error(path.string(), ": is a folder, expected a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw_input_error(path.string(), ": cannot open for reading: ", std::strerror(errno));
   std::ostringstream s;
