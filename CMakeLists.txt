@@ -22,7 +22,7 @@ set(DIASTEREO_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
 diastereo_add_module(core DEPS Eigen3::Eigen)
 diastereo_add_module(io DEPS diastereo_core GDAL::GDAL PROJ::proj nlohmann_json::nlohmann_json)
 diastereo_add_module(rpc DEPS diastereo_core diastereo_io GDAL::GDAL Eigen3::Eigen nlohmann_json::nlohmann_json)
-diastereo_add_module(synth DEPS diastereo_rpc diastereo_io PROJ::proj Eigen3::Eigen)
+diastereo_add_module(synth DEPS diastereo_rpc diastereo_io Eigen3::Eigen)
 # The command-line layer every executable shares (not a pipeline stage).
 diastereo_add_module(cli DEPS diastereo_core diastereo_io GDAL::GDAL PROJ::proj ${OpenCV_LIBS} CLI11::CLI11)
 target_include_directories(diastereo_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

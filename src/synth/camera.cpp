@@ -19,7 +19,8 @@ Eigen::Vector3d horizontal(double azimuth_deg) {
 void check_spec(const PushbroomSpec& s) {
   if (!(s.incidence_deg >= 0 && s.incidence_deg < 60))
     throw_usage_error("view incidence ", s.incidence_deg, "° out of range: expected 0 to 60°");
-  if (!(s.altitude_m > 1000)) throw_usage_error("satellite altitude must exceed 1 km, got ", s.altitude_m);
+  if (!(s.altitude_m > 1000))
+    throw_usage_error("satellite altitude must exceed 1 km, got ", s.altitude_m);
   if (!(s.gsd_m > 0)) throw_usage_error("view GSD must be positive, got ", s.gsd_m);
   if (s.width < 1 || s.height < 1) throw_usage_error("view size must be at least 1×1 pixel");
 }

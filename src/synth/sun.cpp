@@ -28,7 +28,8 @@ double parse_utc_seconds(const std::string& text) {
   int y = 0, mo = 0, d = 0, h = 0, mi = 0;
   double s = 0;
   char tail[8] = {0};
-  const int n = std::sscanf(text.c_str(), "%4d-%2d-%2dT%2d:%2d:%lf%7s", &y, &mo, &d, &h, &mi, &s, tail);
+  const int n =
+      std::sscanf(text.c_str(), "%4d-%2d-%2dT%2d:%2d:%lf%7s", &y, &mo, &d, &h, &mi, &s, tail);
   const bool zone_ok = n == 6 || (n == 7 && std::string(tail) == "Z");
   if (n < 6 || !zone_ok || mo < 1 || mo > 12 || d < 1 || d > 31 || h > 23 || mi > 59 || s < 0 ||
       s >= 61)
@@ -51,7 +52,8 @@ SunPosition sun_position(const std::string& utc, double lon, double lat) {
   const double true_long = mean_long + center;
   const double omega = 125.04 - 1934.136 * t;
   const double apparent_long = true_long - 0.00569 - 0.00478 * std::sin(omega * kDeg);
-  const double mean_obliq = 23.0 + (26.0 + (21.448 - t * (46.815 + t * (0.00059 - t * 0.001813))) / 60.0) / 60.0;
+  const double mean_obliq =
+      23.0 + (26.0 + (21.448 - t * (46.815 + t * (0.00059 - t * 0.001813))) / 60.0) / 60.0;
   const double obliq = mean_obliq + 0.00256 * std::cos(omega * kDeg);
   const double declination = std::asin(std::sin(obliq * kDeg) * std::sin(apparent_long * kDeg));
 
@@ -60,10 +62,12 @@ SunPosition sun_position(const std::string& utc, double lon, double lat) {
       4.0 / kDeg *
       (yv * std::sin(2 * mean_long * kDeg) - 2 * ecc * std::sin(mean_anom * kDeg) +
        4 * ecc * yv * std::sin(mean_anom * kDeg) * std::cos(2 * mean_long * kDeg) -
-       0.5 * yv * yv * std::sin(4 * mean_long * kDeg) - 1.25 * ecc * ecc * std::sin(2 * mean_anom * kDeg));
+       0.5 * yv * yv * std::sin(4 * mean_long * kDeg) -
+       1.25 * ecc * ecc * std::sin(2 * mean_anom * kDeg));
 
   const double minutes_utc = std::fmod(seconds, 86400.0) / 60.0;
-  const double true_solar_min = std::fmod(minutes_utc + eq_time_min + 4.0 * lon + 1440.0 * 2, 1440.0);
+  const double true_solar_min =
+      std::fmod(minutes_utc + eq_time_min + 4.0 * lon + 1440.0 * 2, 1440.0);
   const double hour_angle = (true_solar_min / 4.0 - 180.0) * kDeg;
 
   const double phi = lat * kDeg;
