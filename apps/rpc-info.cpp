@@ -1,6 +1,154 @@
+// rpc-info: what an RPC camera model says — summary, footprint, projection and localization.
+
+#include <iomanip>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <sstream>
+
 #include "diastereo/cli/tool.hpp"
+#include "diastereo/core/error.hpp"
+#include "diastereo/rpc/json.hpp"
+#include "diastereo/rpc/read.hpp"
+#include "diastereo/rpc/summary.hpp"
+
+namespace {
+
+using diastereo::rpc::RpcModel;
+using nlohmann::json;
+
+struct Options {
+  std::string input;
+  std::optional<int> model_index;
+  std::optional<double> footprint_height;
+  std::vector<double> project;   // lon lat h
+  std::vector<double> localize;  // x y h
+  bool as_json = false;
+};
+
+json footprint_geojson(const RpcModel& model, double h) {
+  json ring = json::array();
+  for (const diastereo::GeoPoint& p : diastereo::rpc::footprint(model, h)) ring.push_back({p.lon, p.lat});
+  ring.push_back(ring.front());
+  return {{"type", "Feature"},
+          {"properties", {{"height_m", h}}},
+          {"geometry", {{"type", "Polygon"}, {"coordinates", json::array({ring})}}}};
+}
+
+json summary_json(const RpcModel& m, const Options& opt) {
+  const diastereo::rpc::ImageDomain d = diastereo::rpc::image_domain(m);
+  json out = {{"file", opt.input},
+              {"format", m.format},
+              {"sensor", m.sensor.empty() ? json() : json(m.sensor)},
+              {"altitude_range_m", {m.min_altitude(), m.max_altitude()}},
+              {"has_inverse_coefficients", m.inverse.has_value()},
+              {"image_domain", {{"x_min", d.x_min}, {"y_min", d.y_min}, {"x_max", d.x_max},
+                                {"y_max", d.y_max}, {"from_image_size", d.from_image_size}}},
+              {"rpc", diastereo::rpc::to_json(m)}};
+  if (m.image_size) out["image_size"] = *m.image_size;
+  try {
+    const auto gsd = diastereo::rpc::ground_sampling_distance(m, m.alt_offset);
+    out["gsd_m"] = {{"along_x", gsd.along_x_m}, {"along_y", gsd.along_y_m}, {"height_m", m.alt_offset}};
+  } catch (const diastereo::Error&) {
+    out["gsd_m"] = nullptr;  // localization failed at the centre: report, do not abort
+  }
+  return out;
+}
+
+void print_summary(const json& s, std::ostream& out) {
+  const json& rpc = s["rpc"];
+  out << "File:        " << s["file"].get<std::string>() << '\n'
+      << "Format:      " << s["format"].get<std::string>() << '\n'
+      << "Sensor:      " << (s["sensor"].is_null() ? "unknown" : s["sensor"].get<std::string>()) << '\n';
+  const json& d = s["image_domain"];
+  if (s.contains("image_size"))
+    out << "Image size:  " << s["image_size"][0] << " x " << s["image_size"][1] << " pixels\n";
+  else
+    out << "Image size:  unknown (RPC domain x " << d["x_min"] << " .. " << d["x_max"] << ", y "
+        << d["y_min"] << " .. " << d["y_max"] << ")\n";
+  out << std::setprecision(12)
+      << "Offsets:     row " << rpc["row_offset"] << ", col " << rpc["col_offset"] << ", lat "
+      << rpc["lat_offset"] << ", lon " << rpc["lon_offset"] << ", alt " << rpc["alt_offset"] << '\n'
+      << "Scales:      row " << rpc["row_scale"] << ", col " << rpc["col_scale"] << ", lat "
+      << rpc["lat_scale"] << ", lon " << rpc["lon_scale"] << ", alt " << rpc["alt_scale"] << '\n'
+      << "Altitudes:   " << s["altitude_range_m"][0] << " .. " << s["altitude_range_m"][1] << " m\n"
+      << "Inverse:     " << (s["has_inverse_coefficients"].get<bool>() ? "yes" : "no") << '\n';
+  if (s["gsd_m"].is_null()) {
+    out << "GSD:         unknown (localization did not converge at the image centre)\n";
+  } else {
+    out << std::setprecision(3) << "GSD:         " << s["gsd_m"]["along_x"].get<double>() << " m (x) x "
+        << s["gsd_m"]["along_y"].get<double>() << " m (y) at " << s["gsd_m"]["height_m"] << " m\n";
+  }
+}
+
+json project_json(const RpcModel& m, const std::vector<double>& v) {
+  const diastereo::Point2 p = diastereo::rpc::project(m, {v[0], v[1], v[2]});
+  return {{"lon", v[0]}, {"lat", v[1]}, {"h", v[2]}, {"x", p.x}, {"y", p.y}};
+}
+
+json localize_json(const RpcModel& m, const std::vector<double>& v) {
+  const diastereo::rpc::Localization g = diastereo::rpc::localize(m, {v[0], v[1]}, v[2]);
+  return {{"x", v[0]},   {"y", v[1]},           {"h", v[2]},
+          {"lon", g.lon}, {"lat", g.lat},        {"converged", g.converged},
+          {"iterations", g.iterations}, {"residual_px", g.residual_px}};
+}
+
+int run(const Options& opt) {
+  diastereo::rpc::ReadOptions read_options;
+  read_options.model_index = opt.model_index;
+  const RpcModel model = diastereo::rpc::read_rpc(opt.input, read_options);
+  const bool only_queries = opt.footprint_height || !opt.project.empty() || !opt.localize.empty();
+
+  json out = only_queries ? json::object() : summary_json(model, opt);
+  if (opt.footprint_height) out["footprint"] = footprint_geojson(model, *opt.footprint_height);
+  if (!opt.project.empty()) out["projection"] = project_json(model, opt.project);
+  if (!opt.localize.empty()) out["localization"] = localize_json(model, opt.localize);
+
+  std::cout << std::setprecision(15);
+  if (opt.as_json) {
+    std::cout << out.dump(2) << '\n';
+    return 0;
+  }
+  if (!only_queries) print_summary(out, std::cout);
+  if (out.contains("footprint")) std::cout << out["footprint"].dump() << '\n';
+  if (out.contains("projection")) {
+    std::cout << out["projection"]["x"].get<double>() << ' ' << out["projection"]["y"].get<double>() << '\n';
+  }
+  if (out.contains("localization")) {
+    const json& g = out["localization"];
+    std::cout << g["lon"].get<double>() << ' ' << g["lat"].get<double>();
+    if (!g["converged"].get<bool>())
+      std::cout << " (did not converge: residual " << g["residual_px"].get<double>() << " px)";
+    std::cout << '\n';
+    if (!g["converged"].get<bool>()) return 1;
+  }
+  return 0;
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  diastereo::cli::Tool tool({"rpc-info", "Print an RPC camera model summary.", "rpc-info img.tif"});
-  return tool.run(argc, argv, [](const diastereo::cli::Context&) { return 0; });
+  diastereo::cli::Tool tool(
+      {"rpc-info",
+       "Print what an RPC camera model says: format, sensor, image size, offsets and scales, "
+       "altitude range and approximate ground sampling distance; its footprint as GeoJSON; the "
+       "projection of a ground point or the localization of a pixel. IMAGE_OR_RPC_FILE is an "
+       "image with RPC metadata (GeoTIFF tags, .RPB or _RPC.TXT beside it) or a standalone RPC "
+       "file (DigitalGlobe or DIMAP XML, RPC text, RPB, rpcm/DFC2019 JSON, diastereo sidecar). "
+       "Pixel coordinates are 0-based with integers at pixel centres.",
+       "rpc-info img_01.tif\n  rpc-info rpc_WV3.xml --footprint 50\n"
+       "  rpc-info img_01.tif --localize 511.5 511.5 100 --json"});
+  Options opt;
+  CLI::App& app = tool.app();
+  app.add_option("IMAGE_OR_RPC_FILE", opt.input, "Image or RPC file")->required();
+  app.add_option("--model-index", opt.model_index,
+                 "Which model of a file holding several (ENMAP: band number, 1-based)");
+  app.add_option("--footprint", opt.footprint_height,
+                 "Print the image footprint at this height (m above the ellipsoid) as GeoJSON");
+  app.add_option("--project", opt.project, "Project a ground point: LON LAT H (degrees, m)")
+      ->expected(3);
+  app.add_option("--localize", opt.localize, "Localize a pixel: X Y H (column, row, m)")
+      ->expected(3);
+  app.add_flag("--json", opt.as_json, "Print JSON instead of text");
+  return tool.run(argc, argv, [&](const diastereo::cli::Context&) { return run(opt); });
 }

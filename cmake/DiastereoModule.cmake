@@ -1,5 +1,10 @@
 # Warnings are errors on our own code only; dependency headers come in as SYSTEM includes.
 set(DIASTEREO_WARNINGS -Wall -Wextra -Werror -Wno-error=deprecated-declarations)
+# GCC 12's libstdc++ raises a false -Wrestrict on ordinary std::string concatenation at -O2
+# (GCC bug 105329); it is no finding about our code.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  list(APPEND DIASTEREO_WARNINGS -Wno-restrict)
+endif()
 
 # diastereo_add_module(<name> DEPS <targets>...): the static library diastereo_<name> built from
 # src/<name>/*.cpp with public headers in include/diastereo/<name>/.
