@@ -40,9 +40,9 @@ TEST(SkySatCorner, NewtonConvergesWhereTheSeparableSchemeDoesNot) {
   const RpcModel m = read_rpc(path);
   const Point2 corner{0, 0};
   // The known behaviour of rpcm's scheme, measured here: no convergence within 100 iterations
-  // at 70 m, convergence at 90 m. This model has LAT_SCALE = LONG_SCALE = 1° for an image a few
-  // km wide, so the image moves little per normalised unit and e1, e2 are far from
-  // orthogonal: the separable update then converges slowly or not at all depending on h.
+  // at 70 m, convergence at 90 m. The update ignores the coupling of lon and lat (it is not a
+  // Newton step), so whether it settles depends on where (−1, −1) falls relative to the root;
+  // this model's unusual LAT_SCALE = LONG_SCALE = 1° puts the corner's root far from it.
   EXPECT_FALSE(rpcm_scheme_converges(m, corner, 70.0));
   EXPECT_TRUE(rpcm_scheme_converges(m, corner, 90.0));
   // Newton with the full 2×2 Jacobian from the model centre converges at both heights, and
