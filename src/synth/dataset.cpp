@@ -66,15 +66,6 @@ struct ViewGeometry {
 };
 
 ViewGeometry view_geometry(const Scene& scene, const ViewSpec& v) {
-  PushbroomSpec p;
-  p.target = {scene.origin_e + 0.5 * scene.width * scene.spec.gsd_m,
-              scene.origin_n - 0.5 * scene.height * scene.spec.gsd_m, scene.spec.ground_height_m};
-  p.incidence_deg = v.incidence_deg;
-  p.azimuth_deg = v.azimuth_deg;
-  p.track_azimuth_deg = v.track_azimuth_deg;
-  p.gsd_m = v.gsd_m;
-  p.width = v.width;
-  p.height = v.height;
   const SunPosition sun =
       v.sun_elevation_deg
           ? SunPosition{*v.sun_elevation_deg, *v.sun_azimuth_deg}
@@ -85,7 +76,7 @@ ViewGeometry view_geometry(const Scene& scene, const ViewSpec& v) {
   const Season season = v.season
                             ? parse_season(*v.season)
                             : season_for_month(month_of(v.datetime_utc), scene.spec.center_lat);
-  return {PushbroomCamera(p), sun, season};
+  return {view_camera(scene, v), sun, season};
 }
 
 // The ground the RPC must cover: the scene plus what oblique looks see beyond it.
@@ -245,18 +236,33 @@ json write_view(const Scene& scene, const ViewSpec& v, const WriteSpec& out,
 
 }  // namespace
 
+PushbroomCamera view_camera(const Scene& scene, const ViewSpec& v) {
+  PushbroomSpec p;
+  p.target = {scene.origin_e + 0.5 * scene.width * scene.spec.gsd_m,
+              scene.origin_n - 0.5 * scene.height * scene.spec.gsd_m, scene.spec.ground_height_m};
+  p.incidence_deg = v.incidence_deg;
+  p.azimuth_deg = v.azimuth_deg;
+  p.track_azimuth_deg = v.track_azimuth_deg;
+  p.gsd_m = v.gsd_m;
+  p.width = v.width;
+  p.height = v.height;
+  return PushbroomCamera(p);
+}
+
 json write_dataset(const DatasetSpec& spec, const WriteSpec& out, const io::Provenance& provenance,
                    const Execution& execution) {
   check_views(spec);
   if (out.layout != "plain" && out.layout != "dfc")
     throw_usage_error("layout '", out.layout, "': expected plain or dfc");
+  // Everything that can be refused is refused before the first file is written.
+  const Scene scene = generate_scene(spec.scene);
+  for (const ViewSpec& v : spec.views) view_geometry(scene, v);
   std::error_code ec;
   fs::create_directories(out.out_dir, ec);
   if (ec)
     throw_usage_error("cannot create output folder ", out.out_dir.string(), ": ", ec.message());
 
   Progress& progress = execution.progress_sink();
-  const Scene scene = generate_scene(spec.scene);
   // The ground truth is the town as the first view sees it (its cars, its buildings), as a
   // LiDAR survey is one date too.
   const ViewSpec& first = spec.views.front();

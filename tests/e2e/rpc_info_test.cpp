@@ -10,7 +10,9 @@
 namespace diastereo::test {
 namespace {
 
-std::string quoted(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+std::string quoted(const std::filesystem::path& p) {
+  return "'" + p.string() + "'";
+}
 
 int line_count(const std::string& s) {
   int n = 0;
@@ -61,7 +63,8 @@ TEST(RpcInfoCli, SummaryOfThePleiadesImage) {
 
 TEST(RpcInfoCli, ProjectAndLocalizeAreInverse) {
   DIASTEREO_REQUIRE_DATA(image, "pleiades_pair/img_01.tif");
-  const CommandResult loc = run_tool("rpc-info", quoted(image) + " --localize 100.25 700.5 120 --json");
+  const CommandResult loc =
+      run_tool("rpc-info", quoted(image) + " --localize 100.25 700.5 120 --json");
   ASSERT_EQ(loc.exit_code, 0) << loc.err;
   const auto g = nlohmann::json::parse(loc.out)["localization"];
   ASSERT_TRUE(g["converged"].get<bool>());
@@ -112,10 +115,12 @@ TEST(RpcInfoCli, UnsupportedXmlExitsThree) {
 // Each broken file gives exit 3 and one line naming the file and the field.
 class RpcInfoBadInput : public ::testing::TestWithParam<std::pair<std::string, std::string>> {};
 
-std::string ikonos_like(const std::string& line_off, int coefficients, const std::string& lat_scale) {
-  std::string s = "LINE_OFF: " + line_off + "\nSAMP_OFF: 100\nLAT_OFF: 30\nLONG_OFF: -81\n"
-                  "HEIGHT_OFF: 10\nLINE_SCALE: 100\nSAMP_SCALE: 100\nLAT_SCALE: " + lat_scale +
-                  "\nLONG_SCALE: 0.01\nHEIGHT_SCALE: 500\n";
+std::string ikonos_like(const std::string& line_off, int coefficients,
+                        const std::string& lat_scale) {
+  std::string s = "LINE_OFF: " + line_off +
+                  "\nSAMP_OFF: 100\nLAT_OFF: 30\nLONG_OFF: -81\n"
+                  "HEIGHT_OFF: 10\nLINE_SCALE: 100\nSAMP_SCALE: 100\nLAT_SCALE: " +
+                  lat_scale + "\nLONG_SCALE: 0.01\nHEIGHT_SCALE: 500\n";
   for (const char* name : {"LINE_NUM_COEFF", "LINE_DEN_COEFF", "SAMP_NUM_COEFF", "SAMP_DEN_COEFF"})
     for (int i = 1; i <= 20; ++i) {
       if (std::string(name) == "SAMP_DEN_COEFF" && i > coefficients) break;

@@ -33,7 +33,9 @@ const SensorFile kFiles[] = {
     {"WorldView-1", "rpc/rpc_WV1.xml", {}},
     {"WorldView-2", "rpc/rpc_WV2.xml", {}},
     {"WorldView-3", "rpc/rpc_WV3.xml", {}},
-    {"EnMAP band 1", "rpc/ENMAP01-____L1B-DT0000001011_20220609T081225Z_001_V010111_20230119T143357Z-METADATA.XML", 1},
+    {"EnMAP band 1",
+     "rpc/ENMAP01-____L1B-DT0000001011_20220609T081225Z_001_V010111_20230119T143357Z-METADATA.XML",
+     1},
     {"Pleiades img_01.tif", "pleiades_pair/img_01.tif", {}},
     {"Pleiades img_02.tif", "pleiades_pair/img_02.tif", {}},
 };
@@ -59,8 +61,9 @@ std::vector<GridPoint> grid(const RpcModel& m) {
   for (int k = 0; k < 5; ++k)
     for (int j = 0; j <= 10; ++j)
       for (int i = 0; i <= 10; ++i)
-        out.push_back({{d.x_min + (d.x_max - d.x_min) * i / 10.0, d.y_min + (d.y_max - d.y_min) * j / 10.0},
-                       m.alt_offset + m.alt_scale * (k / 2.0 - 1.0)});
+        out.push_back(
+            {{d.x_min + (d.x_max - d.x_min) * i / 10.0, d.y_min + (d.y_max - d.y_min) * j / 10.0},
+             m.alt_offset + m.alt_scale * (k / 2.0 - 1.0)});
   return out;
 }
 
@@ -78,8 +81,8 @@ TEST_P(RealSensor, LocalizeThenProjectRoundTripsBelowAMicroPixel) {
     }
     worst = std::max(worst, distance(project(m, {ground.lon, ground.lat, g.h}), g.pixel));
   }
-  std::printf("[ round trip ] %-28s worst %.2e px over %d points, %d did not converge\n", GetParam().label,
-              worst, total, failed);
+  std::printf("[ round trip ] %-28s worst %.2e px over %d points, %d did not converge\n",
+              GetParam().label, worst, total, failed);
   EXPECT_LT(worst, 1e-6);
   EXPECT_EQ(failed, 0);
 }
@@ -98,9 +101,11 @@ TEST_P(RealSensor, AgreesWithGdalRpcTransformer) {
     ASSERT_TRUE(gdal.project(ours.lon, ours.lat, g.h, px, ln));
     const Point2 projected = project(m, {ours.lon, ours.lat, g.h});
     // GDAL pixel = ours + 0.5 (gdal_reference.hpp).
-    worst_projection_px = std::max(worst_projection_px, std::hypot(px - 0.5 - projected.x, ln - 0.5 - projected.y));
+    worst_projection_px =
+        std::max(worst_projection_px, std::hypot(px - 0.5 - projected.x, ln - 0.5 - projected.y));
     if (!gdal.localize(g.pixel.x + 0.5, g.pixel.y + 0.5, g.h, lon, lat)) continue;
-    worst_localization_deg = std::max({worst_localization_deg, std::abs(lon - ours.lon), std::abs(lat - ours.lat)});
+    worst_localization_deg =
+        std::max({worst_localization_deg, std::abs(lon - ours.lon), std::abs(lat - ours.lat)});
     ++compared;
   }
   std::printf("[ GDAL       ] %-28s projection %.2e px, localization %.2e deg over %d points\n",

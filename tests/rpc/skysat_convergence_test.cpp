@@ -18,14 +18,17 @@ constexpr const char* kSkySat = "rpc/20191015_073816_ssc1d3_0011_basic_l1a_panch
 // orthogonal (ε = 2 on the first step, 0.1 after), until |r| < 1e-9 or 100 iterations.
 bool rpcm_scheme_converges(const RpcModel& m, const Point2& pixel, double h) {
   const auto f = [&](double L, double P) {
-    const Point2 p = project(m, {L * m.lon_scale + m.lon_offset, P * m.lat_scale + m.lat_offset, h});
+    const Point2 p =
+        project(m, {L * m.lon_scale + m.lon_offset, P * m.lat_scale + m.lat_offset, h});
     return Point2{(p.x - m.col_offset) / m.col_scale, (p.y - m.row_offset) / m.row_scale};
   };
-  const Point2 target{(pixel.x - m.col_offset) / m.col_scale, (pixel.y - m.row_offset) / m.row_scale};
+  const Point2 target{(pixel.x - m.col_offset) / m.col_scale,
+                      (pixel.y - m.row_offset) / m.row_scale};
   double L = -1, P = -1, eps = 2;
   for (int it = 0; it < 100; ++it) {
     const Point2 x0 = f(L, P), x1 = f(L + eps, P), x2 = f(L, P + eps);
-    const Point2 e1{x1.x - x0.x, x1.y - x0.y}, e2{x2.x - x0.x, x2.y - x0.y}, u{target.x - x0.x, target.y - x0.y};
+    const Point2 e1{x1.x - x0.x, x1.y - x0.y}, e2{x2.x - x0.x, x2.y - x0.y},
+        u{target.x - x0.x, target.y - x0.y};
     if (!std::isfinite(u.x) || !std::isfinite(u.y)) return false;
     if (u.x * u.x + u.y * u.y < 1e-18) return true;
     L += eps * (u.x * e1.x + u.y * e1.y) / (e1.x * e1.x + e1.y * e1.y);

@@ -11,6 +11,7 @@
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/io/sidecar.hpp"
+#include "diastereo/synth/camera.hpp"
 #include "diastereo/synth/render.hpp"
 #include "diastereo/synth/scene.hpp"
 
@@ -62,6 +63,9 @@ struct WriteSpec {
   std::string layout = "plain";  // or "dfc": <AOI>_DSM.tif, <AOI>_DSM.txt, <AOI>_CLS.tif
   std::string aoi = "SYN_001";
 };
+
+// The exact camera of a view of the scene (aimed at the scene centre at ground height).
+PushbroomCamera view_camera(const Scene& scene, const ViewSpec& view);
 
 // Generates and writes everything; returns the scene.json document (also written).
 nlohmann::json write_dataset(const DatasetSpec& spec, const WriteSpec& out,
