@@ -176,8 +176,15 @@ json write_view(const Scene& scene, const ViewSpec& v, const WriteSpec& out,
                                       : hash_combine(7, std::stoll(v.datetime_utc.substr(0, 4)),
                                                      std::stoll(v.datetime_utc.substr(5, 2)),
                                                      std::stoll(v.datetime_utc.substr(8, 2)));
-  const SurfaceRasters surface = rasterize(scene, scene_state(scene, cars_seed, absent));
-  const HeightField field(scene, surface.dsm);
+  // The town continues past the GT tile as far as this view can see past it (its corners,
+  // turned by the flight direction, and its relief displacement), so the image has no edge
+  // artefacts: without it the edge cells would extend as endless walls and shadows.
+  const double relief = (scene.max_height() - scene.min_height()) *
+                        std::tan(v.incidence_deg * std::numbers::pi / 180);
+  const double extent = std::max(v.width, v.height) * v.gsd_m;
+  const int margin = static_cast<int>(std::ceil((16 + 0.25 * extent + relief) / scene.spec.gsd_m));
+  const SurfaceRasters surface = rasterize(scene, scene_state(scene, cars_seed, absent), margin);
+  const HeightField field(surface);
 
   Radiometry rad;
   rad.season = geometry.season;

@@ -5,11 +5,11 @@
 
 namespace diastereo::synth {
 
-HeightField::HeightField(const Scene& scene, const Image<float>& dsm)
+HeightField::HeightField(double origin_e, double origin_n, double gsd, const Image<float>& dsm)
     : dsm_(dsm),
-      origin_e_(scene.origin_e),
-      origin_n_(scene.origin_n),
-      gsd_(scene.spec.gsd_m),
+      origin_e_(origin_e),
+      origin_n_(origin_n),
+      gsd_(gsd),
       width_(dsm.width()),
       height_(dsm.height()) {
   const auto [lo, hi] = std::minmax_element(dsm.values().begin(), dsm.values().end());

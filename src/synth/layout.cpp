@@ -53,11 +53,12 @@ struct Lot {
 std::vector<Lot> make_lots(const std::vector<double>& xs, const std::vector<double>& ys,
                            double lo_e, double hi_e, double lo_n, double hi_n, double half_road,
                            Random& rng) {
-  std::vector<double> ex = {lo_e - 30}, ny = {lo_n - 30};
+  const double outer = 80;  // lots continue this far past the tile, for oblique views
+  std::vector<double> ex = {lo_e - outer}, ny = {lo_n - outer};
   ex.insert(ex.end(), xs.begin(), xs.end());
-  ex.push_back(hi_e + 30);
+  ex.push_back(hi_e + outer);
   ny.insert(ny.end(), ys.begin(), ys.end());
-  ny.push_back(hi_n + 30);
+  ny.push_back(hi_n + outer);
   std::vector<Lot> lots;
   for (std::size_t i = 0; i + 1 < ex.size(); ++i)
     for (std::size_t j = 0; j + 1 < ny.size(); ++j) {
@@ -196,7 +197,7 @@ Scene generate_scene(const SceneSpec& spec) {
   Random rng(spec.seed);
   const double lo_e = scene.origin_e, hi_e = lo_e + spec.size_m;
   const double hi_n = scene.origin_n, lo_n = hi_n - spec.size_m;
-  const double margin = 20;  // roads and buildings continue a little beyond the grid
+  const double margin = 80;  // the town continues past the grid: oblique views see it
   const std::vector<double> xs = road_lines(lo_e - margin, hi_e + margin, spec.block_m, rng);
   const std::vector<double> ys = road_lines(lo_n - margin, hi_n + margin, spec.block_m, rng);
   const double half_road = spec.road_width_m / 2;

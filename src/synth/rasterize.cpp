@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "diastereo/core/error.hpp"
 #include "diastereo/synth/noise.hpp"
 #include "diastereo/synth/scene.hpp"
 
@@ -17,12 +18,15 @@ struct Grids {
 
   // The cell range [c0, c1) × [r0, r1) covering an (E, N) box, clipped to the grid.
   void cells(const Rect& box, int& c0, int& c1, int& r0, int& r1) const {
-    const double g = scene.spec.gsd_m;
-    c0 = std::max(0, static_cast<int>(std::floor((box.e0 - scene.origin_e) / g - 0.5)));
-    c1 = std::min(scene.width, static_cast<int>(std::ceil((box.e1 - scene.origin_e) / g + 0.5)));
-    r0 = std::max(0, static_cast<int>(std::floor((scene.origin_n - box.n1) / g - 0.5)));
-    r1 = std::min(scene.height, static_cast<int>(std::ceil((scene.origin_n - box.n0) / g + 0.5)));
+    const double g = out.gsd_m;
+    c0 = std::max(0, static_cast<int>(std::floor((box.e0 - out.origin_e) / g - 0.5)));
+    c1 = std::min(out.dsm.width(), static_cast<int>(std::ceil((box.e1 - out.origin_e) / g + 0.5)));
+    r0 = std::max(0, static_cast<int>(std::floor((out.origin_n - box.n1) / g - 0.5)));
+    r1 = std::min(out.dsm.height(), static_cast<int>(std::ceil((out.origin_n - box.n0) / g + 0.5)));
   }
+
+  double cell_e(int c) const { return out.origin_e + (c + 0.5) * out.gsd_m; }
+  double cell_n(int r) const { return out.origin_n - (r + 0.5) * out.gsd_m; }
 
   void raise(int c, int r, double h, LasClass cls, Material material, std::uint16_t object) {
     if (h <= out.dsm(c, r)) return;
@@ -55,9 +59,9 @@ double gable_height(const Rect& r, double e, double n, double eaves) {
 
 void splat_ground(Grids& g) {
   const Scene& s = g.scene;
-  for (int r = 0; r < s.height; ++r)
-    for (int c = 0; c < s.width; ++c) {
-      const double e = s.cell_e(c), n = s.cell_n(r);
+  for (int r = 0; r < g.out.dsm.height(); ++r)
+    for (int c = 0; c < g.out.dsm.width(); ++c) {
+      const double e = g.cell_e(c), n = g.cell_n(r);
       double h = s.terrain(e, n);
       LasClass cls = LasClass::Ground;
       Material m = ground_material(s, e, n);
@@ -76,7 +80,7 @@ void splat_building(Grids& g, const Building& b) {
     g.cells(part, c0, c1, r0, r1);
     for (int r = r0; r < r1; ++r)
       for (int c = c0; c < c1; ++c) {
-        const double e = g.scene.cell_e(c), n = g.scene.cell_n(r);
+        const double e = g.cell_e(c), n = g.cell_n(r);
         if (!part.contains(e, n)) continue;
         const double eaves = b.base_m + b.height_m;
         const double h = b.gabled ? gable_height(part, e, n, eaves) : eaves;
@@ -91,7 +95,7 @@ void splat_tree(Grids& g, const Tree& t, std::size_t index) {
   const double crown_base = 0.35 * t.height;
   for (int r = r0; r < r1; ++r)
     for (int c = c0; c < c1; ++c) {
-      const double d = std::hypot(g.scene.cell_e(c) - t.e, g.scene.cell_n(r) - t.n) / t.radius;
+      const double d = std::hypot(g.cell_e(c) - t.e, g.cell_n(r) - t.n) / t.radius;
       if (d >= 1.0) continue;
       const double h = t.base + crown_base + (t.height - crown_base) * std::sqrt(1.0 - d * d);
       g.raise(
@@ -108,7 +112,7 @@ void splat_car(Grids& g, const Car& car, std::size_t index) {
   g.cells(box, c0, c1, r0, r1);
   for (int r = r0; r < r1; ++r)
     for (int c = c0; c < c1; ++c) {
-      const double e = g.scene.cell_e(c), n = g.scene.cell_n(r);
+      const double e = g.cell_e(c), n = g.cell_n(r);
       if (!box.contains(e, n)) continue;
       g.raise(c, r, g.scene.terrain(e, n) + car.height, LasClass::Ground, Material::Car,
               static_cast<std::uint16_t>(std::min<std::size_t>(kCarIdBase + index, 65535)));
@@ -117,11 +121,17 @@ void splat_car(Grids& g, const Car& car, std::size_t index) {
 
 }  // namespace
 
-SurfaceRasters rasterize(const Scene& scene, const SceneState& state) {
-  SurfaceRasters out{Image<float>(scene.width, scene.height),
-                     Image<std::uint8_t>(scene.width, scene.height),
-                     Image<std::uint8_t>(scene.width, scene.height),
-                     Image<std::uint16_t>(scene.width, scene.height)};
+SurfaceRasters rasterize(const Scene& scene, const SceneState& state, int margin_cells) {
+  if (margin_cells < 0 || margin_cells > 20000)
+    throw_usage_error("raster margin ", margin_cells, " cells out of range");
+  const int w = scene.width + 2 * margin_cells, h = scene.height + 2 * margin_cells;
+  SurfaceRasters out{scene.origin_e - margin_cells * scene.spec.gsd_m,
+                     scene.origin_n + margin_cells * scene.spec.gsd_m,
+                     scene.spec.gsd_m,
+                     Image<float>(w, h),
+                     Image<std::uint8_t>(w, h),
+                     Image<std::uint8_t>(w, h),
+                     Image<std::uint16_t>(w, h)};
   Grids g{out, scene};
   splat_ground(g);
   for (const Building& b : scene.buildings)

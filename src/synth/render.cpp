@@ -156,22 +156,23 @@ Eigen::Vector3d sun_vector(const SunPosition& sun) {
 // Sunlit share on the cell-corner grid, read back bilinearly: soft, anti-aliased edges.
 class ShadowMap {
  public:
-  ShadowMap(const Scene& scene, const HeightField& field, const Eigen::Vector3d& to_sun)
-      : scene_(scene),
-        step_(scene.spec.gsd_m),
-        width_(scene.width + 1),
-        height_(scene.height + 1),
+  ShadowMap(const HeightField& field, const Eigen::Vector3d& to_sun)
+      : origin_e_(field.origin_e()),
+        origin_n_(field.origin_n()),
+        step_(field.gsd()),
+        width_(field.width() + 1),
+        height_(field.height() + 1),
         lit_(width_, height_) {
 #pragma omp parallel for schedule(dynamic, 8)
     for (int r = 0; r < height_; ++r)
       for (int c = 0; c < width_; ++c) {
-        const double e = scene.origin_e + c * step_, n = scene.origin_n - r * step_;
+        const double e = origin_e_ + c * step_, n = origin_n_ - r * step_;
         lit_(c, r) = field.sees_sky({e, n, field.height(e, n)}, to_sun) ? 1.0f : 0.0f;
       }
   }
   double lit(double e, double n) const {
-    const double x = std::clamp((e - scene_.origin_e) / step_, 0.0, width_ - 1.0);
-    const double y = std::clamp((scene_.origin_n - n) / step_, 0.0, height_ - 1.0);
+    const double x = std::clamp((e - origin_e_) / step_, 0.0, width_ - 1.0);
+    const double y = std::clamp((origin_n_ - n) / step_, 0.0, height_ - 1.0);
     const int c = std::min(static_cast<int>(x), width_ - 2),
               r = std::min(static_cast<int>(y), height_ - 2);
     const double fx = x - c, fy = y - r;
@@ -181,8 +182,7 @@ class ShadowMap {
   }
 
  private:
-  const Scene& scene_;
-  double step_;
+  double origin_e_, origin_n_, step_;
   int width_, height_;
   Image<float> lit_;
 };
@@ -228,7 +228,7 @@ RenderedView render_view(const Scene& scene, const SurfaceRasters& surface,
   const Eigen::Vector3d to_sun = sun_vector(sun);
   Progress& progress = execution.progress_sink();
   progress.update(0.0, "shadows");
-  const ShadowMap shadows(scene, field, to_sun);
+  const ShadowMap shadows(field, to_sun);
   const Look look{scene, rad, scene.spec.seed};
   RenderedView out{Image<std::uint16_t>(w, h, bands), Image<double>(w, h, 3, NAN),
                    Image<std::uint8_t>(w, h)};
@@ -247,8 +247,8 @@ RenderedView render_view(const Scene& scene, const SurfaceRasters& surface,
     if (p.normal.z() < 0.35 && p.material != Material::Roof)
       for (int dr = -1; dr <= 1; ++dr)
         for (int dc = -1; dc <= 1; ++dc) {
-          const int cc = std::clamp(c + dc, 0, scene.width - 1),
-                    rr = std::clamp(r + dr, 0, scene.height - 1);
+          const int cc = std::clamp(c + dc, 0, surface.material.width() - 1),
+                    rr = std::clamp(r + dr, 0, surface.material.height() - 1);
           if (surface.material(cc, rr) == static_cast<std::uint8_t>(Material::Roof))
             p.material = Material::Roof, p.object = surface.object(cc, rr);
         }

@@ -79,12 +79,16 @@ TEST(SyntheticDataset, XyzLiesOnTheSurfaceAndProjectsOntoItsPixel) {
     for (int x = 0; x < left.xyz.width(); x += 3) {
       const double e = left.xyz(x, y, 0), n = left.xyz(x, y, 1), h = left.xyz(x, y, 2);
       if (!std::isfinite(e)) continue;
+      // The view sees the town continue past the GT tile: compare inside the tile only.
+      const double gx = (e - scene.origin_e) / scene.spec.gsd_m,
+                   gy = (scene.origin_n - n) / scene.spec.gsd_m;
+      if (gx < 1 || gy < 1 || gx > scene.width - 1 || gy > scene.height - 1) continue;
       ++seen;
       worst_h = std::max(worst_h, std::abs(h - surface.height(e, n)));
       worst_px = std::max(
           worst_px, distance(project_xyz(left.rpc, to_lonlat, e, n, h), {double(x), double(y)}));
     }
-  EXPECT_GT(seen, 7000);
+  EXPECT_GT(seen, 5000);
   EXPECT_LT(worst_h, 0.05);
   EXPECT_LT(worst_px, 0.05);
 }
@@ -162,7 +166,7 @@ TEST(SyntheticDataset, DiachronicChangesRadiometryNotGeometry) {
   // occlusions and, across dates, moved cars).
   EXPECT_GT(sync.share_seen_by_both, 0.7);
   EXPECT_GT(dia.share_seen_by_both, 0.7);
-  // Measured: synchronic r = 0.98, diachronic (snow vs summer) r = 0.48. A renderer that
+  // Measured: synchronic r = 0.98, diachronic (snow vs summer) r = 0.27. A renderer that
   // ignored the season would give the diachronic pair r ≈ 0.9 as well.
   EXPECT_GT(sync.correlation, 0.9);
   EXPECT_LT(dia.correlation, 0.6);

@@ -13,7 +13,18 @@ namespace diastereo::synth {
 
 class HeightField {
  public:
-  HeightField(const Scene& scene, const Image<float>& dsm);
+  // `dsm` sampled at cell centres of the north-up grid with top-left corner (origin_e, origin_n).
+  HeightField(double origin_e, double origin_n, double gsd, const Image<float>& dsm);
+  HeightField(const Scene& scene, const Image<float>& dsm)
+      : HeightField(scene.origin_e, scene.origin_n, scene.spec.gsd_m, dsm) {}
+  explicit HeightField(const SurfaceRasters& s)
+      : HeightField(s.origin_e, s.origin_n, s.gsd_m, s.dsm) {}
+
+  double origin_e() const { return origin_e_; }
+  double origin_n() const { return origin_n_; }
+  double gsd() const { return gsd_; }
+  int width() const { return width_; }
+  int height() const { return height_; }
 
   double height(double e, double n) const;
   // Upward unit normal of the bilinear patch at (E, N).

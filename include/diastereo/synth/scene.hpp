@@ -104,8 +104,11 @@ struct SceneState {
   std::vector<int> absent_buildings;  // ids of buildings that do not exist at this date
 };
 
-// Everything sampled at cell centres.
+// Everything sampled at cell centres of a grid aligned with the scene's, possibly extended by a
+// margin so that oblique views see the town continue past the ground-truth tile.
 struct SurfaceRasters {
+  double origin_e = 0, origin_n = 0;  // top-left corner of these rasters
+  double gsd_m = 0.5;
   Image<float> dsm;              // ellipsoidal heights
   Image<std::uint8_t> cls;       // LasClass codes
   Image<std::uint8_t> material;  // Material
@@ -116,7 +119,7 @@ struct SurfaceRasters {
 Scene generate_scene(const SceneSpec& spec);
 // Cars parked at this date (drawn from `date_seed`), and the buildings absent.
 SceneState scene_state(const Scene& scene, std::uint64_t date_seed, std::vector<int> absent = {});
-SurfaceRasters rasterize(const Scene& scene, const SceneState& state);
+SurfaceRasters rasterize(const Scene& scene, const SceneState& state, int margin_cells = 0);
 // The building a "building change" removes: the largest low building (deterministic).
 int changeable_building(const Scene& scene);
 
