@@ -166,8 +166,7 @@ TEST(SyntheticDataset, DiachronicChangesRadiometryNotGeometry) {
   // occlusions and, across dates, moved cars).
   EXPECT_GT(sync.share_seen_by_both, 0.7);
   EXPECT_GT(dia.share_seen_by_both, 0.7);
-  // Measured: synchronic r = 0.98, diachronic (snow vs summer) r = 0.27. A renderer that
-  // ignored the season would give the diachronic pair r ≈ 0.9 as well.
+  // Measured: synchronic r = 0.98, diachronic (snow vs summer, other sun) r = 0.27.
   EXPECT_GT(sync.correlation, 0.9);
   EXPECT_LT(dia.correlation, 0.6);
 }
