@@ -205,9 +205,7 @@ json write_view(const Scene& scene, const ViewSpec& v, const WriteSpec& out,
 
   json files = {{"image", image_name}};
   if (rpcs.written) {
-    const json true_rpc = {{"schema", rpc::kRpcJsonSchema},
-                           {"schema_version", rpc::kRpcJsonSchemaVersion},
-                           {"rpc", rpc::to_json(rpcs.exact.model)}};
+    const json true_rpc = rpc::to_json(rpcs.exact.model);
     io::write_file_atomically(out.out_dir / (v.name + ".true_rpc.json"), true_rpc.dump(2) + "\n");
     files["true_rpc"] = v.name + ".true_rpc.json";
   }

@@ -241,3 +241,53 @@ TEST(SyntheticDataset, JsonSpecRoundTrips) {
 
 }  // namespace
 }  // namespace diastereo::synth
+
+namespace diastereo::synth {
+namespace {
+
+TEST(SyntheticDataset, PointingBiasGoesIntoTheWrittenRpcOnly) {
+  test::ScratchDir dir;
+  DatasetSpec spec = small("synchronic");
+  spec.views[1].rpc_bias_x_px = 2.5;
+  spec.views[1].rpc_bias_y_px = -1.25;
+  spec.views[1].rpc_rotation_deg = 0.01;
+  const nlohmann::json doc = make(spec, dir.path());
+  const View right = load_view(dir.path(), "right");
+  const rpc::RpcModel truth = rpc::read_rpc(dir / "right.true_rpc.json");
+  const io::CrsTransform to_lonlat("EPSG:" + std::to_string(doc["epsg"].get<int>()), "EPSG:4326");
+  const double cx = 127.5, cy = 127.5, a = 0.01 * M_PI / 180;
+  double worst_true = 0, worst_biased = 0;
+  for (int y = 0; y < 256; y += 17)
+    for (int x = 0; x < 256; x += 17) {
+      const double e = right.xyz(x, y, 0), n = right.xyz(x, y, 1), h = right.xyz(x, y, 2);
+      if (!std::isfinite(e)) continue;
+      // The image was rendered with the exact camera: the true RPC finds the pixel...
+      worst_true = std::max(worst_true, distance(project_xyz(truth, to_lonlat, e, n, h), {double(x), double(y)}));
+      // ...and the written one is off by the rotation about the centre plus the shift.
+      const Point2 expected{cx + std::cos(a) * (x - cx) - std::sin(a) * (y - cy) + 2.5,
+                            cy + std::sin(a) * (x - cx) + std::cos(a) * (y - cy) - 1.25};
+      worst_biased = std::max(worst_biased, distance(project_xyz(right.rpc, to_lonlat, e, n, h), expected));
+    }
+  EXPECT_LT(worst_true, 0.05);
+  EXPECT_LT(worst_biased, 0.05);
+  EXPECT_FALSE(std::filesystem::exists(dir / "left.true_rpc.json"));  // no bias, no second RPC
+}
+
+TEST(SyntheticDataset, ImagesCarryAcquisitionTimeAndRgbOnRequest) {
+  test::ScratchDir dir;
+  DatasetSpec spec = small("synchronic");
+  spec.views[0].rgb = true;
+  make(spec, dir.path());
+  const io::RasterInfo left = io::raster_info(dir / "left.tif", {""});
+  EXPECT_EQ(left.band_count(), 3);
+  EXPECT_EQ(left.bands[0].type, io::PixelType::UInt16);
+  EXPECT_EQ(left.metadata.at("").at("TIFFTAG_DATETIME"), "2015:10:15 16:05:00");
+  const Image<std::uint16_t> right = io::read_raster_as<std::uint16_t>(dir / "right.tif");
+  EXPECT_EQ(right.bands(), 1);
+  const auto [lo, hi] = std::minmax_element(right.values().begin(), right.values().end());
+  EXPECT_LE(*hi, 2047);  // 11-bit
+  EXPECT_GT(*hi - *lo, 500);
+}
+
+}  // namespace
+}  // namespace diastereo::synth
