@@ -11,6 +11,7 @@
 #include <system_error>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/atomic_file.hpp"
 #include "read_detail.hpp"
 
 namespace diastereo::rpc::detail {
@@ -121,13 +122,8 @@ void require_readable_file(const fs::path& path) {
 }
 
 std::string read_file(const fs::path& path) {
-  require_readable_file(path);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw_input_error(path.string(), ": cannot be opened for reading");
-  std::ostringstream content;
-  content << in.rdbuf();
-  if (in.bad()) throw_input_error(path.string(), ": read error");
-  return std::move(content).str();
+  require_readable_file(path);  // our message for folders: "expected an RPC file or an image"
+  return io::read_file(path);
 }
 
 void require_single_model(std::optional<int> model_index, const std::string& source,

@@ -17,16 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::ScratchDir;
 
-template <class F>
-Error error_from(F&& call) {
-  try {
-    call();
-  } catch (const Error& error) {
-    return error;
-  }
-  ADD_FAILURE() << "expected a diastereo::Error";
-  return Error(ErrorKind::Runtime, "");
-}
+using test::error_from;
 
 // v = 1000 * y + x + 1e6 * band: any pixel says where it came from, exactly, in float32.
 Image<float> position_pattern(int width, int height, int bands) {

@@ -22,16 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::ScratchDir;
 
-template <class F>
-Error error_from(F&& call) {
-  try {
-    call();
-  } catch (const Error& error) {
-    return error;
-  }
-  ADD_FAILURE() << "expected a diastereo::Error";
-  return Error(ErrorKind::Runtime, "");
-}
+using test::error_from;
 
 std::vector<std::string> folder_entries(const fs::path& folder) {
   std::vector<std::string> names;

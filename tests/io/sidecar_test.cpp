@@ -18,16 +18,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using test::ScratchDir;
 
-template <class F>
-Error error_from(F&& call) {
-  try {
-    call();
-  } catch (const Error& error) {
-    return error;
-  }
-  ADD_FAILURE() << "expected a diastereo::Error";
-  return Error(ErrorKind::Runtime, "");
-}
+using test::error_from;
 
 bool contains(const std::string& text, const std::string& part) {
   return text.find(part) != std::string::npos;

@@ -2,8 +2,12 @@
 // Helpers every test executable shares: where the real data lives, scratch folders, running
 // an executable and capturing what it says.
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <string>
+
+#include "diastereo/core/error.hpp"
 
 namespace diastereo::test {
 
@@ -35,6 +39,18 @@ struct CommandResult {
   std::string out;  // stdout
   std::string err;  // stderr
 };
+// The diastereo::Error that `call` throws; a test failure (and a Runtime error) if none.
+template <class F>
+Error error_from(F&& call) {
+  try {
+    call();
+  } catch (const Error& error) {
+    return error;
+  }
+  ADD_FAILURE() << "expected a diastereo::Error";
+  return Error(ErrorKind::Runtime, "");
+}
+
 // Runs build/bin/<tool> with `args` (already shell-quoted by the caller where needed).
 CommandResult run_tool(const std::string& tool, const std::string& args);
 
