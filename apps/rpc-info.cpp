@@ -28,7 +28,8 @@ struct Options {
 
 json footprint_geojson(const RpcModel& model, double h) {
   json ring = json::array();
-  for (const diastereo::GeoPoint& p : diastereo::rpc::footprint(model, h)) ring.push_back({p.lon, p.lat});
+  for (const diastereo::GeoPoint& p : diastereo::rpc::footprint(model, h))
+    ring.push_back({p.lon, p.lat});
   ring.push_back(ring.front());
   return {{"type", "Feature"},
           {"properties", {{"height_m", h}}},
@@ -42,13 +43,18 @@ json summary_json(const RpcModel& m, const Options& opt) {
               {"sensor", m.sensor.empty() ? json() : json(m.sensor)},
               {"altitude_range_m", {m.min_altitude(), m.max_altitude()}},
               {"has_inverse_coefficients", m.inverse.has_value()},
-              {"image_domain", {{"x_min", d.x_min}, {"y_min", d.y_min}, {"x_max", d.x_max},
-                                {"y_max", d.y_max}, {"from_image_size", d.from_image_size}}},
+              {"image_domain",
+               {{"x_min", d.x_min},
+                {"y_min", d.y_min},
+                {"x_max", d.x_max},
+                {"y_max", d.y_max},
+                {"from_image_size", d.from_image_size}}},
               {"rpc", diastereo::rpc::to_json(m)}};
   if (m.image_size) out["image_size"] = *m.image_size;
   try {
     const auto gsd = diastereo::rpc::ground_sampling_distance(m, m.alt_offset);
-    out["gsd_m"] = {{"along_x", gsd.along_x_m}, {"along_y", gsd.along_y_m}, {"height_m", m.alt_offset}};
+    out["gsd_m"] = {
+        {"along_x", gsd.along_x_m}, {"along_y", gsd.along_y_m}, {"height_m", m.alt_offset}};
   } catch (const diastereo::Error&) {
     out["gsd_m"] = nullptr;  // localization failed at the centre: report, do not abort
   }
@@ -59,16 +65,17 @@ void print_summary(const json& s, std::ostream& out) {
   const json& rpc = s["rpc"];
   out << "File:        " << s["file"].get<std::string>() << '\n'
       << "Format:      " << s["format"].get<std::string>() << '\n'
-      << "Sensor:      " << (s["sensor"].is_null() ? "unknown" : s["sensor"].get<std::string>()) << '\n';
+      << "Sensor:      " << (s["sensor"].is_null() ? "unknown" : s["sensor"].get<std::string>())
+      << '\n';
   const json& d = s["image_domain"];
   if (s.contains("image_size"))
     out << "Image size:  " << s["image_size"][0] << " x " << s["image_size"][1] << " pixels\n";
   else
     out << "Image size:  unknown (RPC domain x " << d["x_min"] << " .. " << d["x_max"] << ", y "
         << d["y_min"] << " .. " << d["y_max"] << ")\n";
-  out << std::setprecision(12)
-      << "Offsets:     row " << rpc["row_offset"] << ", col " << rpc["col_offset"] << ", lat "
-      << rpc["lat_offset"] << ", lon " << rpc["lon_offset"] << ", alt " << rpc["alt_offset"] << '\n'
+  out << std::setprecision(12) << "Offsets:     row " << rpc["row_offset"] << ", col "
+      << rpc["col_offset"] << ", lat " << rpc["lat_offset"] << ", lon " << rpc["lon_offset"]
+      << ", alt " << rpc["alt_offset"] << '\n'
       << "Scales:      row " << rpc["row_scale"] << ", col " << rpc["col_scale"] << ", lat "
       << rpc["lat_scale"] << ", lon " << rpc["lon_scale"] << ", alt " << rpc["alt_scale"] << '\n'
       << "Altitudes:   " << s["altitude_range_m"][0] << " .. " << s["altitude_range_m"][1] << " m\n"
@@ -76,8 +83,9 @@ void print_summary(const json& s, std::ostream& out) {
   if (s["gsd_m"].is_null()) {
     out << "GSD:         unknown (localization did not converge at the image centre)\n";
   } else {
-    out << std::setprecision(3) << "GSD:         " << s["gsd_m"]["along_x"].get<double>() << " m (x) x "
-        << s["gsd_m"]["along_y"].get<double>() << " m (y) at " << s["gsd_m"]["height_m"] << " m\n";
+    out << std::setprecision(3) << "GSD:         " << s["gsd_m"]["along_x"].get<double>()
+        << " m (x) x " << s["gsd_m"]["along_y"].get<double>() << " m (y) at "
+        << s["gsd_m"]["height_m"] << " m\n";
   }
 }
 
@@ -88,9 +96,14 @@ json project_json(const RpcModel& m, const std::vector<double>& v) {
 
 json localize_json(const RpcModel& m, const std::vector<double>& v) {
   const diastereo::rpc::Localization g = diastereo::rpc::localize(m, {v[0], v[1]}, v[2]);
-  return {{"x", v[0]},   {"y", v[1]},           {"h", v[2]},
-          {"lon", g.lon}, {"lat", g.lat},        {"converged", g.converged},
-          {"iterations", g.iterations}, {"residual_px", g.residual_px}};
+  return {{"x", v[0]},
+          {"y", v[1]},
+          {"h", v[2]},
+          {"lon", g.lon},
+          {"lat", g.lat},
+          {"converged", g.converged},
+          {"iterations", g.iterations},
+          {"residual_px", g.residual_px}};
 }
 
 int run(const Options& opt) {
@@ -112,7 +125,8 @@ int run(const Options& opt) {
   if (!only_queries) print_summary(out, std::cout);
   if (out.contains("footprint")) std::cout << out["footprint"].dump() << '\n';
   if (out.contains("projection")) {
-    std::cout << out["projection"]["x"].get<double>() << ' ' << out["projection"]["y"].get<double>() << '\n';
+    std::cout << out["projection"]["x"].get<double>() << ' ' << out["projection"]["y"].get<double>()
+              << '\n';
   }
   if (out.contains("localization")) {
     const json& g = out["localization"];

@@ -29,7 +29,8 @@ std::string join_command_line(int argc, char** argv) {
   for (int i = 0; i < argc; ++i) {
     if (i) line += ' ';
     const std::string arg = argv[i];
-    const bool plain = !arg.empty() && arg.find_first_of(" \t\"'\\$`*?;&|<>()") == std::string::npos;
+    const bool plain =
+        !arg.empty() && arg.find_first_of(" \t\"'\\$`*?;&|<>()") == std::string::npos;
     if (plain) {
       line += arg;
     } else {
@@ -59,7 +60,9 @@ void configure_libraries(int threads) {
 
 }  // namespace
 
-std::string tool_version() { return kVersion; }
+std::string tool_version() {
+  return kVersion;
+}
 
 std::string version_text(const std::string& tool_name) {
   std::ostringstream out;
@@ -87,6 +90,17 @@ Tool::Tool(ToolInfo info) : info_(std::move(info)), app_(info_.description, info
   app_.add_option("--threads", threads_, "Worker threads (0: all cores)")
       ->check(CLI::NonNegativeNumber);
   app_.get_formatter()->column_width(34);
+}
+
+void Tool::add_creation_options(std::vector<std::string>& options) {
+  app_.add_option("--co", options,
+                  "GDAL creation option of the output rasters, KEY=VALUE (repeatable)")
+      ->check([](const std::string& value) {
+        const auto eq = value.find('=');
+        return eq == std::string::npos || eq == 0 ? "expected KEY=VALUE, got '" + value + "'"
+                                                  : std::string();
+      })
+      ->take_all();
 }
 
 int Tool::run(int argc, char** argv, const std::function<int(const Context&)>& body) {

@@ -9,6 +9,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/core/progress.hpp"
@@ -45,6 +46,8 @@ class Tool {
  public:
   explicit Tool(ToolInfo info);
   CLI::App& app() { return app_; }
+  // The shared `--co KEY=VALUE` option (GDAL creation options of the rasters a tool writes).
+  void add_creation_options(std::vector<std::string>& options);
   // Parses argv, applies --threads, runs `body` and returns the process exit code.
   int run(int argc, char** argv, const std::function<int(const Context&)>& body);
 

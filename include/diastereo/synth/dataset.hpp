@@ -62,6 +62,7 @@ struct WriteSpec {
   bool quicklook = false;
   std::string layout = "plain";  // or "dfc": <AOI>_DSM.tif, <AOI>_DSM.txt, <AOI>_CLS.tif
   std::string aoi = "SYN_001";
+  std::vector<std::string> creation_options;  // GDAL KEY=VALUE, for every raster written
 };
 
 // The exact camera of a view of the scene (aimed at the scene centre at ground height).
