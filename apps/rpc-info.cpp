@@ -49,7 +49,7 @@ json summary_json(const RpcModel& m, const Options& opt) {
                 {"x_max", d.x_max},
                 {"y_max", d.y_max},
                 {"from_image_size", d.from_image_size}}},
-              {"rpc", diastereo::rpc::to_json(m)}};
+              {"rpc", diastereo::rpc::to_json(m)["rpc"]}};
   if (m.image_size) out["image_size"] = *m.image_size;
   try {
     const auto gsd = diastereo::rpc::ground_sampling_distance(m, m.alt_offset);

@@ -55,6 +55,13 @@ TEST(RpcInfoCli, SummaryOfThePleiadesImage) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["image_size"], nlohmann::json({1024, 1024}));
+  EXPECT_TRUE(j["rpc"]["row_offset"].is_number()) << j.dump();
+  EXPECT_EQ(j["rpc"]["col_num"].size(), 20u);
+  // The text summary prints the same numbers.
+  const CommandResult text = run_tool("rpc-info", quoted(image));
+  ASSERT_EQ(text.exit_code, 0) << text.err;
+  EXPECT_EQ(text.out.find("null"), std::string::npos) << text.out;
+  EXPECT_NE(text.out.find("Offsets:     row "), std::string::npos) << text.out;
   // Pléiades 1B panchromatic: 0.7 m at nadir, resampled to 0.5 m products; a crop keeps that.
   const double gsd = j["gsd_m"]["along_x"].get<double>();
   EXPECT_GT(gsd, 0.4);
