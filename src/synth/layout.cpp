@@ -208,9 +208,19 @@ Scene generate_scene(const SceneSpec& spec) {
   for (const Road& r : scene.roads) add_parking_slots(scene, r);
 
   std::vector<Lot> lots = make_lots(xs, ys, lo_e, hi_e, lo_n, hi_n, half_road, rng);
-  // A pond takes one lot near the middle when asked for.
+  // A pond takes the lot nearest a point off the centre (the towers take the centre), so it
+  // lies well inside the tile.
   if (spec.water && !lots.empty()) {
-    const Lot& lot = lots[lots.size() / 2];
+    const double pe = lo_e + 0.7 * spec.size_m, pn = lo_n + 0.3 * spec.size_m;
+    const auto pond_lot =
+        std::min_element(lots.begin(), lots.end(), [&](const Lot& a, const Lot& b) {
+          const auto d = [&](const Lot& l) {
+            return std::hypot(0.5 * (l.area.e0 + l.area.e1) - pe,
+                              0.5 * (l.area.n0 + l.area.n1) - pn);
+          };
+          return d(a) < d(b);
+        });
+    const Lot lot = *pond_lot;
     const double re = lot.area.width() * 0.42, rn = lot.area.depth() * 0.42;
     Pond p{0.5 * (lot.area.e0 + lot.area.e1), 0.5 * (lot.area.n0 + lot.area.n1), re, rn, 0};
     p.level = std::min({scene.terrain(p.e, p.n), scene.terrain(p.e - re, p.n),
@@ -218,7 +228,7 @@ Scene generate_scene(const SceneSpec& spec) {
                         scene.terrain(p.e, p.n + rn)}) -
               0.4;
     scene.ponds.push_back(p);
-    lots.erase(lots.begin() + static_cast<std::ptrdiff_t>(lots.size() / 2));
+    lots.erase(pond_lot);
   }
   // Towers go into the lots nearest the centre; the others get houses and small blocks.
   std::vector<std::size_t> order(lots.size());

@@ -173,7 +173,9 @@ TEST(SyntheticDataset, DiachronicChangesRadiometryNotGeometry) {
 
 TEST(SyntheticDataset, DfcLayoutReadsBackWithItsGeoreferencing) {
   test::ScratchDir dir;
-  const nlohmann::json doc = make(small("synchronic"), dir.path(), "dfc");
+  DatasetSpec spec = small("synchronic");
+  spec.scene.water = true;
+  const nlohmann::json doc = make(spec, dir.path(), "dfc");
   const io::RasterInfo dsm = io::raster_info(dir / "SYN_001_DSM.tif");
   ASSERT_TRUE(dsm.geotransform);
   EXPECT_EQ(dsm.epsg, doc["epsg"].get<int>());
@@ -188,7 +190,7 @@ TEST(SyntheticDataset, DfcLayoutReadsBackWithItsGeoreferencing) {
   const Image<std::uint8_t> cls = io::read_raster_as<std::uint8_t>(dir / "SYN_001_CLS.tif");
   std::set<int> codes(cls.values().begin(), cls.values().end());
   for (int c : codes) EXPECT_TRUE(c == 2 || c == 5 || c == 6 || c == 9) << c;
-  EXPECT_TRUE(codes.count(6) && codes.count(5) && codes.count(2));
+  EXPECT_TRUE(codes.count(6) && codes.count(5) && codes.count(2) && codes.count(9));
 }
 
 TEST(SyntheticDataset, ByteIdenticalWhateverTheThreadCount) {
