@@ -33,7 +33,7 @@ DatasetSpec small(const std::string& preset) {
 
 nlohmann::json make(const DatasetSpec& spec, const fs::path& dir,
                     const std::string& layout = "plain") {
-  WriteSpec out{dir, true, false, layout, "SYN_001"};
+  WriteSpec out{dir, true, false, layout, "SYN_001", {}};
   return write_dataset(spec, out, {"test", "0", "test", "2000-01-01T00:00:00Z"}, Execution{});
 }
 
