@@ -120,7 +120,12 @@ TEST(RpcInfoCli, UnsupportedXmlExitsThree) {
 }
 
 // Each broken file gives exit 3 and one line naming the file and the field.
-class RpcInfoBadInput : public ::testing::TestWithParam<std::pair<std::string, std::string>> {};
+struct BadFile {
+  const char* name;
+  std::string contents;
+  const char* field;  // what the error must name
+};
+class RpcInfoBadInput : public ::testing::TestWithParam<BadFile> {};
 
 std::string ikonos_like(const std::string& line_off, int coefficients,
                         const std::string& lat_scale) {
@@ -138,7 +143,8 @@ std::string ikonos_like(const std::string& line_off, int coefficients,
 
 TEST_P(RpcInfoBadInput, ExitsThreeNamingFileAndField) {
   ScratchDir dir;
-  const auto& [contents, field] = GetParam();
+  const std::string& contents = GetParam().contents;
+  const std::string field = GetParam().field;
   const auto path = dir / "bad_RPC.TXT";
   write_text(path, contents);
   const CommandResult r = run_tool("rpc-info", quoted(path));
@@ -148,11 +154,13 @@ TEST_P(RpcInfoBadInput, ExitsThreeNamingFileAndField) {
 
 INSTANTIATE_TEST_SUITE_P(
     Cases, RpcInfoBadInput,
-    ::testing::Values(std::make_pair(ikonos_like("12a4", 20, "0.01"), "LINE_OFF"),
-                      std::make_pair(ikonos_like("100", 19, "0.01"), "SAMP_DEN_COEFF"),
-                      std::make_pair(ikonos_like("100", 20, "0"), "LAT_SCALE"),
-                      std::make_pair(ikonos_like("nan", 20, "0.01"), "LINE_OFF"),
-                      std::make_pair(ikonos_like("100", 20, "inf"), "LAT_SCALE")));
+    ::testing::Values(BadFile{"GarbledNumber", ikonos_like("12a4", 20, "0.01"), "LINE_OFF"},
+                      BadFile{"NineteenCoefficients", ikonos_like("100", 19, "0.01"),
+                              "SAMP_DEN_COEFF"},
+                      BadFile{"ZeroScale", ikonos_like("100", 20, "0"), "LAT_SCALE"},
+                      BadFile{"NotANumber", ikonos_like("nan", 20, "0.01"), "LINE_OFF"},
+                      BadFile{"Infinite", ikonos_like("100", 20, "inf"), "LAT_SCALE"}),
+    [](const ::testing::TestParamInfo<BadFile>& info) { return std::string(info.param.name); });
 
 TEST(RpcInfoCli, EmptyAndBinaryFilesExitThree) {
   ScratchDir dir;
