@@ -1,0 +1,1 @@
+#include "diastereo/rectify/rectify.hpp"
