@@ -1,1 +1,111 @@
+// The match-based part of the rectification: vertical-residual gate, robust translation t,
+// vertical correction s, disparity range, and the altitude-range fallback.
+
 #include "diastereo/rectify/rectify.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "diastereo/core/error.hpp"
+
+namespace diastereo::rectify {
+namespace {
+
+// The q-quantile (0 ≤ q ≤ 1) by linear interpolation between order statistics.
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0.0;
+  std::sort(v.begin(), v.end());
+  const double pos = std::clamp(q, 0.0, 1.0) * (v.size() - 1);
+  const std::size_t i = static_cast<std::size_t>(pos);
+  const double frac = pos - i;
+  return i + 1 < v.size() ? v[i] + frac * (v[i + 1] - v[i]) : v[i];
+}
+
+ResidualStats residual_stats(const std::vector<double>& v) {
+  ResidualStats s;
+  s.count = static_cast<int>(v.size());
+  if (v.empty()) return s;
+  s.median = quantile(v, 0.5);
+  std::vector<double> dev, mag;
+  for (double x : v) dev.push_back(std::abs(x - s.median)), mag.push_back(std::abs(x));
+  s.mad = quantile(dev, 0.5);
+  s.min = *std::min_element(v.begin(), v.end());
+  s.max = *std::max_element(v.begin(), v.end());
+  s.p99_abs = quantile(mag, 0.99);
+  return s;
+}
+
+struct Gated {
+  std::vector<double> disparity, vertical;
+};
+
+// Drops matches whose vertical residual is far from the median: they are wrong, whatever
+// their disparity, and a wrong disparity would bias the translation.
+Gated gate_matches(const match::Matches& matches, double gate_px) {
+  std::vector<double> vertical;
+  for (const match::Match& m : matches) vertical.push_back(m.left.y - m.right.y);
+  const double median = quantile(vertical, 0.5);
+  Gated g;
+  for (const match::Match& m : matches) {
+    const double v = m.left.y - m.right.y;
+    if (std::abs(v - median) > gate_px || !std::isfinite(v)) continue;
+    g.disparity.push_back(m.left.x - m.right.x);
+    g.vertical.push_back(v);
+  }
+  return g;
+}
+
+void apply_altitude_fallback(const PairInputs& pair, const RectifyOptions& opt, Rectification& r,
+                             int usable) {
+  const auto [lo, hi] = altitude_disparity_range(pair, r, r.h_min, r.h_max);
+  r.translation_t = lo - opt.margin_px;
+  r.vertical_s = 0;
+  r.h_right = Homography::translation(r.translation_t, 0) * r.h_right;
+  r.d_min = opt.margin_px;
+  r.d_max = hi - r.translation_t;
+  r.fallback = cat("only ", usable, " usable matches (fewer than ", opt.min_matches,
+                   "): disparity range from the altitude range [", r.h_min, ", ", r.h_max,
+                   "] m through the RPCs, no vertical correction");
+}
+
+}  // namespace
+
+Rectification rectify_pair(const PairInputs& pair, const RectifyOptions& opt,
+                           const PreliminaryWarp& warp_preliminary, const RectifiedMatcher& matcher,
+                           const Execution& execution) {
+  if (!(opt.quantile >= 0 && opt.quantile < 0.5))
+    throw_usage_error("quantile must be in [0, 0.5), got ", opt.quantile);
+  if (!(opt.vertical_gate_px > 0))
+    throw_usage_error("vertical gate must be positive, got ", opt.vertical_gate_px);
+  Progress& progress = execution.progress_sink();
+  Rectification r = rpc_rectification(pair, opt);
+  progress.update(0.1, "preliminary warp");
+  const auto [left, right] = warp_preliminary(r);
+  progress.update(0.4, "matching");
+  const match::Matches matches = matcher(left, right);
+  progress.update(0.9, "registration");
+  r.matches_found = static_cast<int>(matches.size());
+  const Gated g = gate_matches(matches, opt.vertical_gate_px);
+  r.matches_used = static_cast<int>(g.disparity.size());
+  if (r.matches_used < opt.min_matches) {
+    apply_altitude_fallback(pair, opt, r, r.matches_used);
+    progress.update(1.0);
+    return r;
+  }
+  r.before = residual_stats(g.vertical);
+  r.translation_t = quantile(g.disparity, opt.quantile) - opt.margin_px;
+  r.vertical_s = r.before.median;
+  r.h_right = Homography::translation(r.translation_t, r.vertical_s) * r.h_right;
+  std::vector<double> after, disparity;
+  for (double v : g.vertical) after.push_back(v - r.vertical_s);
+  for (double d : g.disparity) disparity.push_back(d - r.translation_t);
+  r.after = residual_stats(after);
+  const double lo = quantile(disparity, opt.quantile), hi = quantile(disparity, 1.0 - opt.quantile);
+  const double widen = std::max(10.0, opt.range_margin * (hi - lo));
+  r.d_min = std::max(0.0, lo - widen);
+  r.d_max = hi + widen;
+  progress.update(1.0);
+  return r;
+}
+
+}  // namespace diastereo::rectify
