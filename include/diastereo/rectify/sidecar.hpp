@@ -22,6 +22,7 @@ struct RectifiedPair {
   Rectification rectification;
   WarpMode warp = WarpMode::Float;
   std::string matcher;
+  nlohmann::json match_stats = nlohmann::json::object();  // the matcher's own counts and timings
 };
 
 // Writes `sidecar_path` atomically; image paths are stored relative to its folder.
