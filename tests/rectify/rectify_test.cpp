@@ -13,6 +13,7 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/rpc/read.hpp"
 #include "diastereo/synth/dataset.hpp"
+#include "support/synthetic_truth.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::rectify {
@@ -20,40 +21,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct Truth {
-  match::Matches pairs;  // exact correspondences, full-image coordinates
-  std::vector<double> heights;
-};
+using test::Truth;
 
 struct SyntheticPair {
   PairInputs inputs;
   Truth truth;
 };
-
-// Exact correspondences: each left pixel's visible 3D point, projected into the right view with
-// the right view's *true* RPC, kept where the right view sees that same point (no occlusion).
-Truth exact_correspondences(const fs::path& dir, const std::string& left, const std::string& right,
-                            const rpc::RpcModel& right_true, int epsg) {
-  const Image<double> xl = io::read_raster_as<double>(dir / (left + ".xyz.tif"));
-  const Image<double> xr = io::read_raster_as<double>(dir / (right + ".xyz.tif"));
-  const io::CrsTransform to_lonlat("EPSG:" + std::to_string(epsg), "EPSG:4326");
-  Truth t;
-  for (int y = 0; y < xl.height(); y += 3)
-    for (int x = 0; x < xl.width(); x += 3) {
-      double e = xl(x, y, 0), n = xl(x, y, 1);
-      const double h = xl(x, y, 2);
-      if (!std::isfinite(e)) continue;
-      const double e0 = e, n0 = n;
-      to_lonlat.forward(e, n);
-      const Point2 r = rpc::project(right_true, {e, n, h});
-      const int c = static_cast<int>(std::lround(r.x)), w = static_cast<int>(std::lround(r.y));
-      if (c < 0 || w < 0 || c >= xr.width() || w >= xr.height()) continue;
-      if (std::hypot(xr(c, w, 0) - e0, xr(c, w, 1) - n0, xr(c, w, 2) - h) > 0.3) continue;
-      t.pairs.push_back({{double(x), double(y)}, r, 1.0});
-      t.heights.push_back(h);
-    }
-  return t;
-}
 
 SyntheticPair make_pair(const fs::path& dir, synth::DatasetSpec spec, bool swap = false) {
   spec.scene.size_m = 128;
@@ -66,10 +39,7 @@ SyntheticPair make_pair(const fs::path& dir, synth::DatasetSpec spec, bool swap 
   p.inputs.left_rpc = rpc::read_rpc(dir / (l + ".tif"));
   p.inputs.right_rpc = rpc::read_rpc(dir / (r + ".tif"));
   p.inputs.left_size = p.inputs.right_size = {256, 256};
-  const fs::path true_right = dir / (r + ".true_rpc.json");
-  const rpc::RpcModel right_true =
-      fs::exists(true_right) ? rpc::read_rpc(true_right) : p.inputs.right_rpc;
-  p.truth = exact_correspondences(dir, l, r, right_true, doc["epsg"].get<int>());
+  p.truth = test::exact_correspondences(dir, l, r, doc["epsg"].get<int>());
   return p;
 }
 
