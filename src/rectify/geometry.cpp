@@ -103,6 +103,26 @@ Box clip_to_left_image(const Box& roi, const PairInputs& pair, bool user_given) 
   return {x0, y0, x1 - x0, y1 - y0};
 }
 
+// A stereo pair needs the two views to see the ground from different directions: the relative
+// image motion of a point between the lowest and highest altitude is the parallax.
+void require_parallax(const PairInputs& pair, const Box& roi, double h_min, double h_max) {
+  const Point2 centre{roi.x + 0.5 * roi.width, roi.y + 0.5 * roi.height};
+  Point2 motion[2];
+  for (int side = 0; side < 2; ++side) {
+    const rpc::Localization low = rpc::localize(pair.left_rpc, centre, h_min);
+    const rpc::Localization high = rpc::localize(pair.left_rpc, centre, h_max);
+    if (!low.converged || !high.converged) return;  // later steps report localization failures
+    const rpc::RpcModel& m = side == 0 ? pair.left_rpc : pair.right_rpc;
+    const Point2 a = rpc::project(m, {low.lon, low.lat, h_min}),
+                 b = rpc::project(m, {high.lon, high.lat, h_max});
+    motion[side] = {b.x - a.x, b.y - a.y};
+  }
+  if (std::hypot(motion[1].x - motion[0].x, motion[1].y - motion[0].y) < 0.01)
+    throw_input_error("the two images see the ground from the same direction (no parallax between ",
+                      h_min, " and ", h_max,
+                      " m): identical images or RPCs? A stereo pair needs two different views");
+}
+
 }  // namespace
 
 Rectification rpc_rectification(const PairInputs& pair, const RectifyOptions& opt) {
@@ -119,6 +139,7 @@ Rectification rpc_rectification(const PairInputs& pair, const RectifyOptions& op
          roi.height + 2 * opt.roi_margin_px};
   r.roi = clip_to_left_image(roi, pair, opt.roi.has_value());
 
+  require_parallax(pair, r.roi, r.h_min, r.h_max);
   const match::Matches virtual_matches =
       match::rpc_virtual_matches(left, pair.right_rpc, r.roi, r.h_min, r.h_max, opt.virtual_grid);
   if (virtual_matches.size() < 8)

@@ -104,6 +104,11 @@ Rectification rectify_pair(const PairInputs& pair, const RectifyOptions& opt,
   const double widen = std::max(10.0, opt.range_margin * (hi - lo));
   r.d_min = std::max(0.0, lo - widen);
   r.d_max = hi + widen;
+  if (opt.h_min && opt.h_max) {  // a known altitude range bounds what sparse matches miss
+    const auto [alt_lo, alt_hi] = altitude_disparity_range(pair, r, r.h_min, r.h_max);
+    r.d_min = std::max(0.0, std::min(r.d_min, alt_lo));
+    r.d_max = std::max(r.d_max, alt_hi);
+  }
   progress.update(1.0);
   return r;
 }

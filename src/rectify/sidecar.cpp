@@ -61,7 +61,9 @@ void write_rectification(const fs::path& sidecar_path, const RectifiedPair& p, c
   doc["altitude_range"] = {r.h_min, r.h_max};
   doc["translation"] = {{"t", r.translation_t}, {"s", r.vertical_s}};
   doc["fallback"] = r.fallback.empty() ? json() : json(r.fallback);
-  doc["matches"] = {{"method", p.matcher}, {"found", r.matches_found}, {"used", r.matches_used},
+  doc["matches"] = {{"method", p.matcher},
+                    {"found", r.matches_found},
+                    {"used", r.matches_used},
                     {"matcher_stats", p.match_stats}};
   doc["vertical_residuals"] = {{"before", residuals_json(r.before)},
                                {"after", residuals_json(r.after)}};
