@@ -1,0 +1,39 @@
+# The learned keypoint/matching backend (ARCHITECTURE.md §2, §5): its own library, which depends
+# on LibTorch and the standard library only (nlohmann_json is used header-only and privately, so
+# it adds no link dependency). Included by the top-level CMakeLists.txt after the tests folder;
+# nothing here exists when DIASTEREO_WITH_TORCH is OFF.
+if(DIASTEREO_WITH_TORCH)
+  file(GLOB _match_net_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/match_net/*.cpp")
+  add_library(diastereo_match_net STATIC ${_match_net_sources})
+  target_include_directories(diastereo_match_net PUBLIC "${PROJECT_SOURCE_DIR}/include")
+  # LibTorch headers warn under -Wall -Wextra; they are not our code.
+  target_include_directories(diastereo_match_net SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
+  target_link_libraries(diastereo_match_net PUBLIC ${TORCH_LIBRARIES}
+                        PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_options(diastereo_match_net PRIVATE ${DIASTEREO_WARNINGS})
+  target_compile_definitions(diastereo_match_net PUBLIC DIASTEREO_WITH_TORCH=1)
+  # AOTInductor packages (.pt2) have a C++ loader from LibTorch 2.6 on; older builds refuse them
+  # with a message (docs/learned-matching.md).
+  if(Torch_VERSION VERSION_GREATER_EQUAL 2.6)
+    target_compile_definitions(diastereo_match_net PRIVATE DIASTEREO_WITH_AOTI=1)
+  endif()
+  set_target_properties(diastereo_match_net PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+  if(DIASTEREO_BUILD_TESTS)
+    # Imported targets found in tests/ are local to that folder, so find GTest here as well.
+    find_package(GTest REQUIRED)
+    include(GoogleTest)
+    file(GLOB _match_net_tests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/tests/match_net/*_test.cpp")
+    add_executable(match_net_tests ${_match_net_tests}
+                   "${PROJECT_SOURCE_DIR}/tests/support/test_support.cpp")
+    target_include_directories(match_net_tests PRIVATE "${PROJECT_SOURCE_DIR}/tests")
+    target_link_libraries(match_net_tests PRIVATE diastereo_match_net GTest::gtest
+                          GTest::gtest_main)
+    target_compile_options(match_net_tests PRIVATE ${DIASTEREO_WARNINGS})
+    target_compile_definitions(match_net_tests PRIVATE
+      DIASTEREO_DEFAULT_TEST_DATA="${DIASTEREO_TEST_DATA}"
+      DIASTEREO_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
+    gtest_discover_tests(match_net_tests DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS match_net TIMEOUT 300)
+  endif()
+endif()
