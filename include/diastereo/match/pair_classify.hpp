@@ -1,0 +1,73 @@
+#pragma once
+// Pair labelling as in the paper's data preparation (EVALUATION.md §2, RECTIFICATION.md §5.5):
+// the label comes from the acquisition dates (circular day-of-year distance > 30 days:
+// diachronic), and the OpenCV SIFT inlier count is the hard-pair screen (diachronic test
+// pairs need < 40 matches, synchronic ones >= 40); a pair that fails its screen is discarded,
+// not relabelled.
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "diastereo/core/execution.hpp"
+#include "diastereo/match/dates.hpp"
+#include "diastereo/match/matcher.hpp"
+
+namespace diastereo::match {
+
+// Which screen the match count applies (EVALUATION.md §2.3).
+enum class ScreenRule {
+  Test,   // synchronic: d <= max_days and matches >= min; diachronic: d > max_days and < min
+  Train,  // synchronic: d <= max_days; diachronic: d > max_days and matches < min
+  None,   // dates only; the count is still reported
+};
+const char* to_string(ScreenRule rule);                       // "test", "train", "none"
+ScreenRule screen_rule_from_string(const std::string& name);  // Error(Usage) otherwise
+
+enum class PairLabel { Synchronic, Diachronic, Discarded };
+const char* to_string(PairLabel label);  // "synchronic", "diachronic", "discarded"
+
+// The paper's count: OpenCV SIFT at its defaults, FLANN KD-tree (5 trees, 50 checks), ratio 0.6,
+// no mutual check, F-RANSAC at 0.3 px (the count is 0 when RANSAC cannot run, < 8 matches).
+PairMatchOptions screening_match_options();
+
+struct PairScreenOptions {
+  int max_days = 30;     // d > max_days: diachronic
+  int min_matches = 40;  // MAXIMUM_SIFT_MATCHES
+  ScreenRule rule = ScreenRule::Test;
+  PairMatchOptions matching = screening_match_options();
+};
+
+PairLabel label_pair(int days, int sift_matches, const PairScreenOptions& options);
+
+// Index pairs into an image list: every unordered pair (i < j, in list order), or the list
+// taken two by two (Error(Usage) for an odd count).
+std::vector<std::pair<std::size_t, std::size_t>> all_pairs(std::size_t count);
+std::vector<std::pair<std::size_t, std::size_t>> consecutive_pairs(std::size_t count);
+
+struct PairRow {
+  std::string left, right;  // as given
+  int days = 0;
+  int sift_matches = 0;
+  PairLabel label = PairLabel::Discarded;
+  friend bool operator==(const PairRow&, const PairRow&) = default;
+};
+
+// Matches every pair once; each image's features are computed once and dropped after the last
+// pair that needs them. `dates[i]` belongs to `images[i]`.
+std::vector<PairRow> classify_pairs(const std::vector<std::string>& images,
+                                    const std::vector<CalendarDate>& dates,
+                                    const std::vector<std::pair<std::size_t, std::size_t>>& pairs,
+                                    const PairScreenOptions& options,
+                                    const Execution& execution = {});
+
+// "left,right,days,sift_matches,label" and one line per row (fields quoted where needed).
+std::string pair_rows_csv(const std::vector<PairRow>& rows);
+
+// Pairs listed in a CSV with the header "left,right", as index pairs into `images` (names are
+// matched as written, then by file name). Images that are not yet in the list are appended.
+std::vector<std::pair<std::size_t, std::size_t>> read_pairs_csv(const std::filesystem::path& path,
+                                                                std::vector<std::string>& images);
+
+}  // namespace diastereo::match

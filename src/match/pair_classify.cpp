@@ -1,0 +1,199 @@
+#include "diastereo/match/pair_classify.hpp"
+
+#include <map>
+#include <memory>
+#include <sstream>
+
+#include "diastereo/core/error.hpp"
+#include "diastereo/io/atomic_file.hpp"
+
+namespace diastereo::match {
+namespace {
+
+namespace fs = std::filesystem;
+using IndexPairs = std::vector<std::pair<std::size_t, std::size_t>>;
+
+std::string csv_field(const std::string& value) {
+  if (value.find_first_of(",\"\n\r") == std::string::npos) return value;
+  std::string quoted = "\"";
+  for (char c : value) quoted += (c == '"') ? std::string("\"\"") : std::string(1, c);
+  return quoted + "\"";
+}
+
+std::string trimmed(const std::string& s) {
+  const auto first = s.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos) return {};
+  return s.substr(first, s.find_last_not_of(" \t\r\n") - first + 1);
+}
+
+// The F-RANSAC inlier count of one pair, as the reference counts it.
+int screening_count(const Features& left, const Features& right, const PairMatchOptions& m) {
+  const Matches candidates = match_descriptors(left, right, m.matching);
+  if (!m.ransac) return static_cast<int>(candidates.size());
+  RansacReport report;
+  const Matches inliers = keep_fundamental_inliers(candidates, *m.ransac, &report);
+  // The reference gets no mask from OpenCV below 7 points and counts 0; we do not run RANSAC
+  // below 8 and count 0 as well (far below any threshold, so no label changes).
+  return report.applied ? static_cast<int>(inliers.size()) : 0;
+}
+
+// The pair after which each image is no longer needed.
+std::vector<std::size_t> last_use(std::size_t images, const IndexPairs& pairs) {
+  std::vector<std::size_t> last(images, 0);
+  for (std::size_t p = 0; p < pairs.size(); ++p) last[pairs[p].first] = last[pairs[p].second] = p;
+  return last;
+}
+
+std::size_t index_of(const std::string& name, std::vector<std::string>& images) {
+  for (std::size_t i = 0; i < images.size(); ++i)
+    if (images[i] == name) return i;
+  for (std::size_t i = 0; i < images.size(); ++i)
+    if (fs::path(images[i]).filename() == fs::path(name).filename()) return i;
+  images.push_back(name);
+  return images.size() - 1;
+}
+
+}  // namespace
+
+const char* to_string(ScreenRule rule) {
+  switch (rule) {
+    case ScreenRule::Test: return "test";
+    case ScreenRule::Train: return "train";
+    case ScreenRule::None: return "none";
+  }
+  return "?";
+}
+
+ScreenRule screen_rule_from_string(const std::string& name) {
+  if (name == "test") return ScreenRule::Test;
+  if (name == "train") return ScreenRule::Train;
+  if (name == "none") return ScreenRule::None;
+  throw_usage_error("unknown screen rule '", name, "': expected test, train or none");
+}
+
+const char* to_string(PairLabel label) {
+  switch (label) {
+    case PairLabel::Synchronic: return "synchronic";
+    case PairLabel::Diachronic: return "diachronic";
+    case PairLabel::Discarded: return "discarded";
+  }
+  return "?";
+}
+
+PairMatchOptions screening_match_options() {
+  PairMatchOptions o;
+  o.features.method = FeatureMethod::Sift;
+  o.matching.ratio = 0.6;
+  o.matching.mutual = false;
+  o.matching.flann = true;
+  o.ransac = RansacOptions{};
+  o.ransac->threshold_px = 0.3;
+  return o;
+}
+
+PairLabel label_pair(int days, int sift_matches, const PairScreenOptions& options) {
+  const bool synchronic_dates = days <= options.max_days;
+  const bool few_matches = sift_matches < options.min_matches;
+  switch (options.rule) {
+    case ScreenRule::None: break;
+    case ScreenRule::Train:
+      if (!synchronic_dates && !few_matches) return PairLabel::Discarded;
+      break;
+    case ScreenRule::Test:
+      if (synchronic_dates == few_matches) return PairLabel::Discarded;
+      break;
+  }
+  return synchronic_dates ? PairLabel::Synchronic : PairLabel::Diachronic;
+}
+
+IndexPairs all_pairs(std::size_t count) {
+  IndexPairs out;
+  for (std::size_t i = 0; i < count; ++i)
+    for (std::size_t j = i + 1; j < count; ++j) out.emplace_back(i, j);
+  return out;
+}
+
+IndexPairs consecutive_pairs(std::size_t count) {
+  if (count % 2 != 0)
+    throw_usage_error("given pairs take the images two by two, but ", count,
+                      " images were listed (an odd count)");
+  IndexPairs out;
+  for (std::size_t i = 0; i + 1 < count; i += 2) out.emplace_back(i, i + 1);
+  return out;
+}
+
+std::vector<PairRow> classify_pairs(const std::vector<std::string>& images,
+                                    const std::vector<CalendarDate>& dates, const IndexPairs& pairs,
+                                    const PairScreenOptions& options, const Execution& execution) {
+  if (dates.size() != images.size())
+    throw_usage_error(images.size(), " images but ", dates.size(), " dates");
+  for (const auto& [a, b] : pairs)
+    if (a >= images.size() || b >= images.size() || a == b)
+      throw_usage_error("pair (", a, ", ", b, ") does not name two different images of ",
+                        images.size());
+  const std::vector<std::size_t> last = last_use(images.size(), pairs);
+  std::vector<std::unique_ptr<Features>> cache(images.size());
+  const auto features = [&](std::size_t i) -> const Features& {
+    if (!cache[i])
+      cache[i] = std::make_unique<Features>(
+          detect_features(read_match_image(images[i]).pixels, options.matching.features));
+    return *cache[i];
+  };
+
+  ProgressCounter progress(execution.progress_sink(), pairs.size(), "pairs");
+  std::vector<PairRow> rows;
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    const auto [a, b] = pairs[p];
+    PairRow row{images[a], images[b], circular_day_distance(dates[a], dates[b]), 0,
+                PairLabel::Discarded};
+    row.sift_matches = screening_count(features(a), features(b), options.matching);
+    row.label = label_pair(row.days, row.sift_matches, options);
+    rows.push_back(row);
+    for (std::size_t i : {a, b})
+      if (last[i] == p) cache[i].reset();
+    progress.advance();
+  }
+  return rows;
+}
+
+std::string pair_rows_csv(const std::vector<PairRow>& rows) {
+  std::string out = "left,right,days,sift_matches,label\n";
+  for (const PairRow& r : rows)
+    out += cat(csv_field(r.left), ',', csv_field(r.right), ',', r.days, ',', r.sift_matches, ',',
+               to_string(r.label), '\n');
+  return out;
+}
+
+IndexPairs read_pairs_csv(const fs::path& path, std::vector<std::string>& images) {
+  std::istringstream in(io::read_file(path));
+  std::string line;
+  int number = 0;
+  bool header_seen = false;
+  IndexPairs out;
+  while (std::getline(in, line)) {
+    ++number;
+    line = trimmed(line);
+    if (line.empty()) continue;
+    const auto comma = line.find(',');
+    const std::string first = trimmed(line.substr(0, comma));
+    const std::string second = comma == std::string::npos ? "" : trimmed(line.substr(comma + 1));
+    if (!header_seen) {
+      if (first != "left" || second != "right")
+        throw_input_error(path.string(), ":", number, ": expected the header 'left,right', got '",
+                          line, "'");
+      header_seen = true;
+      continue;
+    }
+    if (first.empty() || second.empty() || second.find(',') != std::string::npos)
+      throw_input_error(path.string(), ":", number, ": expected 'left,right', got '", line, "'");
+    if (first == second)
+      throw_input_error(path.string(), ":", number, ": pairs an image with itself ('", first, "')");
+    const std::size_t a = index_of(first, images);
+    const std::size_t b = index_of(second, images);
+    out.emplace_back(a, b);
+  }
+  if (!header_seen) throw_input_error(path.string(), ": empty (expected the header 'left,right')");
+  return out;
+}
+
+}  // namespace diastereo::match
