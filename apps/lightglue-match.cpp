@@ -9,6 +9,7 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/match/draw.hpp"
+#include "diastereo/match/learned.hpp"
 #include "diastereo/match/match_io.hpp"
 #include "diastereo/match/matcher.hpp"
 #include "diastereo/rpc/read.hpp"
@@ -33,27 +34,19 @@ struct Options {
   int max_keypoints = 0;
   bool csv = false;
   std::string png;
+  std::string device = "auto";
 };
 
-// ---------------------------------------------------------------------------------------------
-// LEARNED BACKEND HOOK. The DISK + LightGlue matcher is its own LibTorch library
-// (include/diastereo/match/net, src/match_net); this is the one place to connect it: return the
-// candidate matches in full-image coordinates with stats.keypoints_* filled in; run() then
-// applies the same RPC band and F-RANSAC as for SIFT (RECTIFICATION.md §5.3). Until it is
-// connected, asking for it is an error that says what it needs.
+// The learned matcher gives candidates; run() applies the same RPC band and F-RANSAC as for
+// SIFT (RECTIFICATION.md §5.3).
 match::MatchResult match_learned(const match::MatchImage& left, const match::MatchImage& right,
-                                 const Options& opt, const cli::Context& ctx) {
-  (void)left, (void)right, (void)ctx;
-  if (opt.model.empty())
-    throw_usage_error(
-        "--method disk-lightglue needs --model FILE (an exported DISK+LightGlue "
-        "model) and a build with LibTorch (DIASTEREO_WITH_TORCH=ON)");
-  if (!fs::exists(opt.model)) throw_input_error(opt.model, ": model file not found (--model)");
-  throw_usage_error(
-      "--method disk-lightglue: this build has no learned matcher; it needs a build "
-      "with LibTorch (DIASTEREO_WITH_TORCH=ON) and --model FILE");
+                                 const Options& opt) {
+  match::LearnedOptions learned;
+  learned.model = opt.model;
+  learned.device = opt.device;
+  if (opt.max_keypoints > 0) learned.max_keypoints = opt.max_keypoints;
+  return match::learned_candidates(left, right, learned);
 }
-// ---------------------------------------------------------------------------------------------
 
 std::optional<Window> roi_of(const Options& opt) {
   if (opt.roi.empty()) return std::nullopt;
@@ -167,7 +160,7 @@ int run(const Options& opt, const cli::Context& ctx) {
   match::MatchResult result;
   const auto progress = ctx.progress();
   if (learned) {
-    result = match_learned(left, right, opt, ctx);
+    result = match_learned(left, right, opt);
     result.stats.method = opt.method;
     result.matches = match::apply_geometric_filters(std::move(result.matches), left, right, options,
                                                     result.stats);
@@ -208,6 +201,8 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"sift", "akaze", "disk-lightglue"}))
       ->capture_default_str();
   app.add_option("--model", opt.model, "Learned model file (disk-lightglue)");
+  app.add_option("--device", opt.device, "Device of the learned model: auto, cpu, cuda or cuda:N")
+      ->capture_default_str();
   app.add_option("--roi", opt.roi,
                  "Window of the left image: X Y W H (pixels); the right window follows from "
                  "the RPCs when both images have one")

@@ -18,6 +18,8 @@ if(DIASTEREO_WITH_TORCH)
     target_compile_definitions(diastereo_match_net PRIVATE DIASTEREO_WITH_AOTI=1)
   endif()
   set_target_properties(diastereo_match_net PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # The match library calls the runner for --method disk-lightglue (src/match/learned.cpp).
+  target_link_libraries(diastereo_match PUBLIC diastereo_match_net)
 
   if(DIASTEREO_BUILD_TESTS)
     # Imported targets found in tests/ are local to that folder, so find GTest here as well.

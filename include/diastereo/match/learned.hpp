@@ -1,0 +1,29 @@
+#pragma once
+// The learned matcher (DISK keypoints + LightGlue) behind the match library's interface: the
+// network runner is its own LibTorch library (match/net); this turns its output into
+// candidate matches in full-image coordinates, to be filtered like SIFT's.
+
+#include <string>
+
+#include "diastereo/match/matcher.hpp"
+
+namespace diastereo::match {
+
+struct LearnedOptions {
+  std::string
+      model;  // one combined "disk+lightglue" archive (scripts/export_lightglue.py --combined)
+  std::string device = "auto";
+  int max_keypoints = -1;  // <0: the model's metadata; 0: all
+  float threshold = 0.1f;  // LightGlue's match filter
+};
+
+// True when this build has LibTorch (DIASTEREO_WITH_TORCH).
+bool learned_matching_available();
+
+// Candidate matches (before the RPC band and F-RANSAC) with stats.keypoints_* filled in.
+// Error(Usage) without a model or in a build without LibTorch, Error(Input) for a missing or
+// unsuitable model, Error(Resource) when the device is not there.
+MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
+                               const LearnedOptions& options);
+
+}  // namespace diastereo::match

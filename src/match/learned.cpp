@@ -1,0 +1,106 @@
+#include "diastereo/match/learned.hpp"
+
+#include <cmath>
+#include <filesystem>
+
+#include "diastereo/core/error.hpp"
+#include "diastereo/io/quicklook.hpp"
+#include "diastereo/match/descriptor_match.hpp"
+#include "diastereo/match/features.hpp"
+
+#if defined(DIASTEREO_WITH_TORCH)
+#include "diastereo/match/net/error.hpp"
+#include "diastereo/match/net/models.hpp"
+#endif
+
+namespace diastereo::match {
+
+#if defined(DIASTEREO_WITH_TORCH)
+namespace {
+
+ErrorKind error_kind(net::NetErrorKind kind) {
+  switch (kind) {
+    case net::NetErrorKind::Usage: return ErrorKind::Usage;
+    case net::NetErrorKind::Input: return ErrorKind::Input;
+    case net::NetErrorKind::Resource: return ErrorKind::Resource;
+    default: return ErrorKind::Runtime;
+  }
+}
+
+// The network sees one band replicated to its channel count by the runner, in the image's
+// own range (the stretch is robust, as for SIFT; ARCHITECTURE.md §5 metadata says the rest).
+net::ImageBuffer to_buffer(const ImageF& image) {
+  const ImageF band = matching_band(image);
+  const ImageU8 bytes = io::stretch_to_u8(band);
+  net::ImageBuffer buffer;
+  buffer.width = band.width(), buffer.height = band.height(), buffer.channels = 1;
+  buffer.data.assign(bytes.values().begin(), bytes.values().end());
+  buffer.range = {0.f, 255.f};
+  return buffer;
+}
+
+std::vector<float> to_mask(const MatchImage& image) {
+  std::vector<float> mask;
+  if (!image.mask.empty()) mask.assign(image.mask.values().begin(), image.mask.values().end());
+  // NaN pixels (outside a rectified canvas) host no keypoints, as for SIFT.
+  const ImageF band = matching_band(image.pixels);
+  if (mask.empty()) mask.assign(band.band_size(), 1.f);
+  for (std::size_t i = 0; i < band.band_size(); ++i)
+    if (!std::isfinite(band.data()[i])) mask[i] = 0.f;
+  return mask;
+}
+
+}  // namespace
+
+bool learned_matching_available() {
+  return true;
+}
+
+MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
+                               const LearnedOptions& options) {
+  if (options.model.empty()) throw_usage_error("learned matching needs a model file (--model)");
+  if (!std::filesystem::exists(options.model))
+    throw_input_error(options.model, ": model file not found");
+  try {
+    const net::KeypointModel extractor(options.model, options.device, {options.max_keypoints, ""});
+    const net::MatcherModel matcher(options.model, options.device);
+    const std::vector<float> mask_left = to_mask(left), mask_right = to_mask(right);
+    const net::Keypoints a = extractor.run(to_buffer(left.pixels), mask_left);
+    const net::Keypoints b = extractor.run(to_buffer(right.pixels), mask_right);
+    const net::Matches m = matcher.match(a, b, options.threshold);
+    MatchResult result;
+    result.stats.method = "disk-lightglue";
+    result.stats.keypoints_left = a.scores.size();
+    result.stats.keypoints_right = b.scores.size();
+    for (std::size_t i = 0; i < m.size(); ++i) {
+      const auto [ia, ib] = m.pairs[i];
+      // Chip coordinates back to full-image coordinates.
+      result.matches.push_back(
+          {{a.xy[2 * ia] + double(left.origin.x), a.xy[2 * ia + 1] + double(left.origin.y)},
+           {b.xy[2 * ib] + double(right.origin.x), b.xy[2 * ib + 1] + double(right.origin.y)},
+           m.scores[i]});
+    }
+    result.stats.after_ratio = result.stats.after_mutual = result.matches.size();
+    sort_matches(result.matches);
+    return result;
+  } catch (const net::NetError& e) {
+    throw Error(error_kind(e.kind()), cat(options.model, ": ", e.what()));
+  }
+}
+
+#else
+
+bool learned_matching_available() {
+  return false;
+}
+
+MatchResult learned_candidates(const MatchImage&, const MatchImage&,
+                               const LearnedOptions& options) {
+  if (options.model.empty()) throw_usage_error("learned matching needs a model file (--model)");
+  throw_usage_error(
+      "this build has no learned matcher: rebuild with LibTorch (DIASTEREO_WITH_TORCH=ON)");
+}
+
+#endif
+
+}  // namespace diastereo::match
