@@ -29,14 +29,7 @@ HeightField::HeightField(double origin_e, double origin_n, double gsd, const Ima
 }
 
 double HeightField::height(double e, double n) const {
-  const double x = std::clamp(grid_x(e), 0.0, width_ - 1.0),
-               y = std::clamp(grid_y(n), 0.0, height_ - 1.0);
-  const int c = std::min(static_cast<int>(x), width_ - 2),
-            r = std::min(static_cast<int>(y), height_ - 2);
-  const double fx = x - c, fy = y - r;
-  const double top = dsm_(c, r) + fx * (dsm_(c + 1, r) - dsm_(c, r));
-  const double bottom = dsm_(c, r + 1) + fx * (dsm_(c + 1, r + 1) - dsm_(c, r + 1));
-  return top + fy * (bottom - top);
+  return bilinear_clamped(dsm_, grid_x(e), grid_y(n));
 }
 
 Eigen::Vector3d HeightField::normal(double e, double n) const {

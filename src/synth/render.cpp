@@ -171,14 +171,7 @@ class ShadowMap {
       }
   }
   double lit(double e, double n) const {
-    const double x = std::clamp((e - origin_e_) / step_, 0.0, width_ - 1.0);
-    const double y = std::clamp((origin_n_ - n) / step_, 0.0, height_ - 1.0);
-    const int c = std::min(static_cast<int>(x), width_ - 2),
-              r = std::min(static_cast<int>(y), height_ - 2);
-    const double fx = x - c, fy = y - r;
-    const double top = lit_(c, r) + fx * (lit_(c + 1, r) - lit_(c, r));
-    const double bottom = lit_(c, r + 1) + fx * (lit_(c + 1, r + 1) - lit_(c, r + 1));
-    return top + fy * (bottom - top);
+    return bilinear_clamped(lit_, (e - origin_e_) / step_, (origin_n_ - n) / step_);
   }
 
  private:

@@ -55,6 +55,21 @@ class Image {
   std::vector<T> data_;
 };
 
+// Bilinear interpolation of band 0 at continuous pixel coordinates (integers at pixel centres),
+// clamped to the image: beyond the edge the edge values continue. Needs at least 2×2 pixels.
+template <class T>
+double bilinear_clamped(const Image<T>& img, double x, double y) {
+  const int w = img.width(), h = img.height();
+  x = x < 0 ? 0 : (x > w - 1 ? w - 1 : x);
+  y = y < 0 ? 0 : (y > h - 1 ? h - 1 : y);
+  const int c = static_cast<int>(x) < w - 2 ? static_cast<int>(x) : w - 2;
+  const int r = static_cast<int>(y) < h - 2 ? static_cast<int>(y) : h - 2;
+  const double fx = x - c, fy = y - r;
+  const double top = img(c, r) + fx * (double(img(c + 1, r)) - img(c, r));
+  const double bottom = img(c, r + 1) + fx * (double(img(c + 1, r + 1)) - img(c, r + 1));
+  return top + fy * (bottom - top);
+}
+
 using ImageF = Image<float>;
 using ImageU8 = Image<std::uint8_t>;
 using ImageU16 = Image<std::uint16_t>;
