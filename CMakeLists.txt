@@ -15,6 +15,7 @@ include(DiastereoModule)
 include(DiastereoVersion)
 
 option(DIASTEREO_BUILD_TESTS "Build the unit and end-to-end tests" ON)
+option(DIASTEREO_BUILD_BENCH "Build the benchmarks in bench/ (they print tables, they are not tests)" ON)
 set(DIASTEREO_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
     CACHE PATH "Default folder of the real test data (overridden by DIASTEREO_TEST_DATA at run time)")
 
@@ -26,6 +27,7 @@ diastereo_add_module(synth DEPS diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(match DEPS diastereo_rpc diastereo_io ${OpenCV_LIBS} Eigen3::Eigen)
 target_include_directories(diastereo_match SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 diastereo_add_module(rectify DEPS diastereo_match diastereo_rpc diastereo_io Eigen3::Eigen)
+diastereo_add_module(stereo DEPS diastereo_rectify diastereo_io)
 # The command-line layer every executable shares (not a pipeline stage).
 diastereo_add_module(cli DEPS diastereo_core diastereo_io GDAL::GDAL PROJ::proj ${OpenCV_LIBS} CLI11::CLI11)
 target_include_directories(diastereo_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
@@ -34,6 +36,9 @@ target_compile_definitions(diastereo_cli PRIVATE
   DIASTEREO_GIT_SHA="${DIASTEREO_GIT_SHA}")
 
 add_subdirectory(apps)
+if(DIASTEREO_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
 
 if(DIASTEREO_BUILD_TESTS)
   enable_testing()

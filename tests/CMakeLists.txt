@@ -26,6 +26,7 @@ diastereo_add_module_tests(rpc LIBS diastereo_rpc)
 diastereo_add_module_tests(synth LIBS diastereo_synth)
 diastereo_add_module_tests(match LIBS diastereo_match diastereo_synth)
 diastereo_add_module_tests(rectify LIBS diastereo_rectify diastereo_synth)
+diastereo_add_module_tests(stereo LIBS diastereo_stereo diastereo_synth)
 diastereo_add_module_tests(cli LIBS diastereo_cli)
 # End-to-end tests run the real executables; they need them built first.
 diastereo_add_module_tests(e2e LIBS diastereo_rectify diastereo_synth)

@@ -1,0 +1,57 @@
+#pragma once
+// From the aggregated volume to disparity maps: winner-take-all, the uniqueness test,
+// sub-pixel refinement and the consensus confidence, for the left view and — from the same
+// volume, as libSGM and OpenCV do — for the right view, which the left-right check needs.
+
+#include <cstdint>
+#include <string>
+
+#include "diastereo/core/execution.hpp"
+#include "diastereo/core/image.hpp"
+#include "diastereo/stereo/aggregation.hpp"
+#include "diastereo/stereo/cost_volume.hpp"
+
+namespace diastereo::stereo {
+
+enum class Subpixel {
+  None,      // integer winner-take-all
+  VFit,      // symmetric "V" through S(d − 1), S(d), S(d + 1) (s2p's vfit)
+  Parabola,  // parabola through the same three values (libSGM, OpenCV)
+};
+Subpixel parse_subpixel(const std::string& name);  // "none", "vfit", "parabola"; else Usage
+std::string to_string(Subpixel mode);
+
+// The offset in [−0.5, 0.5] of the minimum from the middle sample, given the costs at d − 1,
+// d and d + 1 with `centre` the lowest. 0 when the three are flat.
+double subpixel_offset(Subpixel mode, double before, double centre, double after);
+
+struct SelectionOptions {
+  Subpixel subpixel = Subpixel::VFit;
+  // Keep a pixel when its best cost is below `uniqueness` × the best cost at least two slots
+  // away; 1 turns the test off.
+  double uniqueness = 1.0;
+  // Where the sub-pixel fit reads its samples: the census costs summed over the 3×3 pixels
+  // around, re-centred on their lowest of d − 1, d, d + 1 and kept within 0.5 px of S's choice;
+  // or the aggregated S (s2p, OpenCV, libSGM), whose shape next to its minimum comes from the
+  // P1 penalties and locks the fit towards whole pixels.
+  bool subpixel_on_costs = true;
+  // Subtract (passes − 1) · C from S before choosing: C is counted once per pass otherwise
+  // (Drory et al. 2014; s2p's TSGM_FIX_OVERCOUNT).
+  bool overcount_fix = true;
+};
+
+struct Selection {
+  ImageF left, right;  // disparities (our sign), NaN where no data or rejected
+  // With the fit on the costs: the left map refined on S like the right one, which the
+  // left-right check compares (both views refined alike); empty otherwise.
+  ImageF left_for_check;
+  ImageU8 confidence;          // passes whose own minimum is the chosen slot; 255 = no data
+  std::size_t not_unique = 0;  // left pixels the uniqueness test rejected
+};
+
+Selection select_disparities(const AggregatedVolume& volume, const CostVolume& costs,
+                             const DisparityWindows& windows, const ImageU8& left_valid,
+                             const ImageU8& right_valid, const SelectionOptions& options,
+                             const Execution& execution = {});
+
+}  // namespace diastereo::stereo

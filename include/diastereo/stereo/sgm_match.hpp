@@ -1,0 +1,40 @@
+#pragma once
+// sgm-match as a library call (the executable and the pipeline driver both use it): reads
+// rect.json and its rectified pair, checks the memory budget before reading any image, matches,
+// and writes the disparity, the confidence raster and the "disparity" sidecar, data first and
+// sidecar last (ARCHITECTURE.md §4, §7).
+
+#include <array>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "diastereo/core/execution.hpp"
+#include "diastereo/io/sidecar.hpp"
+#include "diastereo/stereo/sgm.hpp"
+
+namespace diastereo::stereo {
+
+inline constexpr const char* kDisparityKind = "disparity";
+
+struct SgmMatchJob {
+  std::filesystem::path rectification;           // rect.json
+  std::filesystem::path output;                  // disp.tif; its sidecar is disp.json
+  std::filesystem::path confidence;              // empty: confidence_path_for(output)
+  std::filesystem::path bounds_min, bounds_max;  // optional per-pixel bounds (both or neither)
+  std::optional<std::array<int, 2>> range;       // replaces rect.json's [d_min, d_max]
+  SgmOptions options;
+  std::vector<std::string> creation_options;  // GDAL KEY=VALUE for both rasters
+};
+
+// X.tif → X.conf.tif beside it.
+std::filesystem::path confidence_path_for(const std::filesystem::path& disparity);
+
+// Runs the job and returns the sidecar it wrote. Errors: Usage (options), Input (rect.json,
+// images, bounds), Resource (memory budget).
+nlohmann::json run_sgm_match(const SgmMatchJob& job, const io::Provenance& provenance,
+                             const Execution& execution = {});
+
+}  // namespace diastereo::stereo

@@ -1,0 +1,577 @@
+#include "diastereo/stereo/aggregation.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <mutex>
+
+#include "diastereo/core/error.hpp"
+#include "diastereo/core/progress.hpp"
+#include "sgm_kernels.hpp"
+
+namespace diastereo::stereo {
+namespace {
+
+using kernels::kUnreachable;
+constexpr int kMaxFusedPasses = 6;  // a sweep holds at most six SGM passes (16 paths)
+constexpr int kGuard = 8;  // sentinel slots on each side of a buffered L vector (d − 1, d + 1)
+constexpr int kRing = 2;   // buffered lines per pass: the current one and the one before
+
+struct Offset {
+  int dx, dy;  // image offset from p to the neighbour q whose L_r(q) feeds L_r(p)
+};
+
+struct ScanOrder {
+  bool row_major;  // lines are rows (else columns)
+  int sx, sy;      // +1: ascending x (y), −1: descending
+};
+
+// A neighbour in the frame of the scan: `along` the line, `across` lines (−1: the previous
+// line, 0: the current one). Valid neighbours are (−1, 0), (a, −1) with |a| ≤ 2, and (+1, 0)
+// for a pass that runs backwards along each line (OpenCV's fifth path).
+struct Neighbour {
+  int along, across;
+};
+
+struct PassPlan {
+  std::vector<Neighbour> neighbours;
+  bool backwards = false;  // scans each line from its end (only for a single (+1, 0) neighbour)
+  int index = 0;           // where its per-pixel argmin goes in AggregatedVolume::pass_best
+};
+
+struct SweepPlan {
+  ScanOrder order;
+  std::vector<PassPlan> passes;
+  bool needs_previous_line = false;
+};
+
+Neighbour to_scan_frame(Offset o, ScanOrder s) {
+  return s.row_major ? Neighbour{o.dx * s.sx, o.dy * s.sy} : Neighbour{o.dy * s.sy, o.dx * s.sx};
+}
+
+PassPlan make_pass(const std::vector<Offset>& offsets, ScanOrder order, int index) {
+  PassPlan pass;
+  pass.index = index;
+  for (const Offset& o : offsets) pass.neighbours.push_back(to_scan_frame(o, order));
+  for (const Neighbour& n : pass.neighbours) {
+    const bool previous_line = n.across == -1 && std::abs(n.along) <= 2;
+    const bool behind_in_line = n.across == 0 && n.along == -1;
+    const bool ahead_in_line = n.across == 0 && n.along == 1 && pass.neighbours.size() == 1;
+    if (!previous_line && !behind_in_line && !ahead_in_line)
+      throw_runtime_error("internal: aggregation pass has a neighbour the scan has not reached");
+    pass.backwards = ahead_in_line;
+  }
+  return pass;
+}
+
+void add_sweep(std::vector<SweepPlan>& sweeps, ScanOrder order,
+               const std::vector<std::vector<Offset>>& passes, int& next_index) {
+  SweepPlan sweep{order, {}, false};
+  for (const auto& offsets : passes) {
+    sweep.passes.push_back(make_pass(offsets, order, next_index++));
+    for (const Neighbour& n : sweep.passes.back().neighbours)
+      sweep.needs_previous_line |= n.across == -1;
+  }
+  sweeps.push_back(std::move(sweep));
+}
+
+// SGM: one neighbour per pass, p − r. Directions are grouped by the raster scan that reaches
+// them, so a sweep streams the volume once for several passes.
+std::vector<SweepPlan> sgm_plan(int paths) {
+  const ScanOrder forward{true, 1, 1}, backward{true, -1, -1};
+  std::vector<std::vector<Offset>> down, up;
+  if (paths == 4) {
+    down = {{{-1, 0}}, {{0, -1}}};
+    up = {{{1, 0}}, {{0, 1}}};
+  } else {
+    down = {{{-1, 0}}, {{-1, -1}}, {{0, -1}}, {{1, -1}}};
+    up = {{{1, 0}}, {{1, 1}}, {{0, 1}}, {{-1, 1}}};
+  }
+  if (paths == 16) {  // the eight knight moves: rows reach (±2, ∓1), columns (±1, ±2)
+    down.push_back({{-2, -1}}), down.push_back({{2, -1}});
+    up.push_back({{2, 1}}), up.push_back({{-2, 1}});
+  }
+  std::vector<SweepPlan> sweeps;
+  int index = 0;
+  if (paths == 5) {  // the four downward passes and right-to-left: one raster sweep
+    down.push_back({{1, 0}});
+    add_sweep(sweeps, forward, down, index);
+    return sweeps;
+  }
+  add_sweep(sweeps, forward, down, index);
+  add_sweep(sweeps, backward, up, index);
+  if (paths == 16) {
+    add_sweep(sweeps, ScanOrder{false, 1, 1}, {{{-1, -2}}, {{-1, 2}}}, index);
+    add_sweep(sweeps, ScanOrder{false, -1, 1}, {{{1, -2}}, {{1, 2}}}, index);
+  }
+  return sweeps;
+}
+
+// MGM: s2p's eight passes (mgm_core.cc, struct Pass_setup), each with its own scan order and
+// its four neighbours in s2p's order; the first T are used.
+std::vector<SweepPlan> mgm_plan(int paths, int neighbours) {
+  struct S2pPass {
+    Offset n[4];
+    int inc_x, inc_y, row_major;
+  };
+  static const S2pPass table[8] = {
+      {{{-1, 0}, {0, -1}, {-1, -1}, {1, -1}}, 1, 1, 1},
+      {{{1, 0}, {0, 1}, {1, 1}, {-1, 1}}, 0, 0, 1},
+      {{{0, 1}, {-1, 0}, {-1, 1}, {-1, -1}}, 1, 0, 0},
+      {{{0, -1}, {1, 0}, {1, -1}, {1, 1}}, 0, 1, 0},
+      {{{-1, -1}, {1, -1}, {0, -1}, {1, 0}}, 0, 1, 1},
+      {{{1, -1}, {1, 1}, {1, 0}, {0, 1}}, 0, 0, 0},
+      {{{1, 1}, {-1, 1}, {0, 1}, {-1, 0}}, 1, 0, 1},
+      {{{-1, 1}, {-1, -1}, {-1, 0}, {0, -1}}, 1, 1, 0},
+  };
+  std::vector<SweepPlan> sweeps;
+  int index = 0;
+  for (int p = 0; p < paths; ++p) {
+    const S2pPass& s = table[p];
+    const ScanOrder order{s.row_major == 1, s.inc_x ? 1 : -1, s.inc_y ? 1 : -1};
+    add_sweep(sweeps, order, {std::vector<Offset>(s.n, s.n + neighbours)}, index);
+  }
+  return sweeps;
+}
+
+std::vector<SweepPlan> plan_for(const AggregationOptions& o) {
+  return o.mgm_neighbours == 1 ? sgm_plan(o.paths) : mgm_plan(o.paths, o.mgm_neighbours);
+}
+
+// One neighbour's smoothness term at slot k: min(Lq(d), Lq(d ± 1) + P1, min Lq + P2) − min Lq.
+// `q` points at slot 0 of Lq aligned to p's window, with valid guards at −1 and span.
+inline std::int16_t smoothness(const std::int16_t* q, int k, std::int16_t q_min, std::int16_t p1,
+                               std::int16_t jump) {
+  const auto near = static_cast<std::int16_t>(std::min(q[k - 1], q[k + 1]) + p1);
+  return static_cast<std::int16_t>(std::min(std::min(q[k], near), jump) - q_min);
+}
+
+// The kernels are flat loops over the span (a multiple of 8) that GCC vectorises with SSE2
+// 16-bit lanes; __restrict spares the run-time alias checks.
+
+// The SGM recursion with one neighbour, fused with the running total of the sweep's passes
+// (`First`: the total starts here): L = C + smoothness; returns min_k L.
+template <bool First>
+inline std::int16_t sgm_update(const std::int16_t* __restrict q, std::int16_t q_min,
+                               const std::uint8_t* __restrict cost, std::int16_t p1,
+                               std::int16_t p2, int span, std::int16_t* __restrict out,
+                               std::int16_t* __restrict total) {
+  const auto jump = static_cast<std::int16_t>(q_min + p2);
+  std::int16_t lowest = kUnreachable;
+  for (int k = 0; k < span; ++k) {
+    const auto v = static_cast<std::int16_t>(cost[k] + smoothness(q, k, q_min, p1, jump));
+    out[k] = v;
+    total[k] = First ? v : static_cast<std::int16_t>(total[k] + v);
+    lowest = std::min(lowest, v);
+  }
+  return lowest;
+}
+
+// MGM: adds one neighbour's smoothness term into `acc` (`First`: acc starts here).
+template <bool First>
+inline void add_smoothness(const std::int16_t* __restrict q, std::int16_t q_min, std::int16_t p1,
+                           std::int16_t p2, int span, std::int16_t* __restrict acc) {
+  const auto jump = static_cast<std::int16_t>(q_min + p2);
+  for (int k = 0; k < span; ++k) {
+    const std::int16_t t = smoothness(q, k, q_min, p1, jump);
+    acc[k] = First ? t : static_cast<std::int16_t>(acc[k] + t);
+  }
+}
+
+// MGM: L = C + the rounded mean of `Count` neighbours' terms (a compile-time divisor, so the
+// division vectorises as a multiply-high), fused with the sweep's total; returns min_k L.
+template <int Count, bool First>
+inline std::int16_t mgm_finish(const std::uint8_t* __restrict cost,
+                               const std::int16_t* __restrict acc, int span,
+                               std::int16_t* __restrict out, std::int16_t* __restrict total) {
+  std::int16_t lowest = kUnreachable;
+  for (int k = 0; k < span; ++k) {
+    std::int16_t v = cost[k];
+    if constexpr (Count > 0) v = static_cast<std::int16_t>(v + (acc[k] + Count / 2) / Count);
+    out[k] = v;
+    total[k] = First ? v : static_cast<std::int16_t>(total[k] + v);
+    lowest = std::min(lowest, v);
+  }
+  return lowest;
+}
+
+template <bool First>
+inline std::int16_t mgm_finish_any(int count, const std::uint8_t* cost, const std::int16_t* acc,
+                                   int span, std::int16_t* out, std::int16_t* total) {
+  switch (count) {
+    case 0: return mgm_finish<0, First>(cost, acc, span, out, total);
+    case 1: return mgm_finish<1, First>(cost, acc, span, out, total);
+    case 2: return mgm_finish<2, First>(cost, acc, span, out, total);
+    case 3: return mgm_finish<3, First>(cost, acc, span, out, total);
+    default: return mgm_finish<4, First>(cost, acc, span, out, total);
+  }
+}
+
+// A group of passes that share a scan order, run by one thread over the whole image: its line
+// buffers stay in that core's cache. Each finished line is added into S under the line's lock;
+// the sums are exact (they cannot saturate, see check_aggregation_options), so the order in
+// which groups add does not change them.
+class GroupRunner {
+ public:
+  // Shared by the groups of one phase: a lock per line, and whether the line's sums hold a
+  // value yet (the first group to finish a line writes it, the others add).
+  struct LineLocks {
+    explicit LineLocks(std::size_t lines) : locks(lines), written(lines, 0) {}
+    std::vector<std::mutex> locks;
+    std::vector<std::uint8_t> written;
+  };
+
+  GroupRunner(const SweepPlan& plan, const CostVolume& costs, const DisparityWindows& windows,
+              const AggregationOptions& options, AggregatedVolume& out, LineLocks& locks,
+              ProgressCounter& progress)
+      : plan_(plan),
+        costs_(costs),
+        windows_(windows),
+        out_(out),
+        locks_(locks),
+        progress_(progress),
+        p1_(static_cast<std::int16_t>(options.p1)),
+        p2_(static_cast<std::int16_t>(options.p2)),
+        span_(costs.span),
+        stride_(costs.span + 2 * kGuard),
+        lines_(plan.order.row_major ? costs.height : costs.width),
+        length_(plan.order.row_major ? costs.width : costs.height),
+        buffers_(plan.passes.size()),
+        minima_(plan.passes.size()),
+        line_total_(static_cast<std::size_t>(length_) * span_),
+        scratch_(span_, stride_) {
+    plan_forward_passes();
+    const std::size_t line_values = static_cast<std::size_t>(length_) * stride_;
+    for (std::size_t p = 0; p < plan.passes.size(); ++p) {
+      buffers_[p].assign(kRing * line_values, kUnreachable);  // guards stay kUnreachable
+      minima_[p].assign(static_cast<std::size_t>(kRing) * length_, 0);
+    }
+  }
+
+  void run() {
+    for (int line = 0; line < lines_; ++line) {
+      run_line(line);
+      commit_line(line);
+      progress_.advance();
+    }
+  }
+
+ private:
+  struct Scratch {
+    Scratch(int span, int stride)
+        : shifted(kMaxFusedPasses, std::vector<std::int16_t>(stride, kUnreachable)), acc(span) {}
+    std::vector<std::vector<std::int16_t>> shifted;  // neighbours re-aligned to p's window
+    std::vector<std::int16_t> acc;
+  };
+
+  struct Pixel {
+    int x, y;
+    std::size_t index;
+  };
+
+  Pixel pixel_at(int position, int line) const {
+    const ScanOrder& s = plan_.order;
+    const int a = s.row_major ? position : line, b = s.row_major ? line : position;
+    const int x = s.sx > 0 ? a : costs_.width - 1 - a;
+    const int y = s.sy > 0 ? b : costs_.height - 1 - b;
+    return {x, y, windows_.index(x, y)};
+  }
+
+  std::int16_t* slots(std::size_t pass, int line, int position) {
+    return buffers_[pass].data() +
+           (static_cast<std::size_t>(line % kRing) * length_ + position) * stride_ + kGuard;
+  }
+  std::int16_t& minimum(std::size_t pass, int line, int position) {
+    return minima_[pass][static_cast<std::size_t>(line % kRing) * length_ + position];
+  }
+  std::int16_t* total_at(int position) {
+    return line_total_.data() + static_cast<std::size_t>(position) * span_;
+  }
+
+  // Re-aligns neighbour q's L vector to p's window (only with per-pixel bounds).
+  const std::int16_t* aligned(const std::int16_t* q, int shift, std::vector<std::int16_t>& buf) {
+    if (shift == 0) return q;
+    std::int16_t* dst = buf.data() + kGuard;
+    for (int k = -1; k <= span_; ++k) {
+      const int src = k + shift;
+      dst[k] = src >= 0 && src < span_ ? q[src] : kUnreachable;
+    }
+    return dst;
+  }
+
+  // L_r(p) for one pass at (position, line) into its buffer, added into `total` (`first`: the
+  // total starts with it); returns the slot of its minimum.
+  std::uint16_t update_pass(std::size_t p, const PassPlan& pass, int position, int line,
+                            const Pixel& px, std::int16_t* total, bool first) {
+    const std::uint8_t* cost = costs_.at(px.x, px.y);
+    std::int16_t* out = slots(p, line, position);
+    const int lo = windows_.uniform ? 0 : windows_.lo[px.index];
+    const bool sgm = pass.neighbours.size() == 1;
+    int used = 0;
+    const std::int16_t* single = nullptr;
+    std::int16_t single_min = 0;
+    for (const Neighbour& n : pass.neighbours) {
+      const int qpos = position + n.along, qline = line + n.across;
+      if (qpos < 0 || qpos >= length_ || qline < 0) continue;
+      const int shift = windows_.uniform ? 0 : lo - windows_.lo[pixel_at(qpos, qline).index];
+      const std::int16_t* lq = aligned(slots(p, qline, qpos), shift, scratch_.shifted[used]);
+      const std::int16_t q_min = minimum(p, qline, qpos);
+      if (sgm)
+        single = lq, single_min = q_min;
+      else if (used == 0)
+        add_smoothness<true>(lq, q_min, p1_, p2_, span_, scratch_.acc.data());
+      else
+        add_smoothness<false>(lq, q_min, p1_, p2_, span_, scratch_.acc.data());
+      ++used;
+    }
+    std::int16_t lowest;
+    if (single)  // plain SGM away from the border
+      lowest = first ? sgm_update<true>(single, single_min, cost, p1_, p2_, span_, out, total)
+                     : sgm_update<false>(single, single_min, cost, p1_, p2_, span_, out, total);
+    else  // MGM averages the neighbours' terms; a border pixel those it has (none: L = C)
+      lowest = first ? mgm_finish_any<true>(used, cost, scratch_.acc.data(), span_, out, total)
+                     : mgm_finish_any<false>(used, cost, scratch_.acc.data(), span_, out, total);
+    minimum(p, line, position) = lowest;
+    return kernels::first_slot_of(out, lowest, span_);
+  }
+
+  // The passes that scan forward along the line, and whether they can run fused: all plain
+  // SGM, each with its one neighbour at `along` offsets within [lowest_along, highest_along].
+  void plan_forward_passes() {
+    fusable_ = true;
+    for (std::size_t p = 0; p < plan_.passes.size(); ++p) {
+      const PassPlan& pass = plan_.passes[p];
+      if (pass.backwards) continue;
+      forward_.push_back(p);
+      fusable_ &= pass.neighbours.size() == 1;
+      for (const Neighbour& n : pass.neighbours) {
+        lowest_along_ = std::min(lowest_along_, n.along);
+        highest_along_ = std::max(highest_along_, n.along);
+      }
+    }
+    fusable_ &= !forward_.empty() && forward_.size() <= kMaxFusedPasses;
+  }
+
+  bool fused_at(int position, int line) const {
+    return fusable_ && position + lowest_along_ >= 0 && position + highest_along_ < length_ &&
+           (line > 0 || !plan_.needs_previous_line);
+  }
+
+  template <int R>
+  void fused_kernel(const std::int16_t* const* q, const std::int16_t* q_min,
+                    const std::uint8_t* cost, std::int16_t* const* out, std::int16_t* lowest,
+                    std::int16_t* total, bool accumulate) {
+    kernels::sgm_fused<R>(q, q_min, cost, p1_, p2_, span_, out, lowest, total, accumulate);
+  }
+
+  // All forward SGM passes of one interior pixel in one loop over the slots.
+  void update_fused(int position, int line, const Pixel& px, bool accumulate) {
+    const std::int16_t* q[kMaxFusedPasses];
+    std::int16_t q_min[kMaxFusedPasses], lowest[kMaxFusedPasses];
+    std::int16_t* out[kMaxFusedPasses];
+    const int lo = windows_.uniform ? 0 : windows_.lo[px.index];
+    const int r = static_cast<int>(forward_.size());
+    for (int i = 0; i < r; ++i) {
+      const std::size_t p = forward_[i];
+      const Neighbour& n = plan_.passes[p].neighbours[0];
+      const int qpos = position + n.along, qline = line + n.across;
+      const int shift = windows_.uniform ? 0 : lo - windows_.lo[pixel_at(qpos, qline).index];
+      q[i] = aligned(slots(p, qline, qpos), shift, scratch_.shifted[i]);
+      q_min[i] = minimum(p, qline, qpos);
+      out[i] = slots(p, line, position);
+    }
+    const std::uint8_t* cost = costs_.at(px.x, px.y);
+    std::int16_t* total = total_at(position);
+    switch (r) {
+      case 1: fused_kernel<1>(q, q_min, cost, out, lowest, total, accumulate); break;
+      case 2: fused_kernel<2>(q, q_min, cost, out, lowest, total, accumulate); break;
+      case 3: fused_kernel<3>(q, q_min, cost, out, lowest, total, accumulate); break;
+      case 4: fused_kernel<4>(q, q_min, cost, out, lowest, total, accumulate); break;
+      case 5: fused_kernel<5>(q, q_min, cost, out, lowest, total, accumulate); break;
+      default: fused_kernel<6>(q, q_min, cost, out, lowest, total, accumulate); break;
+    }
+    for (int i = 0; i < r; ++i) {
+      const std::size_t p = forward_[i];
+      minimum(p, line, position) = lowest[i];
+      store_best(plan_.passes[p], px, kernels::first_slot_of(out[i], lowest[i], span_));
+    }
+  }
+
+  // The general case (border pixels, MGM, more passes than the fused kernel takes).
+  void update_one_by_one(int position, int line, const Pixel& px, bool accumulate) {
+    bool first = !accumulate;
+    for (std::size_t p : forward_) {
+      store_best(plan_.passes[p], px,
+                 update_pass(p, plan_.passes[p], position, line, px, total_at(position), first));
+      first = false;
+    }
+  }
+
+  void store_best(const PassPlan& pass, const Pixel& px, std::uint16_t slot) {
+    out_.pass_best[static_cast<std::size_t>(pass.index) * costs_.width * costs_.height + px.index] =
+        slot;
+  }
+
+  // Computes the group's passes over one line into their buffers and the line's total.
+  void run_line(int line) {
+    bool accumulate = false;  // whether line_total_ holds a first pass yet
+    for (std::size_t p = 0; p < plan_.passes.size(); ++p) {
+      const PassPlan& pass = plan_.passes[p];
+      if (!pass.backwards) continue;
+      for (int position = length_ - 1; position >= 0; --position) {
+        const Pixel px = pixel_at(position, line);
+        store_best(pass, px,
+                   update_pass(p, pass, position, line, px, total_at(position), !accumulate));
+      }
+      accumulate = true;
+    }
+    if (forward_.empty()) return;
+    for (int position = 0; position < length_; ++position) {
+      const Pixel px = pixel_at(position, line);
+      if (fused_at(position, line))
+        update_fused(position, line, px, accumulate);
+      else
+        update_one_by_one(position, line, px, accumulate);
+    }
+  }
+
+  // Adds the line's total into S: the first group to finish the line writes it.
+  void commit_line(int line) {
+    const Pixel first = pixel_at(0, line);
+    const std::size_t lock = plan_.order.row_major ? first.y : first.x;
+    std::lock_guard<std::mutex> guard(locks_.locks[lock]);
+    const bool write = !locks_.written[lock];
+    locks_.written[lock] = 1;
+    for (int position = 0; position < length_; ++position) {
+      std::int16_t* sum = out_.sum.data() + pixel_at(position, line).index * span_;
+      const std::int16_t* total = total_at(position);
+      if (write)
+        std::copy(total, total + span_, sum);
+      else
+        for (int k = 0; k < span_; ++k) sum[k] = static_cast<std::int16_t>(sum[k] + total[k]);
+    }
+  }
+
+  const SweepPlan& plan_;
+  const CostVolume& costs_;
+  const DisparityWindows& windows_;
+  AggregatedVolume& out_;
+  LineLocks& locks_;
+  ProgressCounter& progress_;
+  const std::int16_t p1_, p2_;
+  const int span_, stride_, lines_, length_;
+  std::vector<std::vector<std::int16_t>> buffers_;  // per pass: kRing lines × length × stride
+  std::vector<std::vector<std::int16_t>> minima_;   // per pass: kRing lines × length
+  std::vector<std::int16_t> line_total_;            // Σ of the group's passes, length × span
+  Scratch scratch_;
+  std::vector<std::size_t> forward_;  // indices of the passes that scan forward
+  bool fusable_ = false;
+  int lowest_along_ = 0, highest_along_ = 0;
+};
+
+// Splits the sweeps into about `threads` groups (never splitting below one pass), so that the
+// threads have independent work: e.g. 8 SGM paths on 2 threads run the downward and the upward
+// sweep side by side, on 8 threads one pass each.
+std::vector<SweepPlan> split_into_groups(const std::vector<SweepPlan>& sweeps, int threads) {
+  const int per_sweep = std::max(
+      1, (threads + static_cast<int>(sweeps.size()) - 1) / static_cast<int>(sweeps.size()));
+  std::vector<SweepPlan> groups;
+  for (const SweepPlan& sweep : sweeps) {
+    const int n = static_cast<int>(sweep.passes.size());
+    const int parts = std::min(n, per_sweep);
+    for (int g = 0; g < parts; ++g) {
+      SweepPlan group{sweep.order, {}, false};
+      for (int p = g * n / parts; p < (g + 1) * n / parts; ++p) {
+        group.passes.push_back(sweep.passes[p]);
+        for (const Neighbour& nb : sweep.passes[p].neighbours)
+          group.needs_previous_line |= nb.across == -1;
+      }
+      groups.push_back(std::move(group));
+    }
+  }
+  return groups;
+}
+
+}  // namespace
+
+void check_aggregation_options(const AggregationOptions& o, int max_cost) {
+  const bool mgm = o.mgm_neighbours > 1;
+  if (o.mgm_neighbours < 1 || o.mgm_neighbours > 4)
+    throw_usage_error("MGM neighbours must be 1 (plain SGM) to 4, got ", o.mgm_neighbours);
+  if (mgm && o.paths != 4 && o.paths != 8)
+    throw_usage_error("MGM runs 4 or 8 paths (s2p's passes), got ", o.paths,
+                      "; use --paths 4 or 8 with --mgm");
+  if (!mgm && o.paths != 4 && o.paths != 5 && o.paths != 8 && o.paths != 16)
+    throw_usage_error("SGM runs 4, 5, 8 or 16 paths, got ", o.paths);
+  if (o.p1 < 0 || o.p2 < o.p1)
+    throw_usage_error("penalties need 0 <= P1 <= P2, got P1 = ", o.p1, ", P2 = ", o.p2);
+  const int largest_p2 = 32767 / o.paths - max_cost;
+  if (o.p2 > largest_p2)
+    throw_usage_error("P2 = ", o.p2, " (in cost units) would overflow the 16-bit sums of ", o.paths,
+                      " paths; the largest allowed is ", largest_p2);
+}
+
+int aggregation_passes(const AggregationOptions& options) {
+  return options.paths;
+}
+
+std::size_t aggregation_scratch_bytes(int width, int height, int span,
+                                      const AggregationOptions& options, int threads) {
+  // The groups of a phase run at once: each pass holds kRing lines of L and minima, each group
+  // a line of totals and its scratch (at most one group per pass), each line a lock.
+  std::size_t largest = 0;
+  for (const bool rows : {true, false}) {
+    std::size_t bytes = 0;
+    for (const SweepPlan& group : split_into_groups(plan_for(options), threads)) {
+      if (group.order.row_major != rows) continue;
+      const std::size_t length = rows ? width : height, lines = rows ? height : width;
+      bytes += group.passes.size() * kRing * length * (span + 2 * kGuard + 1) * 2;
+      bytes += length * span * 2 + (kMaxFusedPasses + 1) * (span + 2 * kGuard) * 2;
+      bytes += lines * (sizeof(std::mutex) + 1);
+    }
+    largest = std::max(largest, bytes);
+  }
+  return largest;
+}
+
+AggregatedVolume aggregate_costs(const CostVolume& costs, const DisparityWindows& windows,
+                                 const AggregationOptions& options, const Execution& execution) {
+  check_aggregation_options(options, costs.max_cost);
+  if (windows.width != costs.width || windows.height != costs.height || windows.span != costs.span)
+    throw_runtime_error("internal: cost volume and disparity windows differ in shape");
+  AggregatedVolume out;
+  out.width = costs.width, out.height = costs.height, out.span = costs.span;
+  out.passes = aggregation_passes(options);
+  // Neither is cleared: the first sweep writes every sum, each pass every argmin.
+  out.sum = VolumeBuffer<std::int16_t>(costs.cost.size());
+  out.pass_best = VolumeBuffer<std::uint16_t>(static_cast<std::size_t>(out.passes) * costs.width *
+                                              costs.height);
+
+  const int threads = execution.resolved_threads();
+  const std::vector<SweepPlan> groups = split_into_groups(plan_for(options), threads);
+  std::size_t total_lines = 0;
+  for (const SweepPlan& g : groups) total_lines += g.order.row_major ? costs.height : costs.width;
+  ProgressCounter progress(execution.progress_sink(), total_lines, "aggregating");
+  // Row groups first, then column groups: a phase's groups share one kind of line lock. Every
+  // plan has row groups, whose first writer of each row initialises S.
+  bool initialised = false;
+  for (const bool rows : {true, false}) {
+    std::vector<const SweepPlan*> phase;
+    for (const SweepPlan& g : groups)
+      if (g.order.row_major == rows) phase.push_back(&g);
+    if (phase.empty()) continue;
+    if (!rows && !initialised) std::fill(out.sum.data(), out.sum.data() + out.sum.size(), 0);
+    GroupRunner::LineLocks locks(rows ? costs.height : costs.width);
+    if (!rows) std::fill(locks.written.begin(), locks.written.end(), 1);  // S holds the rows'
+    const int team = std::min(threads, static_cast<int>(phase.size()));
+#pragma omp parallel for schedule(dynamic, 1) num_threads(team)
+    for (std::size_t g = 0; g < phase.size(); ++g) {
+      GroupRunner runner(*phase[g], costs, windows, options, out, locks, progress);
+      runner.run();
+    }
+    initialised = true;
+  }
+  return out;
+}
+
+}  // namespace diastereo::stereo

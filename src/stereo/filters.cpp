@@ -1,0 +1,166 @@
+#include "diastereo/stereo/filters.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace diastereo::stereo {
+namespace {
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// Insertion sort: at most nine values, and no std::sort false positive of GCC's -Warray-bounds.
+void sort_small(float* v, int n) {
+  for (int i = 1; i < n; ++i)
+    for (int j = i; j > 0 && v[j - 1] > v[j]; --j) std::swap(v[j - 1], v[j]);
+}
+}  // namespace
+
+namespace {
+
+// Median of the finite values around (x, y), any number of them.
+float median_of_finite(const ImageF& in, int x, int y) {
+  std::array<float, 9> values;
+  int n = 0;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int xx = x + dx, yy = y + dy;
+      if (xx < 0 || yy < 0 || xx >= in.width() || yy >= in.height()) continue;
+      const float v = in(xx, yy);
+      if (std::isfinite(v)) values[n++] = v;
+    }
+  sort_small(values.data(), n);
+  return n % 2 ? values[n / 2] : 0.5f * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// A column of three values in order.
+struct Sorted3 {
+  float lo, mid, hi;
+};
+
+Sorted3 sort3(float a, float b, float c) {
+  const float lo = std::min(a, b), hi = std::max(a, b);
+  return {std::min(lo, c), std::max(lo, std::min(hi, c)), std::max(hi, c)};
+}
+
+float median3(float a, float b, float c) {
+  return sort3(a, b, c).mid;
+}
+
+// With its three columns each sorted, the median of a 3×3 block is the median of the largest
+// low, the median middle and the smallest high: branch-free, and each column is sorted once
+// for three pixels.
+void median_row(const ImageF& in, int y, std::vector<Sorted3>& columns,
+                std::vector<std::uint8_t>& finite, ImageF& out) {
+  const int w = in.width();
+  for (int x = 0; x < w; ++x) {
+    const float a = in(x, y - 1), b = in(x, y), c = in(x, y + 1);
+    finite[x] = std::isfinite(a) + std::isfinite(b) + std::isfinite(c);
+    columns[x] = sort3(a, b, c);
+  }
+  for (int x = 0; x < w; ++x) {
+    if (!std::isfinite(in(x, y))) continue;
+    if (x == 0 || x == w - 1 || finite[x - 1] + finite[x] + finite[x + 1] != 9) {
+      out(x, y) = median_of_finite(in, x, y);
+      continue;
+    }
+    const Sorted3 &l = columns[x - 1], &m = columns[x], &r = columns[x + 1];
+    out(x, y) = median3(std::max({l.lo, m.lo, r.lo}), median3(l.mid, m.mid, r.mid),
+                        std::min({l.hi, m.hi, r.hi}));
+  }
+}
+
+}  // namespace
+
+ImageF median3x3(const ImageF& in, int threads) {
+  const int w = in.width(), h = in.height();
+  ImageF out(w, h, 1, kNaN);
+  if (threads <= 0) threads = omp_get_max_threads();
+#pragma omp parallel num_threads(threads)
+  {
+    std::vector<Sorted3> columns(w);
+    std::vector<std::uint8_t> finite(w);
+#pragma omp for schedule(static)
+    for (int y = 0; y < h; ++y) {
+      if (y == 0 || y == h - 1) {
+        for (int x = 0; x < w; ++x)
+          if (std::isfinite(in(x, y))) out(x, y) = median_of_finite(in, x, y);
+        continue;
+      }
+      median_row(in, y, columns, finite, out);
+    }
+  }
+  return out;
+}
+
+std::size_t left_right_check(ImageF& left, const ImageF& right, double tau) {
+  std::size_t rejected = 0;
+  const int w = left.width();
+  for (int y = 0; y < left.height(); ++y)
+    for (int u = 0; u < w; ++u) {
+      const float d = left(u, y);
+      if (!std::isfinite(d)) continue;
+      const long xr = std::lround(u - d);
+      const bool inside = xr >= 0 && xr < w;
+      const float back = inside ? right(static_cast<int>(xr), y) : kNaN;
+      if (!std::isfinite(back) || std::abs(xr + back - u) > tau) {
+        left(u, y) = kNaN;
+        ++rejected;
+      }
+    }
+  return rejected;
+}
+
+std::size_t remove_speckles(ImageF& disparity, int max_size, double max_difference) {
+  if (max_size <= 0) return 0;
+  const int w = disparity.width(), h = disparity.height();
+  std::vector<std::uint8_t> seen(static_cast<std::size_t>(w) * h, 0);
+  std::vector<int> region, stack;
+  std::size_t removed = 0;
+  const auto together = [&](int a, int b) {
+    const float da = disparity.data()[a], db = disparity.data()[b];
+    return std::isfinite(db) && std::abs(da - db) <= max_difference;
+  };
+  for (int start = 0; start < w * h; ++start) {
+    if (seen[start] || !std::isfinite(disparity.data()[start])) continue;
+    region.clear();
+    stack.assign(1, start);
+    seen[start] = 1;
+    // Grows the region, but stops remembering it once it is too large to be a speckle.
+    while (!stack.empty()) {
+      const int p = stack.back();
+      stack.pop_back();
+      if (static_cast<int>(region.size()) <= max_size) region.push_back(p);
+      const int x = p % w, y = p / w;
+      const int next[4] = {x > 0 ? p - 1 : -1, x + 1 < w ? p + 1 : -1, y > 0 ? p - w : -1,
+                           y + 1 < h ? p + w : -1};
+      for (int q : next)
+        if (q >= 0 && !seen[q] && together(p, q)) seen[q] = 1, stack.push_back(q);
+    }
+    if (static_cast<int>(region.size()) > max_size) continue;
+    for (int p : region) disparity.data()[p] = kNaN;
+    removed += region.size();
+  }
+  return removed;
+}
+
+std::size_t reject_unmatched(ImageF& disparity, const ImageU8& right_valid) {
+  std::size_t rejected = 0;
+  const int w = disparity.width();
+  for (int y = 0; y < disparity.height(); ++y)
+    for (int u = 0; u < w; ++u) {
+      const float d = disparity(u, y);
+      if (!std::isfinite(d)) continue;
+      const long xr = std::lround(u - d);
+      if (xr < 0 || xr >= w || !right_valid(static_cast<int>(xr), y)) {
+        disparity(u, y) = kNaN;
+        ++rejected;
+      }
+    }
+  return rejected;
+}
+
+}  // namespace diastereo::stereo

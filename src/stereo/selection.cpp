@@ -1,0 +1,278 @@
+#include "diastereo/stereo/selection.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <vector>
+
+#include "diastereo/core/error.hpp"
+#include "sgm_kernels.hpp"
+
+namespace diastereo::stereo {
+
+Subpixel parse_subpixel(const std::string& name) {
+  if (name == "none") return Subpixel::None;
+  if (name == "vfit") return Subpixel::VFit;
+  if (name == "parabola") return Subpixel::Parabola;
+  throw_usage_error("unknown sub-pixel method '", name, "': expected none, vfit or parabola");
+}
+
+std::string to_string(Subpixel mode) {
+  switch (mode) {
+    case Subpixel::None: return "none";
+    case Subpixel::VFit: return "vfit";
+    case Subpixel::Parabola: return "parabola";
+  }
+  return "none";
+}
+
+double subpixel_offset(Subpixel mode, double before, double centre, double after) {
+  if (mode == Subpixel::None) return 0.0;
+  if (mode == Subpixel::VFit) {
+    // The steeper side fixes the slope of both arms; the arms meet at the minimum.
+    const double slope = std::max(after - centre, before - centre);
+    return slope > 0 ? (before - after) / (2 * slope) : 0.0;
+  }
+  const double curvature = before - 2 * centre + after;
+  if (curvature <= 0) return 0.0;
+  return std::clamp((before - after) / (2 * curvature), -0.5, 0.5);
+}
+
+namespace {
+
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+constexpr std::uint8_t kNoConfidence = 255;
+constexpr std::int16_t kNone = std::numeric_limits<std::int16_t>::max();
+
+// One row of the scores the selection compares, S or S − (passes − 1)·C, as 16-bit values
+// (0 ≤ (passes − 1)·C ≤ S < 2^15, so both fit), computed once and shared by both views.
+// Slots past a pixel's window get kNone, so that no winner can come from them.
+void row_scores(const AggregatedVolume& v, const CostVolume& c, const DisparityWindows& win,
+                int weight, int y, std::int16_t* out) {
+  const std::size_t n = static_cast<std::size_t>(v.width) * v.span;
+  const std::int16_t* sum = v.at(0, y);
+  const std::uint8_t* cost = c.at(0, y);
+  const auto w = static_cast<std::int16_t>(weight);
+  for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::int16_t>(sum[i] - w * cost[i]);
+  for (int x = 0; x < v.width; ++x) {
+    const std::size_t i = win.index(x, y);
+    std::int16_t* s = out + static_cast<std::size_t>(x) * v.span;
+    std::fill(s + (win.hi[i] - win.lo[i] + 1), s + v.span, kNone);
+  }
+}
+
+std::int16_t lowest(const std::int16_t* v, int begin, int end) {
+  std::int16_t m = kNone;
+  for (int k = begin; k < end; ++k) m = std::min(m, v[k]);
+  return m;
+}
+
+// The first slot holding `value`; 16-bit indices so that the loop vectorises.
+int first_of(const std::int16_t* v, int count, std::int16_t value) {
+  const auto none = static_cast<std::int16_t>(count);
+  std::int16_t first = none;
+  for (int k = 0; k < count; ++k)
+    first = std::min(first, v[k] == value ? static_cast<std::int16_t>(k) : none);
+  return first;
+}
+
+struct Winner {
+  int slot = 0;
+  std::int16_t best = kNone;
+  std::int16_t runner_up = kNone;  // best at least two slots away
+};
+
+Winner left_winner(const std::int16_t* scores, int slots, bool runner_up) {
+  Winner w;
+  w.best = lowest(scores, 0, slots);
+  w.slot = first_of(scores, slots, w.best);
+  if (runner_up)
+    w.runner_up = std::min(lowest(scores, 0, std::max(0, w.slot - 1)),
+                           lowest(scores, std::min(slots, w.slot + 2), slots));
+  return w;
+}
+
+bool unique_enough(const Winner& w, double uniqueness) {
+  if (uniqueness >= 1.0 || w.runner_up == kNone) return true;
+  return w.best < uniqueness * w.runner_up;
+}
+
+int agreeing_passes(const AggregatedVolume& v, int x, int y, int slot) {
+  int count = 0;
+  for (int r = 0; r < v.passes; ++r) count += v.best_of_pass(r, x, y) == slot;
+  return count;
+}
+
+// 1 / n for the n ≤ 9 pixels of a 3×3 block: a multiplication instead of a division per sample.
+constexpr double kInverse[10] = {0,       1,       1.0 / 2, 1.0 / 3, 1.0 / 4,
+                                 1.0 / 5, 1.0 / 6, 1.0 / 7, 1.0 / 8, 1.0 / 9};
+
+// The mean census cost of disparity d over the 3×3 pixels around (x, y) that have d in their
+// window and data; false when the centre has none.
+bool local_cost(const CostVolume& c, const DisparityWindows& win, const ImageU8& left_valid, int x,
+                int y, int d, double& value) {
+  int sum = 0, used = 0;
+  for (int dy = -1; dy <= 1; ++dy)
+    for (int dx = -1; dx <= 1; ++dx) {
+      const int xx = x + dx, yy = y + dy;
+      if (xx < 0 || yy < 0 || xx >= win.width || yy >= win.height || !left_valid(xx, yy)) continue;
+      const std::size_t i = win.index(xx, yy);
+      if (d < win.lo[i] || d > win.hi[i]) continue;
+      sum += c.at(xx, yy)[d - win.lo[i]];
+      ++used;
+    }
+  if (used == 0) return false;
+  value = sum * kInverse[used];
+  return true;
+}
+
+// The common case of the five local costs at once: same windows everywhere, (x, y) inside,
+// d − 2 … d + 2 in the window. False when it does not apply.
+bool local_costs_fast(const CostVolume& c, const DisparityWindows& win, const ImageU8& left_valid,
+                      int x, int y, int d, double* cost, bool* have) {
+  if (!win.uniform || x < 1 || y < 1 || x + 1 >= win.width || y + 1 >= win.height ||
+      d - 2 < win.d_min || d + 2 > win.d_max)
+    return false;
+  const int first_slot = d - 2 - win.d_min;
+  int sum[5] = {0, 0, 0, 0, 0}, used = 0;
+  for (int dy = -1; dy <= 1; ++dy) {
+    const std::uint8_t* valid = &left_valid(x - 1, y + dy);
+    const std::uint8_t* row = c.at(x - 1, y + dy) + first_slot;
+    for (int dx = 0; dx < 3; ++dx, row += c.span) {
+      const int take = valid[dx] ? 1 : 0;
+      used += take;
+      for (int i = 0; i < 5; ++i) sum[i] += take * row[i];
+    }
+  }
+  for (int i = 0; i < 5; ++i) cost[i] = sum[i] * kInverse[used], have[i] = used > 0;
+  return true;
+}
+
+// Sub-pixel position of the minimum of the local census costs next to S's choice d: the fit is
+// centred on the lowest of d − 1, d, d + 1 (S, smoothed by the penalties, may sit one off the
+// local minimum on slanted surfaces) and the result is kept within half a pixel of d, so that
+// the refinement never overrules the aggregation; d itself when samples are missing.
+double refine_on_costs(const CostVolume& c, const DisparityWindows& win, const ImageU8& left_valid,
+                       Subpixel mode, int x, int y, int d) {
+  double cost[5];  // disparities d − 2 … d + 2
+  bool have[5];
+  if (!local_costs_fast(c, win, left_valid, x, y, d, cost, have))
+    for (int i = 0; i < 5; ++i) have[i] = local_cost(c, win, left_valid, x, y, d - 2 + i, cost[i]);
+  if (!have[2]) return d;
+  int centre = 2;
+  if (have[1] && cost[1] < cost[centre]) centre = 1;
+  if (have[3] && cost[3] < cost[centre]) centre = 3;
+  if (!have[centre - 1] || !have[centre + 1]) return d;
+  const double minimum =
+      d - 2 + centre + subpixel_offset(mode, cost[centre - 1], cost[centre], cost[centre + 1]);
+  return std::clamp(minimum, d - 0.5, d + 0.5);
+}
+
+void select_left_row(const AggregatedVolume& v, const CostVolume& c, const std::int16_t* scores,
+                     const DisparityWindows& win, const ImageU8& left_valid,
+                     const SelectionOptions& o, int y, Selection& out, std::size_t& not_unique) {
+  const bool two_maps = !out.left_for_check.empty();
+  for (int x = 0; x < win.width; ++x, scores += win.span) {
+    out.left(x, y) = kNaN;
+    if (two_maps) out.left_for_check(x, y) = kNaN;
+    out.confidence(x, y) = kNoConfidence;
+    if (!left_valid(x, y)) continue;
+    const std::size_t i = win.index(x, y);
+    const int slots = win.hi[i] - win.lo[i] + 1;
+    const Winner w = left_winner(scores, slots, o.uniqueness < 1.0);
+    out.confidence(x, y) = static_cast<std::uint8_t>(agreeing_passes(v, x, y, w.slot));
+    if (!unique_enough(w, o.uniqueness)) {
+      ++not_unique;
+      continue;
+    }
+    const int d = win.lo[i] + w.slot;
+    double on_sums = d;
+    if (w.slot > 0 && w.slot < slots - 1)
+      on_sums += subpixel_offset(o.subpixel, scores[w.slot - 1], w.best, scores[w.slot + 1]);
+    if (o.subpixel != Subpixel::None && o.subpixel_on_costs) {
+      out.left(x, y) = static_cast<float>(refine_on_costs(c, win, left_valid, o.subpixel, x, y, d));
+      out.left_for_check(x, y) = static_cast<float>(on_sums);
+    } else {
+      out.left(x, y) = static_cast<float>(on_sums);
+    }
+  }
+}
+
+// The right view's score of disparity d at right pixel xr is the score of left pixel xr + d
+// at d, when d lies in that pixel's window.
+bool right_score(const std::int16_t* scores, const DisparityWindows& win, const ImageU8& left_valid,
+                 int xr, int y, int d, int& value) {
+  const int xl = xr + d;
+  if (xl < 0 || xl >= win.width || !left_valid(xl, y)) return false;
+  const std::size_t i = win.index(xl, y);
+  if (d < win.lo[i] || d > win.hi[i]) return false;
+  value = scores[static_cast<std::size_t>(xl) * win.span + (d - win.lo[i])];
+  return true;
+}
+
+// Every left candidate (xl, d) offers itself to right pixel xl − d. Left pixels in ascending
+// order means ascending d for each right pixel, so ties go to the smallest d, as on the left.
+// `best` and `from` have `pad` entries before right pixel 0 and after the last.
+void select_right_row(const std::int16_t* scores, const DisparityWindows& win,
+                      const ImageU8& left_valid, const ImageU8& right_valid,
+                      const SelectionOptions& o, int y, int pad, std::vector<std::int16_t>& best,
+                      std::vector<std::int16_t>& from, ImageF& right) {
+  const int w = win.width;
+  std::fill(best.begin(), best.end(), kNone);
+  for (int xl = 0; xl < w; ++xl) {
+    if (!left_valid(xl, y)) continue;
+    const int base = xl - win.lo[win.index(xl, y)];
+    kernels::offer_to_right(scores + static_cast<std::size_t>(xl) * win.span, win.span, base,
+                            static_cast<std::int16_t>(xl), best.data() + pad, from.data() + pad);
+  }
+  for (int xr = 0; xr < w; ++xr) {
+    right(xr, y) = kNaN;
+    const int lowest = best[pad + xr];
+    if (!right_valid(xr, y) || lowest == kNone) continue;
+    const int d = from[pad + xr] - xr;
+    int before = 0, after = 0;
+    double offset = 0;
+    if (right_score(scores, win, left_valid, xr, y, d - 1, before) &&
+        right_score(scores, win, left_valid, xr, y, d + 1, after))
+      offset = subpixel_offset(o.subpixel, before, lowest, after);
+    right(xr, y) = static_cast<float>(d + offset);
+  }
+}
+
+}  // namespace
+
+Selection select_disparities(const AggregatedVolume& volume, const CostVolume& costs,
+                             const DisparityWindows& windows, const ImageU8& left_valid,
+                             const ImageU8& right_valid, const SelectionOptions& options,
+                             const Execution& execution) {
+  const int w = windows.width, h = windows.height;
+  if (w > std::numeric_limits<std::int16_t>::max())
+    throw_input_error("rectified pair is ", w,
+                      " px wide; the matcher takes up to 32767: ", "match it in tiles");
+  Selection out{ImageF(w, h), ImageF(w, h), ImageF(), ImageU8(w, h), 0};
+  if (options.subpixel != Subpixel::None && options.subpixel_on_costs)
+    out.left_for_check = ImageF(w, h);
+  const int weight = options.overcount_fix ? volume.passes - 1 : 0;
+  std::size_t not_unique = 0;
+  const int threads = execution.resolved_threads();
+#pragma omp parallel num_threads(threads) reduction(+ : not_unique)
+  {
+    std::vector<std::int16_t> scores(static_cast<std::size_t>(w) * windows.span);
+    // Offers reach right pixels xl − lo − k: up to d_max + span before the image and −d_min
+    // after it.
+    const int pad = windows.span + std::max(std::abs(windows.d_min), std::abs(windows.d_max)) + 8;
+    std::vector<std::int16_t> best(w + 2 * pad), from(w + 2 * pad);
+#pragma omp for schedule(static)
+    for (int y = 0; y < h; ++y) {
+      row_scores(volume, costs, windows, weight, y, scores.data());
+      select_left_row(volume, costs, scores.data(), windows, left_valid, options, y, out,
+                      not_unique);
+      select_right_row(scores.data(), windows, left_valid, right_valid, options, y, pad, best, from,
+                       out.right);
+    }
+  }
+  out.not_unique = not_unique;
+  return out;
+}
+
+}  // namespace diastereo::stereo

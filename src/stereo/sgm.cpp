@@ -1,0 +1,210 @@
+#include "diastereo/stereo/sgm.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include "diastereo/core/error.hpp"
+#include "diastereo/core/progress.hpp"
+#include "diastereo/stereo/filters.hpp"
+
+namespace diastereo::stereo {
+namespace {
+
+constexpr int kReferenceBits = 24;                 // P1 and P2 are given on the 5×5 census scale
+constexpr std::uint64_t kImageBytesPerPixel = 72;  // see estimate_memory
+
+class Stopwatch {
+ public:
+  double lap() {
+    const auto now = std::chrono::steady_clock::now();
+    const double s = std::chrono::duration<double>(now - last_).count();
+    last_ = now;
+    return s;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
+std::size_t count_set(const ImageU8& mask) {
+  std::size_t n = 0;
+  for (std::uint8_t v : mask.values()) n += v != 0;
+  return n;
+}
+
+std::size_t count_finite(const ImageF& image) {
+  std::size_t n = 0;
+  for (float v : image.values()) n += std::isfinite(v);
+  return n;
+}
+
+// The left-right check's verdict, applied to `left`: pixels the check rejected in `checked`.
+std::size_t apply_rejections(const ImageF& checked, ImageF& left) {
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < left.size(); ++i)
+    if (!std::isfinite(checked.data()[i]) && std::isfinite(left.data()[i]))
+      left.data()[i] = std::numeric_limits<float>::quiet_NaN(), ++n;
+  return n;
+}
+
+// s2p's order (S2P_REFERENCE.md §4.2 step 6): median on both maps, left-right check, speckles;
+// then matches into no-data are dropped (§4.3). With the fit on the costs the check compares
+// the S-refined left map with the (S-refined) right one, and its verdict goes to the output.
+void post_process(Selection& maps, const ImageU8& right_valid, const SgmOptions& o, int threads,
+                  SgmStats& stats) {
+  const bool two_maps = !maps.left_for_check.empty();
+  if (o.median) {
+    const std::size_t before = count_finite(maps.left);
+    maps.left = median3x3(maps.left, threads);
+    maps.right = median3x3(maps.right, threads);
+    if (two_maps) maps.left_for_check = median3x3(maps.left_for_check, threads);
+    stats.median_lost = before - count_finite(maps.left);
+  }
+  if (o.left_right) {
+    ImageF& checked = two_maps ? maps.left_for_check : maps.left;
+    stats.left_right_rejected = left_right_check(checked, maps.right, o.left_right_tau);
+    if (two_maps) apply_rejections(checked, maps.left);
+  }
+  stats.speckles_removed = remove_speckles(maps.left, o.speckle_size, o.speckle_range);
+  stats.unmatched_rejected = reject_unmatched(maps.left, right_valid);
+  for (std::size_t i = 0; i < maps.left.size(); ++i)
+    if (!std::isfinite(maps.left.data()[i])) maps.confidence.data()[i] = 255;
+}
+
+}  // namespace
+
+void check_options(const SgmOptions& o) {
+  check_census_window(o.census);
+  if (o.mgm && (o.mgm_neighbours < 2 || o.mgm_neighbours > 4))
+    throw_usage_error("--mgm-neighbours must be 2 to 4, got ", o.mgm_neighbours);
+  if (!(o.p1 >= 0) || !(o.p2 >= o.p1))
+    throw_usage_error("penalties need 0 <= P1 <= P2, got --p1 ", o.p1, " --p2 ", o.p2);
+  if (!(o.uniqueness > 0 && o.uniqueness <= 1))
+    throw_usage_error("--uniqueness must be in (0, 1] (1 turns it off), got ", o.uniqueness);
+  if (!(o.left_right_tau >= 0))
+    throw_usage_error("--lr-tau must be >= 0 px, got ", o.left_right_tau);
+  if (o.speckle_size < 0 || !(o.speckle_range >= 0))
+    throw_usage_error("--speckle-size and --speckle-range must be >= 0, got ", o.speckle_size,
+                      " and ", o.speckle_range);
+  if (o.memory_limit_mb <= 0)
+    throw_usage_error("--memory-limit-mb must be > 0, got ", o.memory_limit_mb);
+  check_aggregation_options(aggregation_options(o), census_bits(o.census));
+}
+
+bool uses_overcount_fix(const SgmOptions& o) {
+  return o.overcount_fix.value_or(o.mgm);
+}
+
+AggregationOptions aggregation_options(const SgmOptions& o) {
+  const double scale = static_cast<double>(census_bits(o.census)) / kReferenceBits;
+  AggregationOptions a;
+  a.paths = o.paths;
+  a.mgm_neighbours = o.mgm ? o.mgm_neighbours : 1;
+  a.p1 = static_cast<int>(std::lround(o.p1 * scale));
+  a.p2 = static_cast<int>(std::lround(o.p2 * scale));
+  return a;
+}
+
+MemoryEstimate estimate_memory(int width, int height, int span, const SgmOptions& o, int threads) {
+  const std::uint64_t pixels = static_cast<std::uint64_t>(width) * height;
+  MemoryEstimate m;
+  m.cost_volume = pixels * span;
+  m.aggregate = 2 * pixels * span;
+  m.pass_minima = 2 * pixels * o.paths;
+  // The aggregation's line buffers, or the selection's per-thread rows of scores and right-view
+  // winners, whichever is larger (they do not coexist).
+  const std::uint64_t selection_rows =
+      static_cast<std::uint64_t>(threads) * (2ull * width * span + 4ull * (width + 4 * span));
+  m.line_buffers = std::max<std::uint64_t>(
+      aggregation_scratch_bytes(width, height, span, aggregation_options(o), threads),
+      selection_rows);
+  // Two float inputs (8), two census images with masks (18), the windows (8), three maps (left,
+  // left for the check, right: 12) and the confidence (1), the median's copies (12) and the
+  // speckle filter's marks and stack (≤ 9): 68 bytes, rounded up.
+  m.images = kImageBytesPerPixel * pixels;
+  return m;
+}
+
+void check_memory(const MemoryEstimate& m, const SgmOptions& o, int width, int height, int span) {
+  const std::uint64_t limit = static_cast<std::uint64_t>(o.memory_limit_mb) << 20;
+  if (m.total() <= limit) return;
+  const double pixels = static_cast<double>(width) * height;
+  const double per_pixel = static_cast<double>(m.total()) / pixels;
+  const double fitting_pixels = static_cast<double>(limit) / per_pixel;
+  const double fixed = static_cast<double>(m.pass_minima + m.images) / pixels;
+  const double fitting_span = (static_cast<double>(limit) / pixels - fixed) / 3.0;
+  throw_resource_error(
+      "matching ", width, "x", height, " pixels over ", span, " disparities needs ",
+      (m.total() >> 20),
+      " MiB (cost volume and sums: 3 bytes per pixel and disparity), above "
+      "--memory-limit-mb ",
+      o.memory_limit_mb, ": tile the pair smaller (about ",
+      static_cast<long long>(std::sqrt(fitting_pixels)),
+      " px square at this range), narrow the "
+      "disparity range (",
+      fitting_span >= 8 ? std::to_string(static_cast<long long>(fitting_span)) : std::string("no"),
+      " disparities fit at this size), or raise --memory-limit-mb");
+}
+
+SgmResult match_sgm(const ImageF& left, const ImageF& right, const DisparityWindows& windows,
+                    const SgmOptions& options, const Execution& execution) {
+  check_options(options);
+  const int w = left.width(), h = left.height();
+  if (right.width() != w || right.height() != h || windows.width != w || windows.height != h)
+    throw_input_error("rectified images must have the same size: left ", w, "x", h, ", right ",
+                      right.width(), "x", right.height(), ", disparity windows ", windows.width,
+                      "x", windows.height);
+  const int threads = execution.resolved_threads();
+  check_memory(estimate_memory(w, h, windows.span, options, threads), options, w, h, windows.span);
+
+  Progress& sink = execution.progress_sink();
+  const auto stage = [&](double begin, double end) {
+    return std::make_unique<ScaledProgress>(sink, begin, end);
+  };
+  SgmResult result;
+  SgmStats& stats = result.stats;
+  Stopwatch clock;
+
+  const CensusImage cl = census_transform(left, options.census, {threads, nullptr});
+  const CensusImage cr = census_transform(right, options.census, {threads, nullptr});
+  stats.seconds["census"] = clock.lap();
+  sink.update(0.05, "census");
+
+  auto costs = std::make_unique<CostVolume>(
+      census_cost_volume(cl, cr, census_bits(options.census), windows, {threads, nullptr}));
+  stats.seconds["cost"] = clock.lap();
+  sink.update(0.15, "costs");
+
+  const auto aggregation_progress = stage(0.15, 0.9);
+  auto volume = std::make_unique<AggregatedVolume>(aggregate_costs(
+      *costs, windows, aggregation_options(options), {threads, aggregation_progress.get()}));
+  stats.seconds["aggregation"] = clock.lap();
+
+  SelectionOptions select;
+  select.subpixel = options.subpixel;
+  select.subpixel_on_costs = options.subpixel_from_costs;
+  select.uniqueness = options.uniqueness;
+  select.overcount_fix = uses_overcount_fix(options);
+  Selection maps =
+      select_disparities(*volume, *costs, windows, cl.valid, cr.valid, select, {threads, nullptr});
+  volume.reset();  // the volumes go before the post-processing allocates
+  costs.reset();
+  stats.seconds["selection"] = clock.lap();
+  sink.update(0.95, "selection");
+
+  stats.pixels = static_cast<std::size_t>(w) * h;
+  stats.left_valid = count_set(cl.valid);
+  stats.not_unique = maps.not_unique;
+  post_process(maps, cr.valid, options, threads, stats);
+  stats.valid = count_finite(maps.left);
+  stats.seconds["post_processing"] = clock.lap();
+  sink.update(1.0, "done");
+
+  result.disparity = std::move(maps.left);
+  result.confidence = std::move(maps.confidence);
+  return result;
+}
+
+}  // namespace diastereo::stereo

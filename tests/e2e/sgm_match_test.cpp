@@ -1,0 +1,225 @@
+// sgm-match run as a user runs it: a synthetic synchronic pair through rpc-rectify, scored
+// against the exact disparity from the scene's xyz rasters, and its failure modes (exit codes
+// 2, 3 and 4).
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "diastereo/io/raster.hpp"
+#include "diastereo/io/sidecar.hpp"
+#include "diastereo/rectify/sidecar.hpp"
+#include "diastereo/synth/dataset.hpp"
+#include "stereo/disparity_truth.hpp"
+#include "support/test_support.hpp"
+
+namespace diastereo::test {
+namespace {
+
+namespace fs = std::filesystem;
+using stereo::test::Accuracy;
+
+std::string q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+// The synchronic preset, small (128 m, 256×256 views, as the rpc-rectify tests), rectified
+// once for all tests of the suite: its range is [35.5, 139.4] px.
+class SgmMatch : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new ScratchDir;
+    const fs::path dir = scratch_->path();
+    synth::DatasetSpec spec = synth::preset_spec("synchronic");
+    spec.scene.size_m = 128;
+    for (synth::ViewSpec& v : spec.views) v.width = v.height = 256, v.supersampling = 2;
+    const nlohmann::json doc = synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}},
+                                                    {"test", "0", "test", "x"}, Execution{});
+    const CommandResult run =
+        run_tool("rpc-rectify", q(dir / "left.tif") + " " + q(dir / "right.tif") + " -o " +
+                                    q(dir / "rect") + " --quiet --alt-range -40 60");
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    rect_ = new fs::path(dir / "rect" / "rect.json");
+    const rectify::RectifiedPair pair = rectify::read_rectification(*rect_);
+    truth_ = new stereo::test::DisparityTruth(stereo::test::disparity_truth(
+        dir, "left", "right", doc["epsg"].get<int>(), pair.rectification));
+  }
+  static void TearDownTestSuite() {
+    delete truth_;
+    delete rect_;
+    delete scratch_;
+  }
+
+  // Runs sgm-match; the disparity it wrote (empty when it failed).
+  static ImageF match(const std::string& name, const std::string& options = "") {
+    const CommandResult run =
+        run_tool("sgm-match", q(*rect_) + " -o " + q(output(name)) + " --quiet " + options);
+    EXPECT_EQ(run.exit_code, 0) << options << ": " << run.err;
+    return run.exit_code == 0 ? io::read_raster(output(name)) : ImageF();
+  }
+  static fs::path output(const std::string& name) { return scratch_->path() / (name + ".tif"); }
+  static Accuracy score(const ImageF& disparity, const std::string& what) {
+    const Accuracy a = stereo::test::accuracy(disparity, truth_->visible);
+    std::printf(
+        "[ %-14s ] %zu GT px: %.1f%% valid; of those bad-1px %.2f%%, mean |e| %.3f px, "
+        "median %.3f px; within 1 px: bias %+.3f, spread %.3f px; %.1f%% of %zu "
+        "occluded px NaN\n",
+        what.c_str(), a.samples, 100 * a.valid_fraction(), 100 * a.bad1_rate(), a.mean_abs,
+        a.median_abs, a.inlier_bias, a.inlier_spread,
+        100 * stereo::test::occluded_nan_fraction(disparity, truth_->occluded),
+        truth_->occluded.size());
+    return a;
+  }
+
+  static ScratchDir* scratch_;
+  static fs::path* rect_;
+  static stereo::test::DisparityTruth* truth_;
+};
+ScratchDir* SgmMatch::scratch_ = nullptr;
+fs::path* SgmMatch::rect_ = nullptr;
+stereo::test::DisparityTruth* SgmMatch::truth_ = nullptr;
+
+// Thresholds from measurement (GCC 12, x86-64; the run itself is deterministic): defaults give
+// 74.0% valid, bad-1px 4.7% of valid, mean |e| 0.70 px, median 0.24 px; MGM 75.6%, 5.9%,
+// 0.91 px. The margins
+// (≥ 9 points of density, ≥ 1.5× the error rates) leave room for changes in the synthetic
+// renderer and the rectification, not for a broken matcher: without the left-right check the
+// bad-1px rate is 13%, and a sign or offset error makes it ~100%. The remaining errors sit at
+// the towers' edges and on one dark roof; the invalid quarter is mostly the left margin, where
+// u − d falls outside the right image, and the occlusions.
+TEST_F(SgmMatch, AccurateOnTheNonOccludedTruth) {
+  const Accuracy a = score(match("default"), "default");
+  EXPECT_GT(a.samples, 40000u);
+  EXPECT_GT(a.valid_fraction(), 0.65);
+  EXPECT_LT(a.bad1_rate(), 0.07);
+  EXPECT_LT(a.mean_abs, 1.05);
+  EXPECT_LT(a.median_abs, 0.35);
+}
+
+TEST_F(SgmMatch, MgmVariantIsAsAccurate) {
+  const Accuracy a = score(match("mgm", "--mgm"), "mgm");
+  EXPECT_GT(a.valid_fraction(), 0.65);
+  EXPECT_LT(a.bad1_rate(), 0.09);
+  EXPECT_LT(a.mean_abs, 1.35);
+}
+
+// Measured: 74% of the GT-occluded pixels are NaN with the check, 33% without it. The truth's
+// "occluded" also counts pixels next to tower edges whose right-view point differs by more
+// than 0.3 m, which a 1-px tolerance may keep, hence "most", not all.
+TEST_F(SgmMatch, LeftRightCheckRemovesMostOccludedPixels) {
+  const double checked = stereo::test::occluded_nan_fraction(match("lr"), truth_->occluded);
+  const double unchecked =
+      stereo::test::occluded_nan_fraction(match("no-lr", "--no-lr-check"), truth_->occluded);
+  std::printf("[ occlusions     ] NaN: %.1f%% with the check, %.1f%% without\n", 100 * checked,
+              100 * unchecked);
+  EXPECT_GT(checked, 0.6);
+  EXPECT_LT(unchecked, 0.45);
+}
+
+// Sub-pixel refinement lowers the mean error and the bad-1px rate (measured, defaults vs
+// --subpixel none: mean 0.70 vs 0.80 px, bad-1px 4.7% vs 6.2%; the fit on S 0.68 px, 3.8%).
+// Its precision cannot be scored on this scene: every matcher — OpenCV's SGBM too
+// (stereo_bench) — shows a ~0.25 px spread and a +0.1 px offset on the ground within 1 px of
+// the truth, although the RPCs and the rectified rows are exact, so the rendering limits it.
+// The precision of the fits is tested on exactly shifted textures (tests/stereo/sgm_test.cpp:
+// < 0.1 px).
+TEST_F(SgmMatch, SubpixelRefinementBeatsIntegerWinnerTakeAll) {
+  const Accuracy integer = score(match("wta", "--subpixel none"), "integer WTA");
+  for (const std::string options :
+       {"--subpixel vfit", "--subpixel parabola", "--subpixel vfit --subpixel-from aggregate"}) {
+    const Accuracy refined = score(match("refined", options), options.substr(11));
+    EXPECT_LT(refined.mean_abs, integer.mean_abs) << options;
+    EXPECT_LT(refined.bad1_rate(), integer.bad1_rate()) << options;
+  }
+}
+
+TEST_F(SgmMatch, BitIdenticalWhateverTheThreadCount) {
+  for (const std::string options : {"", "--mgm", "--paths 16"}) {
+    const ImageF one = match("t1", options + " --threads 1");
+    const ImageF two = match("t2", options + " --threads 2");
+    const ImageF three = match("t3", options + " --threads 3");
+    const ImageU8 c1 = io::read_raster_as<std::uint8_t>(output("t1.conf"));
+    const ImageU8 c3 = io::read_raster_as<std::uint8_t>(output("t3.conf"));
+    ASSERT_EQ(one.size(), two.size());
+    ASSERT_EQ(one.size(), three.size());
+    EXPECT_EQ(0, std::memcmp(one.data(), two.data(), one.size() * sizeof(float))) << options;
+    EXPECT_EQ(0, std::memcmp(one.data(), three.data(), one.size() * sizeof(float))) << options;
+    EXPECT_EQ(c1.values(), c3.values()) << options;
+  }
+}
+
+TEST_F(SgmMatch, WritesConfidenceAndSidecar) {
+  const ImageF d = match("sidecar", "--paths 8");
+  const ImageU8 conf = io::read_raster_as<std::uint8_t>(output("sidecar.conf"));
+  ASSERT_EQ(conf.size(), d.size());
+  std::size_t finite = 0;
+  for (std::size_t i = 0; i < d.size(); ++i) {
+    finite += std::isfinite(d.data()[i]);
+    if (std::isfinite(d.data()[i]))
+      EXPECT_LE(conf.data()[i], 8);
+    else
+      EXPECT_EQ(conf.data()[i], 255);
+  }
+  const fs::path json = scratch_->path() / "sidecar.json";
+  const nlohmann::json doc = io::read_sidecar(json, "disparity");
+  EXPECT_EQ(doc["method"], "census-sgm");
+  EXPECT_EQ(doc["inputs"]["rectification"], "rect/rect.json");  // relative to the sidecar
+  EXPECT_EQ(doc["params"]["paths"], 8);
+  EXPECT_EQ(doc["params"]["census"], nlohmann::json::array({5, 5}));
+  EXPECT_EQ(doc["params"]["p2"], 32.0);
+  EXPECT_EQ(doc["confidence"]["file"], "sidecar.conf.tif");
+  EXPECT_EQ(doc["disparity_range"], nlohmann::json::array({35, 140}));
+  EXPECT_NEAR(doc["valid_fraction"].get<double>(), double(finite) / d.size(), 1e-12);
+  EXPECT_GT(doc["timings_s"]["aggregation"].get<double>(), 0.0);
+  const io::RasterInfo info = io::raster_info(output("sidecar"));
+  EXPECT_EQ(info.bands[0].type, io::PixelType::Float32);
+  EXPECT_TRUE(info.bands[0].nodata && std::isnan(*info.bands[0].nodata));
+}
+
+TEST_F(SgmMatch, RefusesAboveTheMemoryLimitWithExitFour) {
+  const CommandResult r =
+      run_tool("sgm-match", q(*rect_) + " -o " + q(output("big")) + " --memory-limit-mb 8");
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find("error: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--memory-limit-mb 8"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("tile"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("narrow"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(output("big")));
+  EXPECT_FALSE(fs::exists(scratch_->path() / "big.json"));
+}
+
+TEST_F(SgmMatch, BadRectificationSidecarExitsThree) {
+  const fs::path bad = scratch_->path() / "bad";
+  fs::create_directories(bad);
+  const auto expect_three = [&](const std::string& name, const std::string& text,
+                                const std::string& says) {
+    write_text(bad / name, text);
+    const CommandResult r = run_tool("sgm-match", q(bad / name) + " -o " + q(bad / "d.tif"));
+    EXPECT_EQ(r.exit_code, 3) << name << ": " << r.err;
+    EXPECT_NE(r.err.find(says), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(bad / "d.tif"));
+  };
+  expect_three("garbage.json", "{ not json", "garbage.json");
+  expect_three("other.json", R"({"schema": "diastereo.dsm", "schema_version": 1})", "other.json");
+  nlohmann::json doc = nlohmann::json::parse(read_text(*rect_));
+  doc.erase("outputs");
+  expect_three("truncated.json", doc.dump(), "truncated.json");
+  doc = nlohmann::json::parse(read_text(*rect_));
+  doc["outputs"]["left"] = "missing.tif";
+  expect_three("missing.json", doc.dump(), "missing.tif");
+}
+
+TEST_F(SgmMatch, UsageErrorsExitTwo) {
+  for (const std::string options :
+       {"--census 4 4", "--paths 16 --mgm", "--p1 40 --p2 8", "--uniqueness 0"}) {
+    const CommandResult r =
+        run_tool("sgm-match", q(*rect_) + " -o " + q(output("usage")) + " " + options);
+    EXPECT_EQ(r.exit_code, 2) << options << ": " << r.err;
+  }
+}
+
+}  // namespace
+}  // namespace diastereo::test

@@ -1,0 +1,85 @@
+// Post-processing filters and the sub-pixel fits on hand-made values.
+
+#include "diastereo/stereo/filters.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "diastereo/stereo/selection.hpp"
+
+namespace diastereo::stereo {
+namespace {
+
+TEST(Median, IgnoresNanAndKeepsHoles) {
+  ImageF d(5, 5, 1, 10.0f);
+  d(2, 2) = 50;   // an outlier: replaced by the median of its 3×3
+  d(0, 0) = NAN;  // a hole: stays a hole
+  d(4, 4) = 30;   // corner: median of the 4 values around, two middle ones averaged
+  const ImageF m = median3x3(d);
+  EXPECT_FLOAT_EQ(m(2, 2), 10.0f);
+  EXPECT_TRUE(std::isnan(m(0, 0)));
+  EXPECT_FLOAT_EQ(m(1, 1), 10.0f);  // 8 finite values (NaN skipped) around: 10
+  EXPECT_FLOAT_EQ(m(4, 4), 10.0f);
+  ImageF ramp(6, 4);
+  for (int y = 0; y < 4; ++y)
+    for (int x = 0; x < 6; ++x) ramp(x, y) = static_cast<float>(x);
+  const ImageF r = median3x3(ramp);
+  EXPECT_FLOAT_EQ(r(3, 2), 3.0f);  // a ramp is its own median
+  EXPECT_FLOAT_EQ(r(0, 2), 0.5f);  // the edge: {0, 0, 0, 1, 1, 1}
+}
+
+TEST(LeftRight, KeepsConsistentPairsAndRejectsTheRest) {
+  ImageF left(10, 1, 1, 3.0f), right(10, 1, 1, 3.0f);
+  left(5, 0) = 3.4f;  // right pixel round(1.6) = 2 says 3: |2 + 3 − 5| = 0
+  right(4, 0) = 5.5f;
+  left(7, 0) = 3.0f;  // right pixel 4 says 5.5: |4 + 5.5 − 7| = 2.5 > 1
+  left(1, 0) = 3.0f;  // right pixel −2: outside
+  right(6, 0) = NAN;
+  left(9, 0) = 3.0f;                                  // right pixel 6 has no disparity
+  EXPECT_EQ(left_right_check(left, right, 1.0), 5u);  // u = 0, 1, 2 (outside), 7 and 9
+  EXPECT_FLOAT_EQ(left(5, 0), 3.4f);
+  EXPECT_TRUE(std::isnan(left(7, 0)));
+  EXPECT_TRUE(std::isnan(left(1, 0)));
+  EXPECT_FLOAT_EQ(left(3, 0), 3.0f);
+  EXPECT_TRUE(std::isnan(left(9, 0)));
+  EXPECT_FLOAT_EQ(left(8, 0), 3.0f);
+}
+
+TEST(Speckles, SmallRegionsGoLargeOnesStay) {
+  ImageF d(20, 10, 1, 5.0f);
+  for (int y = 2; y < 4; ++y)
+    for (int x = 2; x < 4; ++x) d(x, y) = 20;              // 4 px island
+  for (int x = 10; x < 20; ++x) d(x, 8) = d(x, 9) = 30;    // 20 px strip
+  for (int x = 0; x < 20; ++x) d(x, 6) = 5.0f + 0.5f * x;  // a ramp joined to the background
+  const std::size_t removed = remove_speckles(d, 10, 1.0);
+  EXPECT_EQ(removed, 4u);
+  EXPECT_TRUE(std::isnan(d(2, 2)));
+  EXPECT_FLOAT_EQ(d(15, 9), 30.0f);
+  EXPECT_FLOAT_EQ(d(19, 6), 14.5f);
+  EXPECT_EQ(remove_speckles(d, 0, 1.0), 0u);  // off
+}
+
+TEST(Unmatched, MatchesIntoNoDataAreRejected) {
+  ImageF d(8, 1, 1, 2.0f);
+  ImageU8 right_valid(8, 1, 1, 1);
+  right_valid(3, 0) = 0;
+  EXPECT_EQ(reject_unmatched(d, right_valid), 3u);  // u = 0, 1 (outside) and 5 (→ 3)
+  EXPECT_TRUE(std::isnan(d(5, 0)));
+  EXPECT_FLOAT_EQ(d(6, 0), 2.0f);
+}
+
+TEST(Subpixel, FitsAreExactOnTheirOwnShapes) {
+  // A V with slope 4 and its minimum at +0.3: samples at −1, 0, +1.
+  const auto v = [](double x) { return 4 * std::abs(x - 0.3); };
+  EXPECT_NEAR(subpixel_offset(Subpixel::VFit, v(-1), v(0), v(1)), 0.3, 1e-12);
+  const auto p = [](double x) { return 2 * (x + 0.2) * (x + 0.2); };
+  EXPECT_NEAR(subpixel_offset(Subpixel::Parabola, p(-1), p(0), p(1)), -0.2, 1e-12);
+  EXPECT_EQ(subpixel_offset(Subpixel::VFit, 3, 3, 3), 0.0);
+  EXPECT_EQ(subpixel_offset(Subpixel::None, 5, 0, 1), 0.0);
+  EXPECT_EQ(parse_subpixel("parabola"), Subpixel::Parabola);
+  EXPECT_THROW(parse_subpixel("cubic"), Error);
+}
+
+}  // namespace
+}  // namespace diastereo::stereo
