@@ -334,12 +334,14 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
     }
   }
   std::printf(
-      "\n| method | paths | threads | median s | Mpd/s | peak MiB | bytes/pd | valid %% | "
-      "bad-1px %% of valid | bad-1px or missing %% | mean abs px | median abs px | "
-      "bias px | occluded NaN %% |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+      "\n| method | paths | threads | median s | Mpd/s | columns computed %% | Mpd/s computed | "
+      "peak MiB | bytes/pd | valid %% | bad-1px %% of valid | bad-1px or missing %% | mean abs px "
+      "| median abs px | bias px | occluded NaN %% |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   for (const Row& r : rows) {
-    std::printf("| %s | %d | %d | %.3f | %.0f | %.0f | %.2f |", r.method.name.c_str(),
-                r.method.paths, r.threads, r.median_s, r.mpds, r.peak_mb, r.peak_mb * 1048576 / pd);
+    std::printf("| %s | %d | %d | %.3f | %.0f | %.0f | %.0f | %.0f | %.2f |", r.method.name.c_str(),
+                r.method.paths, r.threads, r.median_s, r.mpds, 100 * r.computed_share,
+                r.computed_mpds, r.peak_mb, r.peak_mb * 1048576 / pd);
     if (p.has_truth)
       std::printf(" %.1f | %.2f | %.2f | %.3f | %.3f | %+.3f | %.1f |\n",
                   100 * r.accuracy.valid_fraction(), 100 * r.accuracy.bad1_rate(),
@@ -349,16 +351,19 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
       std::printf(" - | - | - | - | - | - | - |\n");
   }
   std::printf(
-      "\nRatios, ours / OpenCV at the same path count and threads:\n\n"
-      "| pair | threads | throughput | peak memory | bad-1px-or-missing difference (points) | "
-      "agreement within 1 px |\n|---|---|---|---|---|---|\n");
+      "\nRatios, ours / OpenCV at the same path count and threads (throughput on the same "
+      "W x H x D, and per pixel-disparity each evaluates):\n\n"
+      "| pair | threads | throughput | throughput computed | peak memory | "
+      "bad-1px-or-missing difference (points) | agreement within 1 px |\n"
+      "|---|---|---|---|---|---|---|\n");
   for (std::size_t i = 0; i + 1 < rows.size(); ++i) {
     const Row& a = rows[i];
     const Row& b = rows[i + 1];
     if (a.method.opencv || !b.method.opencv || a.threads != b.threads) continue;
     std::printf(
-        "| %s vs %s | %d | %.2fx | %.2fx | %+.2f | %.1f%% |\n", a.method.name.c_str(),
-        b.method.name.c_str(), a.threads, a.mpds / b.mpds, a.peak_mb / b.peak_mb,
+        "| %s vs %s | %d | %.2fx | %.2fx | %.2fx | %+.2f | %.1f%% |\n", a.method.name.c_str(),
+        b.method.name.c_str(), a.threads, a.mpds / b.mpds, a.computed_mpds / b.computed_mpds,
+        a.peak_mb / b.peak_mb,
         p.has_truth ? 100 * (a.accuracy.bad1_or_missing() - b.accuracy.bad1_or_missing()) : NAN,
         100 * agreement(a.disparity, b.disparity));
   }
