@@ -34,28 +34,14 @@ struct DisparityTruth {
 inline DisparityTruth disparity_truth(const std::filesystem::path& dir, const std::string& left,
                                       const std::string& right, int epsg,
                                       const rectify::Rectification& r, int step = 1) {
-  const Image<double> xl = io::read_raster_as<double>(dir / (left + ".xyz.tif"));
-  const Image<double> xr = io::read_raster_as<double>(dir / (right + ".xyz.tif"));
-  const rpc::RpcModel right_rpc = diastereo::test::true_rpc(dir, right);
-  const io::CrsTransform to_lonlat("EPSG:" + std::to_string(epsg), "EPSG:4326");
+  const diastereo::test::Truth exact =
+      diastereo::test::exact_correspondences(dir, left, right, epsg, step);
   DisparityTruth t;
-  for (int y = 0; y < xl.height(); y += step)
-    for (int x = 0; x < xl.width(); x += step) {
-      double e = xl(x, y, 0), n = xl(x, y, 1);
-      const double h = xl(x, y, 2);
-      if (!std::isfinite(e)) continue;
-      const double e0 = e, n0 = n;
-      to_lonlat.forward(e, n);
-      const Point2 q = rpc::project(right_rpc, {e, n, h});
-      const int c = static_cast<int>(std::lround(q.x)), w = static_cast<int>(std::lround(q.y));
-      if (c < 0 || w < 0 || c >= xr.width() || w >= xr.height()) continue;
-      const Point2 a = r.h_left.apply(Point2{double(x), double(y)});
-      if (std::hypot(xr(c, w, 0) - e0, xr(c, w, 1) - n0, xr(c, w, 2) - h) > 0.3) {
-        t.occluded.push_back(a);
-        continue;
-      }
-      t.visible.push_back({a.x, a.y, a.x - r.h_right.apply(q).x});
-    }
+  for (const Point2& p : exact.occluded) t.occluded.push_back(r.h_left.apply(p));
+  for (const match::Match& m : exact.pairs) {
+    const Point2 a = r.h_left.apply(m.left);
+    t.visible.push_back({a.x, a.y, a.x - r.h_right.apply(m.right).x});
+  }
   return t;
 }
 

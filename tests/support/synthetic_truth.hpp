@@ -19,16 +19,18 @@ namespace diastereo::test {
 struct Truth {
   match::Matches pairs;  // full-image coordinates
   std::vector<double> heights;
+  std::vector<Point2> occluded;  // left pixels whose point the right view does not see
 };
 
 // The RPC a view was rendered with: <view>.true_rpc.json when the written one is biased.
 inline rpc::RpcModel true_rpc(const std::filesystem::path& dir, const std::string& view) {
   const std::filesystem::path biased = dir / (view + ".true_rpc.json");
-  return std::filesystem::exists(biased) ? rpc::read_rpc(biased) : rpc::read_rpc(dir / (view + ".tif"));
+  return std::filesystem::exists(biased) ? rpc::read_rpc(biased)
+                                         : rpc::read_rpc(dir / (view + ".tif"));
 }
 
-inline Truth exact_correspondences(const std::filesystem::path& dir, const std::string& left, const std::string& right,
-                                   int epsg, int step = 3) {
+inline Truth exact_correspondences(const std::filesystem::path& dir, const std::string& left,
+                                   const std::string& right, int epsg, int step = 3) {
   const Image<double> xl = io::read_raster_as<double>(dir / (left + ".xyz.tif"));
   const Image<double> xr = io::read_raster_as<double>(dir / (right + ".xyz.tif"));
   const rpc::RpcModel right_rpc = true_rpc(dir, right);
@@ -44,7 +46,10 @@ inline Truth exact_correspondences(const std::filesystem::path& dir, const std::
       const Point2 r = rpc::project(right_rpc, {e, n, h});
       const int c = static_cast<int>(std::lround(r.x)), w = static_cast<int>(std::lround(r.y));
       if (c < 0 || w < 0 || c >= xr.width() || w >= xr.height()) continue;
-      if (std::hypot(xr(c, w, 0) - e0, xr(c, w, 1) - n0, xr(c, w, 2) - h) > 0.3) continue;
+      if (std::hypot(xr(c, w, 0) - e0, xr(c, w, 1) - n0, xr(c, w, 2) - h) > 0.3) {
+        t.occluded.push_back({double(x), double(y)});
+        continue;
+      }
       t.pairs.push_back({{double(x), double(y)}, r, 1.0});
       t.heights.push_back(h);
     }
