@@ -8,3 +8,8 @@ target_compile_options(stereo_bench PRIVATE ${DIASTEREO_WARNINGS})
 target_compile_definitions(stereo_bench PRIVATE DIASTEREO_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
                                                DIASTEREO_DEFAULT_TEST_DATA="${DIASTEREO_TEST_DATA}")
 set_target_properties(stereo_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+
+add_executable(rasterize_bench rasterize_bench.cpp)
+target_link_libraries(rasterize_bench PRIVATE diastereo_dsm)
+target_compile_options(rasterize_bench PRIVATE ${DIASTEREO_WARNINGS})
+set_target_properties(rasterize_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")

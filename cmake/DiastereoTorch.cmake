@@ -21,6 +21,20 @@ if(DIASTEREO_WITH_TORCH)
   # The match library calls the runner for --method disk-lightglue (src/match/learned.cpp).
   target_link_libraries(diastereo_match PUBLIC diastereo_match_net)
 
+  # The stereo network runner (MonSter, docs/monster-infer.md): same rules; it reuses the
+  # learned matcher's NetError, device choice and archive reading (match/net/torch_support.hpp).
+  file(GLOB _stereo_net_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/stereo_net/*.cpp")
+  add_library(diastereo_stereo_net STATIC ${_stereo_net_sources})
+  target_link_libraries(diastereo_stereo_net PUBLIC diastereo_match_net
+                        PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_options(diastereo_stereo_net PRIVATE ${DIASTEREO_WARNINGS})
+  if(Torch_VERSION VERSION_GREATER_EQUAL 2.6)
+    target_compile_definitions(diastereo_stereo_net PRIVATE DIASTEREO_WITH_AOTI=1)
+  endif()
+  set_target_properties(diastereo_stereo_net PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  # monster-infer's library call (src/stereo/monster_infer.cpp) runs it.
+  target_link_libraries(diastereo_stereo PUBLIC diastereo_stereo_net)
+
   if(DIASTEREO_BUILD_TESTS)
     # Imported targets found in tests/ are local to that folder, so find GTest here as well.
     find_package(GTest REQUIRED)
@@ -37,5 +51,18 @@ if(DIASTEREO_WITH_TORCH)
       DIASTEREO_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
     gtest_discover_tests(match_net_tests DISCOVERY_TIMEOUT 60
                          PROPERTIES LABELS match_net TIMEOUT 300)
+
+    file(GLOB _stereo_net_tests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/tests/stereo_net/*_test.cpp")
+    add_executable(stereo_net_tests ${_stereo_net_tests}
+                   "${PROJECT_SOURCE_DIR}/tests/support/test_support.cpp")
+    target_include_directories(stereo_net_tests PRIVATE "${PROJECT_SOURCE_DIR}/tests")
+    target_link_libraries(stereo_net_tests PRIVATE diastereo_stereo_net GTest::gtest
+                          GTest::gtest_main)
+    target_compile_options(stereo_net_tests PRIVATE ${DIASTEREO_WARNINGS})
+    target_compile_definitions(stereo_net_tests PRIVATE
+      DIASTEREO_DEFAULT_TEST_DATA="${DIASTEREO_TEST_DATA}"
+      DIASTEREO_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
+    gtest_discover_tests(stereo_net_tests DISCOVERY_TIMEOUT 60
+                         PROPERTIES LABELS stereo_net TIMEOUT 300)
   endif()
 endif()

@@ -9,6 +9,7 @@ PACKAGES=(
   libeigen3-dev libopencv-dev
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev
+  slurm-wlm munge                     # tests/e2e/slurm_test.sh starts a real Slurm
   libtorch-dev libopenblas0-pthread   # LibTorch is 10x slower on Debian's reference BLAS
 )
 

@@ -27,9 +27,19 @@ diastereo_add_module_tests(synth LIBS diastereo_synth)
 diastereo_add_module_tests(match LIBS diastereo_match diastereo_synth)
 diastereo_add_module_tests(rectify LIBS diastereo_rectify diastereo_synth)
 diastereo_add_module_tests(stereo LIBS diastereo_stereo diastereo_synth)
+diastereo_add_module_tests(dsm LIBS diastereo_dsm)
+diastereo_add_module_tests(triangulate LIBS diastereo_triangulate diastereo_synth)
+diastereo_add_module_tests(eval LIBS diastereo_eval diastereo_synth)
+diastereo_add_module_tests(pipeline LIBS diastereo_pipeline)
 diastereo_add_module_tests(cli LIBS diastereo_cli)
 # End-to-end tests run the real executables; they need them built first.
 diastereo_add_module_tests(e2e LIBS diastereo_rectify diastereo_synth)
 if(TARGET e2e_tests)
   add_dependencies(e2e_tests ${DIASTEREO_TOOLS})
 endif()
+# A real Slurm started on this machine (scripts/slurm/submit.sh end to end); exit 77 = skipped
+# when Slurm cannot run here (not root, slurm-wlm/munge missing).
+add_test(NAME e2e.slurm
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/slurm_test.sh" "${PROJECT_BINARY_DIR}/bin")
+set_tests_properties(e2e.slurm PROPERTIES LABELS e2e TIMEOUT 600 SKIP_RETURN_CODE 77
+                                          PROCESSORS 2)

@@ -2,9 +2,6 @@
 // network (the archive is a zip; its extra files are plain records).
 #include "diastereo/match/net/metadata.hpp"
 
-#include <c10/util/Exception.h>
-#include <caffe2/serialize/inline_container.h>
-
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -12,6 +9,7 @@
 #include <sstream>
 
 #include "diastereo/match/net/error.hpp"
+#include "diastereo/match/net/torch_support.hpp"
 
 namespace diastereo::net {
 namespace {
@@ -161,22 +159,6 @@ ModelMetadata read_package_metadata(const std::string& path) {
   return parse_metadata(read_text_file(sidecar), sidecar.string());
 }
 
-std::string first_line(const std::string& text) {
-  return text.substr(0, text.find('\n'));
-}
-
-std::string read_archive_record(const std::string& path, const std::string& record) {
-  try {
-    caffe2::serialize::PyTorchStreamReader reader(path);
-    if (!reader.hasRecord("extra/" + record)) return {};
-    auto [data, size] = reader.getRecord("extra/" + record);
-    return std::string(static_cast<const char*>(data.get()), size);
-  } catch (const c10::Error& error) {
-    throw_net_error(NetErrorKind::Input, path, " is not a readable TorchScript archive (",
-                    first_line(error.what_without_backtrace()), ")");
-  }
-}
-
 }  // namespace
 
 ModelMetadata parse_metadata(const std::string& json_text, const std::string& source) {
@@ -206,7 +188,7 @@ ModelMetadata read_metadata(const std::string& model_path) {
     throw_net_error(NetErrorKind::Input, "model path is not a file: ", model_path);
   }
   if (is_package(model_path)) return read_package_metadata(model_path);
-  const std::string text = read_archive_record(model_path, "diastereo.json");
+  const std::string text = read_archive_extra(model_path, "diastereo.json");
   if (text.empty()) {
     throw_net_error(NetErrorKind::Input, model_path,
                     " has no diastereo.json extra file, so nothing says what the model expects; "

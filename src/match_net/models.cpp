@@ -3,7 +3,6 @@
 // what the networks return against the contract of docs/learned-matching.md.
 #include "diastereo/match/net/models.hpp"
 
-#include <ATen/Context.h>
 #include <torch/cuda.h>
 #include <torch/script.h>
 #include <torch/version.h>
@@ -13,110 +12,19 @@
 #endif
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <filesystem>
 #include <optional>
 
 #include "diastereo/match/net/error.hpp"
+#include "diastereo/match/net/torch_support.hpp"
 
 namespace diastereo::net {
 namespace {
 
-// ---------------------------------------------------------------------------------------------
-// Errors from LibTorch become NetErrors with one readable line.
-
-std::string first_line(const std::string& text) {
-  return text.substr(0, text.find('\n'));
-}
-
-std::string message_of(const std::exception& error) {
-  if (const auto* c10_error = dynamic_cast<const c10::Error*>(&error)) {
-    return first_line(c10_error->what_without_backtrace());
-  }
-  return first_line(error.what());
-}
-
-// Runs `work`, turning anything but a NetError into one: out of memory is a resource problem,
-// the rest a runtime failure of the network named by `context`.
-template <class Work>
-auto guarded(const std::string& context, Work&& work) {
-  try {
-    return work();
-  } catch (const NetError&) {
-    throw;
-  } catch (const c10::OutOfMemoryError& error) {
-    throw_net_error(NetErrorKind::Resource, context, ": out of memory (", message_of(error), ")");
-  } catch (const std::exception& error) {
-    throw_net_error(NetErrorKind::Runtime, context, ": ", message_of(error));
-  }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Device: "auto" | "cpu" | "cuda" | "cuda:N", checked against where the export was traced.
-
-struct DeviceRequest {
-  enum class Kind { Auto, Cpu, Cuda } kind = Kind::Auto;
-  int index = 0;
-};
-
-DeviceRequest parse_device(const std::string& text) {
-  if (text == "auto") return {DeviceRequest::Kind::Auto, 0};
-  if (text == "cpu") return {DeviceRequest::Kind::Cpu, 0};
-  if (text == "cuda") return {DeviceRequest::Kind::Cuda, 0};
-  if (text.rfind("cuda:", 0) == 0 && text.size() > 5) {
-    int index = 0;
-    const char* first = text.data() + 5;
-    const char* last = text.data() + text.size();
-    const auto [end, error] = std::from_chars(first, last, index);
-    if (error == std::errc() && end == last && index >= 0) {
-      return {DeviceRequest::Kind::Cuda, index};
-    }
-  }
-  throw_net_error(NetErrorKind::Usage, "device must be auto, cpu, cuda or cuda:N, not \"", text,
-                  "\"");
-}
-
-void refuse_traced_device(const std::string& path, const std::string& traced,
-                          const std::string& wanted) {
-  throw_net_error(NetErrorKind::Input, path, " was exported for ", traced,
-                  " (diastereo.json \"device\"), and a trace only runs where it was made; run "
-                  "it on ",
-                  traced, " or export it again for ", wanted);
-}
-
-torch::Device cuda_device(int index, const std::string& path) {
-  if (!torch::cuda::is_available()) {
-    throw_net_error(NetErrorKind::Resource, path, ": CUDA was asked for, but LibTorch ",
-                    TORCH_VERSION, " sees no CUDA device");
-  }
-  const auto count = static_cast<int>(torch::cuda::device_count());
-  if (index >= count) {
-    throw_net_error(NetErrorKind::Resource, path, ": CUDA device ", index,
-                    " was asked for, but there are only ", count);
-  }
-  // Convolution algorithms chosen by benchmarking differ from run to run; results must not.
-  at::globalContext().setBenchmarkCuDNN(false);
-  at::globalContext().setDeterministicCuDNN(true);
-  return torch::Device(torch::kCUDA, static_cast<c10::DeviceIndex>(index));
-}
-
-torch::Device resolve_device(const std::string& text, const ModelMetadata& metadata,
-                             const std::string& path) {
-  const DeviceRequest request = parse_device(text);
-  const std::string& traced = metadata.device;
-  if (request.kind == DeviceRequest::Kind::Auto) {
-    if (traced == "cpu" || (traced == "any" && !torch::cuda::is_available())) {
-      return torch::Device(torch::kCPU);
-    }
-    return cuda_device(0, path);
-  }
-  if (request.kind == DeviceRequest::Kind::Cpu) {
-    if (traced == "cuda") refuse_traced_device(path, "cuda", "cpu");
-    return torch::Device(torch::kCPU);
-  }
-  if (traced == "cpu") refuse_traced_device(path, "cpu", "cuda");
-  return cuda_device(request.index, path);
+torch::Device device_for(const std::string& text, const ModelMetadata& metadata,
+                         const std::string& path) {
+  return resolve_device(text, metadata.device, path);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -522,7 +430,7 @@ KeypointModel::KeypointModel(const std::string& path, const std::string& device,
   ModelMetadata metadata = read_metadata(path);
   check_role(metadata, ModelRole::Keypoints, path);
   check_architecture(metadata, ModelRole::Keypoints, options.architecture, path);
-  const torch::Device where = resolve_device(device, metadata, path);
+  const torch::Device where = device_for(device, metadata, path);
   const int cap = options.max_keypoints < 0 ? metadata.max_keypoints : options.max_keypoints;
   Network network = guarded(path, [&] {
     return Network(path, metadata, where, method_for(metadata, ModelRole::Keypoints));
@@ -571,7 +479,7 @@ MatcherModel::MatcherModel(const std::string& path, const std::string& device,
   ModelMetadata metadata = read_metadata(path);
   check_role(metadata, ModelRole::Matcher, path);
   check_architecture(metadata, ModelRole::Matcher, options.architecture, path);
-  const torch::Device where = resolve_device(device, metadata, path);
+  const torch::Device where = device_for(device, metadata, path);
   Network network = guarded(path, [&] {
     return Network(path, metadata, where, method_for(metadata, ModelRole::Matcher));
   });

@@ -68,6 +68,17 @@ void apply_altitude_fallback(const PairInputs& pair, const RectifyOptions& opt, 
                    "] m through the RPCs, no vertical correction");
 }
 
+// The canvas grown by ⌈d_max⌉ columns on the left, both images shifted alike (the disparities
+// stay): the right pixel (u − d, v) of every ROI pixel then lies inside the canvas.
+Rectification extended_left(Rectification r) {
+  const int extra = static_cast<int>(std::ceil(std::max(0.0, r.d_max)));
+  const Homography shift = Homography::translation(extra, 0);
+  r.h_left = shift * r.h_left;
+  r.h_right = shift * r.h_right;
+  r.width += extra;
+  return r;
+}
+
 }  // namespace
 
 Rectification rectify_pair(const PairInputs& pair, const RectifyOptions& opt,
@@ -90,7 +101,7 @@ Rectification rectify_pair(const PairInputs& pair, const RectifyOptions& opt,
   if (r.matches_used < opt.min_matches) {
     apply_altitude_fallback(pair, opt, r, r.matches_used);
     progress.update(1.0);
-    return r;
+    return opt.extend_left ? extended_left(r) : r;
   }
   r.before = residual_stats(g.vertical);
   r.translation_t = quantile(g.disparity, opt.quantile) - opt.margin_px;
@@ -110,7 +121,7 @@ Rectification rectify_pair(const PairInputs& pair, const RectifyOptions& opt,
     r.d_max = std::max(r.d_max, alt_hi);
   }
   progress.update(1.0);
-  return r;
+  return opt.extend_left ? extended_left(r) : r;
 }
 
 }  // namespace diastereo::rectify

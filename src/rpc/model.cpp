@@ -189,8 +189,15 @@ Localization localize(const RpcModel& model, const Point2& pixel, double h,
   const double H = (h - model.alt_offset) / model.alt_scale;
   Localization result;
   double L = 0.0, P = 0.0;  // the model's centre: inside its domain by construction
-  const bool have_inverse = model.inverse && evaluate_inverse(model, pixel, h, L, P);
-  if (!have_inverse) L = P = 0.0;
+  const bool warm_start = std::isfinite(options.start_lon) && std::isfinite(options.start_lat);
+  const bool have_inverse =
+      !warm_start && model.inverse && evaluate_inverse(model, pixel, h, L, P);
+  if (warm_start) {
+    L = (options.start_lon - model.lon_offset) / model.lon_scale;
+    P = (options.start_lat - model.lat_offset) / model.lat_scale;
+  } else if (!have_inverse) {
+    L = P = 0.0;
+  }
 
   if (options.use_inverse_coefficients && have_inverse) {
     result.lon = L * model.lon_scale + model.lon_offset;

@@ -35,6 +35,10 @@ struct RectifyOptions {
   double vertical_gate_px = 2;   // matches with |vL − vR − median| above this are dropped
   int min_matches = 20;          // fewer good matches: altitude-range fallback
   double range_margin = 0.2;     // disparity range widened by this share of its width (≥ 10 px)
+  // Widen the canvas to the left by d_max columns, so that every ROI pixel's right match
+  // (u − d) lies inside it; without it the first d_max columns cannot be matched, which a tiled
+  // run would see as a strip lost at every tile.
+  bool extend_left = false;
 };
 
 // Statistics of vertical residuals vL − vR of the sparse matches, in rectified pixels.

@@ -4,6 +4,7 @@
 // (DIMAP's 1-based offsets) on read, so every RpcModel in memory speaks ours.
 
 #include <array>
+#include <limits>
 #include <optional>
 #include <span>
 #include <string>
@@ -64,6 +65,11 @@ struct LocalizeOptions {
   double tolerance = 1e-9;  // on the image residual, in normalised image units
   int max_iterations = 100;
   bool use_inverse_coefficients = false;  // evaluate them instead of iterating, when present
+  // Where Newton starts, in degrees (e.g. a neighbouring pixel's solution, or the same pixel at
+  // a nearby height): one or two steps instead of five, the same result. NaN: the inverse
+  // coefficients' estimate when present, else the model's centre.
+  double start_lon = std::numeric_limits<double>::quiet_NaN();
+  double start_lat = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct Localization {

@@ -1,0 +1,153 @@
+// diastereo: the whole pipeline from one JSON config (docs/config.md) — locally (`run`), or as
+// independent units for a scheduler (`plan`, `run-unit`, `merge`; scripts/slurm/submit.sh).
+
+#include <cstdlib>
+#include <iostream>
+
+#include "diastereo/cli/tool.hpp"
+#include "diastereo/core/error.hpp"
+#include "diastereo/pipeline/run.hpp"
+
+namespace {
+
+using namespace diastereo;
+namespace fs = std::filesystem;
+
+constexpr int kPartialSuccess = 5;  // ARCHITECTURE.md §7: some units failed
+
+struct Options {
+  std::string config, plan, out, from;
+  int index = -1;
+  bool force = false, partial = false;
+};
+
+pipeline::RunOptions run_options(const Options& opt) {
+  pipeline::RunOptions o;
+  o.force = opt.force;
+  if (!opt.from.empty()) o.from = pipeline::parse_stage(opt.from);
+  return o;
+}
+
+io::Provenance provenance(const cli::Context& ctx) {
+  return {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""};
+}
+
+int report_failures(const std::vector<int>& failed, const pipeline::Plan* plan) {
+  if (failed.empty()) return 0;
+  std::cerr << "error: " << failed.size() << " unit(s) failed:";
+  for (int i : failed) std::cerr << ' ' << i << (plan ? " (" + plan->units[i].dir + ")" : "");
+  std::cerr << "; see run.json and each unit's unit.json; rerun to retry only them\n";
+  return kPartialSuccess;
+}
+
+int run(const Options& opt, const cli::Context& ctx) {
+  const auto progress = ctx.progress("diastereo");
+  pipeline::Config config = pipeline::read_config(opt.config);
+  if (!opt.out.empty()) config.output = fs::absolute(opt.out);
+  const pipeline::RunReport report = pipeline::run_pipeline(
+      config, run_options(opt), provenance(ctx), ctx.execution(progress.get()));
+  int skipped = 0;
+  for (const pipeline::UnitReport& u : report.units) skipped += u.status == "skipped";
+  if (!ctx.quiet())
+    std::cerr << report.units.size() << " units (" << skipped << " reused), DSM "
+              << (report.merge.dsm.is_null() ? std::string("not written")
+                                             : (config.output / "dsm.tif").string())
+              << '\n';
+  return report_failures(report.failed(), nullptr);
+}
+
+int plan(const Options& opt, const cli::Context& ctx) {
+  pipeline::Config config = pipeline::read_config(opt.config);
+  if (!opt.out.empty()) config.output = fs::absolute(opt.out);
+  const pipeline::Plan plan = pipeline::make_plan(config);
+  const fs::path path = opt.plan.empty() ? config.output / "plan.json" : fs::path(opt.plan);
+  if (!path.parent_path().empty()) fs::create_directories(path.parent_path());
+  pipeline::write_plan(path, plan, provenance(ctx));
+  std::cout << plan.units.size() << '\n';  // what a submission script needs: the array size
+  if (!ctx.quiet())
+    std::cerr << plan.units.size() << " units over " << plan.pairs.size() << " pair(s) in "
+              << path.string() << '\n';
+  return 0;
+}
+
+int run_unit(const Options& opt, const cli::Context& ctx) {
+  int index = opt.index;
+  if (index < 0) {
+    const char* array_id = std::getenv("SLURM_ARRAY_TASK_ID");
+    if (!array_id) throw_usage_error("run-unit needs --index I (or SLURM_ARRAY_TASK_ID)");
+    index = std::atoi(array_id);
+  }
+  const pipeline::Plan plan = pipeline::read_plan(opt.plan);
+  const pipeline::UnitReport r =
+      pipeline::run_unit(plan, index, run_options(opt), provenance(ctx), ctx.execution());
+  if (r.status == "failed") {
+    std::cerr << "error: unit " << index << " (" << r.dir << "): " << r.error << '\n';
+    return r.exit_code ? r.exit_code : 1;
+  }
+  if (!ctx.quiet()) std::cerr << "unit " << index << " (" << r.dir << "): " << r.status << '\n';
+  return 0;
+}
+
+int merge(const Options& opt, const cli::Context& ctx) {
+  const auto progress = ctx.progress("merge");
+  const pipeline::Plan plan = pipeline::read_plan(opt.plan);
+  const pipeline::MergeReport r =
+      pipeline::merge_plan(plan, opt.partial, provenance(ctx), ctx.execution(progress.get()));
+  if (r.dsm.is_null()) {
+    std::cerr << "error: merge: " << r.missing.size() << " of " << plan.units.size()
+              << " units are not complete: " << pipeline::list_units(plan, r.missing)
+              << "; run them (diastereo run-unit PLAN --index I) or merge with --partial\n";
+    return kPartialSuccess;
+  }
+  if (!ctx.quiet()) std::cerr << "DSM " << (plan.config.output / "dsm.tif").string() << '\n';
+  return r.missing.empty() ? 0 : report_failures(r.missing, &plan);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cli::Tool tool(
+      {"diastereo",
+       "Runs the whole stereo pipeline from a JSON config (docs/config.md): per pair and tile, "
+       "rpc-rectify, sgm-match or monster-infer, and triangulate, each unit in its own folder "
+       "under the output folder; then rasterize-dsm and the fusion of the pairs into dsm.tif. "
+       "A rerun reuses the complete units (--force recomputes, --from STAGE restarts a stage). "
+       "Exit code 5 when some units failed (listed, and the others still done). For batch "
+       "systems: `plan` lists the units, `run-unit` runs one (SLURM_ARRAY_TASK_ID when --index "
+       "is not given), `merge` makes the DSM once they are done.",
+       "diastereo run config.json\n"
+       "  diastereo plan config.json -o out/plan.json && diastereo run-unit out/plan.json "
+       "--index 0 && diastereo merge out/plan.json"});
+  Options opt;
+  CLI::App& app = tool.app();
+  app.require_subcommand(1);
+  app.fallthrough();  // --quiet, --threads after the subcommand too
+  CLI::App* run_cmd = app.add_subcommand("run", "Plan, run every unit, merge");
+  run_cmd->add_option("CONFIG", opt.config, "Pipeline config (JSON)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  run_cmd->add_option("-o,--out", opt.out, "Output folder (overrides the config's)");
+  CLI::App* plan_cmd = app.add_subcommand("plan", "Write the list of units (prints their count)");
+  plan_cmd->add_option("CONFIG", opt.config, "Pipeline config (JSON)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  plan_cmd->add_option("-o,--plan", opt.plan, "Plan file (default: <output>/plan.json)");
+  plan_cmd->add_option("--out-dir", opt.out, "Output folder (overrides the config's)");
+  CLI::App* unit_cmd = app.add_subcommand("run-unit", "Run one unit of a plan");
+  unit_cmd->add_option("PLAN", opt.plan, "plan.json")->required()->check(CLI::ExistingFile);
+  unit_cmd->add_option("--index", opt.index, "Unit index (default: SLURM_ARRAY_TASK_ID)");
+  CLI::App* merge_cmd = app.add_subcommand("merge", "Rasterize and fuse the units of a plan");
+  merge_cmd->add_option("PLAN", opt.plan, "plan.json")->required()->check(CLI::ExistingFile);
+  merge_cmd->add_flag("--partial", opt.partial, "Merge the complete units even if some are not");
+  for (CLI::App* cmd : {run_cmd, unit_cmd}) {
+    cmd->add_flag("--force", opt.force, "Recompute complete units too");
+    cmd->add_option("--from", opt.from, "Recompute from this stage: rectify, match, triangulate")
+        ->check(CLI::IsMember({"rectify", "match", "triangulate", "merge"}));
+  }
+  return tool.run(argc, argv, [&](const cli::Context& ctx) {
+    if (run_cmd->parsed()) return run(opt, ctx);
+    if (plan_cmd->parsed()) return plan(opt, ctx);
+    if (unit_cmd->parsed()) return run_unit(opt, ctx);
+    return merge(opt, ctx);
+  });
+}

@@ -1,0 +1,61 @@
+// eval-table: the paper's table from many eval-mae reports (EVALUATION.md §7.2).
+
+#include <iostream>
+
+#include "diastereo/cli/tool.hpp"
+#include "diastereo/eval/table.hpp"
+#include "diastereo/io/atomic_file.hpp"
+
+namespace {
+
+using namespace diastereo;
+
+struct Options {
+  std::vector<std::filesystem::path> inputs;
+  std::filesystem::path markdown, csv, aoi_csv;
+  eval::TableOptions table;
+};
+
+int run(const Options& o) {
+  const std::vector<eval::PairRecord> records = eval::read_pair_records(o.inputs);
+  if (records.empty()) throw_input_error("no evaluation reports found in the inputs");
+  const std::vector<eval::Table> tables = eval::aggregate(records, o.table);
+  const std::string markdown = eval::tables_markdown(tables, o.table);
+  if (o.markdown.empty())
+    std::cout << markdown;
+  else
+    io::write_file_atomically(o.markdown, markdown);
+  if (!o.csv.empty()) io::write_file_atomically(o.csv, eval::tables_csv(tables));
+  if (!o.aoi_csv.empty()) io::write_file_atomically(o.aoi_csv, eval::aoi_medians_csv(tables));
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cli::Tool tool(
+      {"eval-table",
+       "Aggregates eval-mae reports the paper's way: per method, dataset, split and AOI the "
+       "median MAE over its pairs; per method, dataset and split the mean +- std of those AOI "
+       "medians (population std, ddof 0, unless --std-ddof 1). Pairs that failed or whose MAE "
+       "is undefined are left out and counted. One table per MAE variant (raw, no_trees_water, "
+       "no_water), rows = methods, columns = dataset and split. Inputs: report.json files, "
+       "folders searched for them, or CSV tables (the reference's summary.csv works).",
+       "eval-table runs/ --markdown table.md --csv table.csv\n"
+       "  eval-table summary.csv"});
+  Options o;
+  CLI::App& app = tool.app();
+  app.add_option("INPUTS", o.inputs, "report.json files, folders of them, or CSV tables")
+      ->required()
+      ->check(CLI::ExistingPath);
+  app.add_option("--markdown", o.markdown, "Write the Markdown tables here (default: stdout)");
+  app.add_option("--csv", o.csv, "Write the tables as CSV");
+  app.add_option("--aoi-csv", o.aoi_csv, "Write the per-AOI medians as CSV");
+  app.add_option("--std-ddof", o.table.std_ddof, "0: population std (numpy), 1: sample std")
+      ->check(CLI::IsMember({0, 1}))
+      ->capture_default_str();
+  app.add_option("--decimals", o.table.decimals, "Decimals in the Markdown cells")
+      ->check(CLI::Range(0, 9))
+      ->capture_default_str();
+  return tool.run(argc, argv, [&](const cli::Context&) { return run(o); });
+}

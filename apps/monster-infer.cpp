@@ -1,0 +1,87 @@
+// monster-infer: dense disparity of a rectified pair (rect.json from rpc-rectify) with the
+// MonSter network through LibTorch (docs/monster-infer.md).
+
+#include <iomanip>
+#include <iostream>
+
+#include "diastereo/cli/tool.hpp"
+#include "diastereo/stereo/monster_infer.hpp"
+
+namespace {
+
+using namespace diastereo;
+
+struct Options {
+  stereo::MonsterInferJob job;
+  std::vector<int> tile;
+};
+
+int run(Options& opt, const cli::Context& ctx) {
+  stereo::MonsterInferJob& job = opt.job;
+  if (opt.tile.size() == 2) job.tile = std::array<int, 2>{opt.tile[0], opt.tile[1]};
+  const auto progress = ctx.progress("monster-infer");
+  const nlohmann::json doc =
+      stereo::run_monster_infer(job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
+                                ctx.execution(progress.get()));
+  if (ctx.quiet()) return 0;
+  for (const auto& w : doc["warnings"]) std::cerr << "warning: " << w.get<std::string>() << "\n";
+  std::cerr << "disparity " << doc["size"][0] << "x" << doc["size"][1] << " on "
+            << doc["device"].get<std::string>() << " (" << doc["precision"].get<std::string>()
+            << ", " << doc["tiles"].size() << " tile(s)): " << std::fixed << std::setprecision(1)
+            << 100.0 * doc["valid_fraction"].get<double>() << "% valid, " << std::setprecision(2)
+            << doc["timings_s"]["total"].get<double>() << " s\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cli::Tool tool(
+      {"monster-infer",
+       "Dense disparity of a rectified pair with the MonSter stereo network (an export of "
+       "scripts/export_monster.py, docs/monster.md), run through LibTorch on CUDA or the CPU. "
+       "The input is prepared as the paper's evaluation does (NaN -> 0, pan -> 3 channels, "
+       "/255 or min-max over the whole image, x255), padded (centred, replicate) to the "
+       "smallest exported shape that holds it; larger images are cut into blended tiles of the "
+       "largest shape (a deviation from the paper) unless --center-crop is given. Writes the "
+       "disparity (float32, NaN invalid; left (u, v) matches right (u - d, v)) and the sidecar "
+       "X.json. Needs a build with LibTorch.",
+       "monster-infer rect/rect.json --model monster_1024.pt -o rect/disp.tif\n"
+       "  monster-infer rect.json --model m.pt -o disp.tif --device cpu --tile 512 512 "
+       "--overlap 128"});
+  Options opt;
+  stereo::MonsterInferJob& job = opt.job;
+  CLI::App& app = tool.app();
+  app.add_option("RECT_JSON", job.rectification, "rect.json written by rpc-rectify")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("--model", job.model, "Exported network (.pt TorchScript or .pt2 AOTInductor)")
+      ->required();
+  app.add_option("-o,--out", job.output, "Output disparity GeoTIFF")->required();
+  app.add_option("--device", job.device, "auto, cpu, cuda or cuda:N")->capture_default_str();
+  app.add_option("--precision", job.precision, "fp32 (paper), fp16 or bf16 (autocast)")
+      ->check(CLI::IsMember({"fp32", "fp16", "bf16"}))
+      ->capture_default_str();
+  app.add_option("--tile", opt.tile, "Tile W H: one of the export's shapes (default: the largest)")
+      ->expected(2);
+  app.add_option("--overlap", job.overlap, "Overlap of neighbouring tiles (px)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  app.add_option("--center-crop", job.centre_crop,
+                 "Centre-crop sides longer than N (paper: 1024); NaN outside the crop")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--normalize", job.normalize, "paper, or percentile:P1,P2 (e.g. percentile:1,99)")
+      ->capture_default_str();
+  app.add_option("--iters-check", job.iterations,
+                 "Refuse an export whose GRU iteration count is not N (paper: 32)")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--batch", job.batch, "Pairs per forward call; must equal the export's")
+      ->check(CLI::PositiveNumber);
+  app.add_option("--architecture", job.architecture,
+                 "Required diastereo.json architecture (empty: any)")
+      ->capture_default_str();
+  app.add_flag("--strict-range", job.strict_range,
+               "Refuse, instead of warning, a disparity range partly outside [0, max_disp]");
+  tool.add_creation_options(job.creation_options);
+  return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
+}

@@ -1,0 +1,131 @@
+// rasterize-dsm: point clouds (PLY, or triangulate's pointcloud sidecars) → a georeferenced DSM.
+
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "diastereo/cli/tool.hpp"
+#include "diastereo/dsm/rasterize_dsm.hpp"
+#include "diastereo/dsm/sources.hpp"
+
+namespace {
+
+using namespace diastereo;
+
+struct Options {
+  dsm::RasterizeJob job;
+  std::vector<std::string> inputs;
+  std::vector<double> bounds;
+  std::string aggregation = "max", sigma = "inf", fuse = "none", crs, t_srs;
+};
+
+// One positional argument = one pair; its clouds are separated by commas.
+std::vector<std::vector<std::filesystem::path>> groups_of(const std::vector<std::string>& inputs) {
+  std::vector<std::vector<std::filesystem::path>> groups;
+  for (const std::string& input : inputs) {
+    groups.emplace_back();
+    std::istringstream parts(input);
+    std::string part;
+    while (std::getline(parts, part, ','))
+      if (!part.empty()) groups.back().push_back(part);
+  }
+  return groups;
+}
+
+double parse_sigma(const std::string& text) {
+  if (text == "inf" || text == "none") return std::numeric_limits<double>::infinity();
+  try {
+    std::size_t used = 0;
+    const double sigma = std::stod(text, &used);
+    if (used == text.size()) return sigma;
+  } catch (const std::exception&) {
+  }
+  throw_usage_error("--sigma must be a number or inf, got \"", text, "\"");
+}
+
+int run(Options& opt, const cli::Context& ctx) {
+  dsm::RasterizeJob& job = opt.job;
+  job.groups = groups_of(opt.inputs);
+  if (opt.bounds.size() == 4)
+    job.bounds = dsm::Bounds{opt.bounds[0], opt.bounds[1], opt.bounds[2], opt.bounds[3]};
+  job.accumulate.aggregation = dsm::parse_aggregation(opt.aggregation);
+  job.accumulate.sigma = parse_sigma(opt.sigma);
+  job.fusion = dsm::parse_fusion(opt.fuse);
+  if (!opt.crs.empty()) job.crs_epsg = dsm::parse_epsg(opt.crs, "--crs");
+  if (!opt.t_srs.empty()) job.t_srs_epsg = dsm::parse_epsg(opt.t_srs, "--t-srs");
+  const auto progress = ctx.progress("rasterize-dsm");
+  const nlohmann::json doc =
+      dsm::run_rasterize(job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
+                         ctx.execution(progress.get()));
+  if (!ctx.quiet())
+    std::cerr << "dsm " << doc["grid"]["size"][0] << "x" << doc["grid"]["size"][1] << " in "
+              << doc["crs"].get<std::string>().substr(0, 40) << ", "
+              << doc["aggregation"].get<std::string>() << " of " << doc["counts"]["points_in_grid"]
+              << " points: " << std::fixed << std::setprecision(1)
+              << 100.0 * doc["counts"]["filled_fraction"].get<double>() << "% of cells, "
+              << std::setprecision(2) << doc["timings_s"]["total"].get<double>() << " s\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cli::Tool tool(
+      {"rasterize-dsm",
+       "Rasterizes point clouds (binary or ASCII PLY with a 'comment crs EPSG:<code>' line, or "
+       "the pointcloud sidecars of triangulate) onto a north-up grid: the union of the clouds' "
+       "bounds aligned to multiples of --resolution (s2p's rule), --bounds, or the grid and CRS "
+       "of another raster (--like, e.g. the GT LiDAR DSM). Each cell takes the max (default, "
+       "the paper's evaluation), mean (s2p), median or min of the heights of the points falling "
+       "in it; --radius spreads points to neighbouring cells, --sigma weights the mean by "
+       "distance (plyflatten). Each positional argument is one stereo pair: separate several "
+       "clouds of the same pair (tiles) with commas; --fuse median rasterizes each pair on the "
+       "common grid and takes the per-cell median of the pairs. Writes a float32 GeoTIFF (NaN "
+       "nodata) and the sidecar X.json.",
+       "rasterize-dsm tri/cloud.json -o dsm.tif --resolution 0.5 --quicklook dsm.png\n"
+       "  rasterize-dsm p1/t1.ply,p1/t2.ply p2/t1.ply,p2/t2.ply -o dsm.tif --fuse median\n"
+       "  rasterize-dsm cloud.ply -o dsm.tif --like GT_DSM.tif --aggregation max --of COG"});
+  Options opt;
+  dsm::RasterizeJob& job = opt.job;
+  CLI::App& app = tool.app();
+  app.add_option("INPUTS", opt.inputs,
+                 "PLY clouds or pointcloud sidecars; one argument per pair, tiles of a pair "
+                 "separated by commas")
+      ->required();
+  app.add_option("-o,--out", job.output, "Output DSM GeoTIFF")->required();
+  app.add_option("--resolution", job.resolution, "Cell size in CRS units (ignored with --like)")
+      ->capture_default_str();
+  app.add_option("--bounds", opt.bounds,
+                 "Grid extent XMIN YMIN XMAX YMAX (moved outward to multiples of the resolution)")
+      ->expected(4);
+  app.add_option("--like", job.like, "Use this raster's grid and CRS")->check(CLI::ExistingFile);
+  app.add_option("--aggregation", opt.aggregation, "max, mean, median or min")
+      ->check(CLI::IsMember({"max", "mean", "median", "min"}))
+      ->capture_default_str();
+  app.add_option("--radius", job.accumulate.radius,
+                 "Also put each point in the (2R+1)^2 cells around its own")
+      ->capture_default_str();
+  app.add_option("--sigma", opt.sigma,
+                 "Gaussian weight of the mean, in CRS units (inf: equal weights)")
+      ->capture_default_str();
+  app.add_option("--fuse", opt.fuse,
+                 "Fusion of the pairs: none (all clouds in one raster) or median")
+      ->check(CLI::IsMember({"none", "median"}))
+      ->capture_default_str();
+  app.add_option("--fill-holes", job.fill_holes,
+                 "Fill NaN holes of at most N cells from their lower rim (0: off)")
+      ->capture_default_str();
+  app.add_option("--count", job.count, "Also write the number of points per cell (uint32 GeoTIFF)");
+  app.add_option("--quicklook", job.quicklook,
+                 "Also write a hillshaded colour PNG with scale bar and legend");
+  app.add_option("--crs", opt.crs, "CRS of clouds whose PLY has no CRS comment (EPSG code)");
+  app.add_option("--t-srs", opt.t_srs,
+                 "Output CRS (EPSG code; default: --like's, else the first cloud's)");
+  app.add_option("--of", job.format, "Output format: GTiff or COG")
+      ->check(CLI::IsMember({"GTiff", "COG"}))
+      ->capture_default_str();
+  app.add_option("--memory-limit-mb", job.memory_limit_mb, "Refuse to run above this (MiB)")
+      ->capture_default_str();
+  tool.add_creation_options(job.creation_options);
+  return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
+}

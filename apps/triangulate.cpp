@@ -1,0 +1,111 @@
+// triangulate: disparity (sgm-match, monster-infer) → heights, epipolar errors and a coloured
+// PLY point cloud, through the two RPCs of its rect.json.
+
+#include <iomanip>
+#include <iostream>
+#include <limits>
+
+#include "diastereo/cli/tool.hpp"
+#include "diastereo/triangulate/run.hpp"
+
+namespace {
+
+using namespace diastereo;
+
+struct Options {
+  triangulate::TriangulateJob job;
+  std::vector<double> left_roi;
+  std::vector<double> filter;
+  bool no_cloud = false, no_colours = false, keep_all = false;
+};
+
+int run(Options& opt, const cli::Context& ctx) {
+  triangulate::TriangulateJob& job = opt.job;
+  job.write_cloud = !opt.no_cloud;
+  job.colours = !opt.no_colours;
+  if (opt.keep_all) job.options.max_epipolar_error_px = std::numeric_limits<double>::infinity();
+  if (opt.left_roi.size() == 4)
+    job.options.left_roi =
+        match::Box{opt.left_roi[0], opt.left_roi[1], opt.left_roi[2], opt.left_roi[3]};
+  if (opt.filter.size() == 2) {
+    job.filter.radius_m = opt.filter[0];
+    job.filter.min_count = static_cast<int>(opt.filter[1]);
+    if (job.filter.min_count != opt.filter[1] || job.filter.min_count < 1)
+      throw_usage_error("--filter-3d: the count must be a whole number >= 1, got ", opt.filter[1]);
+  }
+  const auto progress = ctx.progress("triangulate");
+  const nlohmann::json doc = triangulate::run_triangulate(
+      job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
+      ctx.execution(progress.get()));
+  if (!ctx.quiet()) {
+    const nlohmann::json& c = doc["counts"];
+    std::cerr << c["points"] << " points of " << c["with_disparity"] << " disparities in "
+              << doc["crs"].get<std::string>() << " (" << c["epipolar_rejected"]
+              << " beyond the epipolar tolerance, " << c["not_converged"] << " not converged, "
+              << c["isolated_removed"] << " isolated), " << std::fixed << std::setprecision(2)
+              << doc["timings_s"]["total"].get<double>() << " s\n";
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  cli::Tool tool(
+      {"triangulate",
+       "Triangulates a rectified disparity through the two RPCs of its rect.json: for each "
+       "pixel (u, v) with disparity d, the height along the left line of sight of "
+       "p = H_left^-1(u, v) that best meets q = H_right^-1(u - d, v) (s2p's iterative "
+       "linearisation, per-pixel convergence), then (lon, lat) = localize(p, h). Points farther "
+       "than --max-epipolar-error from their epipolar curve are dropped. Writes the heights in "
+       "the rectified-left grid (float32, metres above the WGS84 ellipsoid, NaN = none) with "
+       "the sidecar X.json, the epipolar errors X.epipolar.tif, and a binary PLY cloud in the "
+       "output CRS (UTM of the scene by default) coloured from the left image, with its "
+       "sidecar.",
+       "triangulate rect/disp.json -o rect/height.tif\n"
+       "  triangulate disp.json -o height.tif --border-trim 32 --t-srs EPSG:32617 "
+       "--filter-3d 5 50 --left-grid height_left.tif"});
+  Options opt;
+  triangulate::TriangulateJob& job = opt.job;
+  CLI::App& app = tool.app();
+  app.add_option("DISPARITY", job.disparity,
+                 "disp.json (or disp.tif with its sidecar beside it) from sgm-match / "
+                 "monster-infer")
+      ->required()
+      ->check(CLI::ExistingFile);
+  app.add_option("-o,--out", job.output, "Output heights GeoTIFF (rectified-left grid)")
+      ->required();
+  app.add_option("--rect", job.rectification, "rect.json (default: the disparity sidecar's)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--cloud", job.cloud, "Output PLY (default: cloud.ply beside the heights)");
+  app.add_flag("--no-cloud", opt.no_cloud, "Do not write the point cloud");
+  app.add_flag("--no-colours", opt.no_colours, "Write the cloud without colours");
+  app.add_option("--epipolar-error", job.epipolar_error,
+                 "Output epipolar-error raster (default: X.epipolar.tif)");
+  app.add_option("--left-grid", job.left_grid,
+                 "Also write the heights resampled onto the left image grid of the ROI");
+  app.add_option("--t-srs", job.t_srs, "Output CRS as EPSG:<code> (default: UTM of the ROI)");
+  app.add_option("--max-epipolar-error", job.options.max_epipolar_error_px,
+                 "Drop points farther than this from their epipolar curve (right-image px)")
+      ->capture_default_str();
+  app.add_flag("--keep-all", opt.keep_all, "Keep every converged point (no epipolar threshold)");
+  app.add_option("--border-trim", job.options.border_trim,
+                 "Drop N px at every border of the disparity (the paper: 32)")
+      ->capture_default_str();
+  app.add_option("--left-roi", opt.left_roi,
+                 "Keep points whose rounded left pixel is in X Y W H (edges included)")
+      ->expected(4);
+  app.add_option("--filter-3d", opt.filter,
+                 "Remove isolated points: RADIUS_M MIN_COUNT (s2p uses 5 50)")
+      ->expected(2);
+  app.add_option("--gsd", job.filter.gsd_m,
+                 "Ground distance between grid neighbours for --filter-3d (default: measured)");
+  app.add_option("--height-tolerance", job.options.solver.tolerance_m,
+                 "Stop the height iteration below this update (m)")
+      ->capture_default_str();
+  app.add_option("--max-iterations", job.options.solver.max_iterations,
+                 "Height iterations per point at most")
+      ->capture_default_str();
+  tool.add_creation_options(job.creation_options);
+  return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
+}

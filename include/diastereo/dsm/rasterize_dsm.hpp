@@ -1,0 +1,53 @@
+#pragma once
+// rasterize-dsm as a library call (the executable and the pipeline driver both use it): point
+// clouds (PLY or triangulate's "pointcloud" sidecars) → a float32 GeoTIFF DSM with CRS,
+// geotransform and NaN nodata, an optional per-cell count raster and quicklook, and the "dsm"
+// sidecar; data first, sidecar last (ARCHITECTURE.md §4, §7).
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "diastereo/core/execution.hpp"
+#include "diastereo/dsm/accumulate.hpp"
+#include "diastereo/dsm/grid.hpp"
+#include "diastereo/io/sidecar.hpp"
+
+namespace diastereo::dsm {
+
+inline constexpr const char* kDsmKind = "dsm";
+
+enum class Fusion { None, Median };
+Fusion parse_fusion(const std::string& name);  // "none" or "median"; Error(Usage) otherwise
+
+struct RasterizeJob {
+  // The clouds, grouped by stereo pair. Without fusion every cloud goes into one DSM; with
+  // Fusion::Median each group gives its own DSM on the common grid, fused by the per-cell median.
+  std::vector<std::vector<std::filesystem::path>> groups;
+  std::filesystem::path output;     // dsm.tif; its sidecar is dsm.json
+  std::filesystem::path count;      // optional uint32 raster: points per cell
+  std::filesystem::path quicklook;  // optional PNG
+  // The grid: `like` (that raster's grid and CRS), else `bounds` (moved outward to multiples of
+  // the resolution), else the union of the clouds' bounds (s2p's rule).
+  double resolution = 0.5;
+  std::optional<Bounds> bounds;
+  std::filesystem::path like;
+  int crs_epsg = 0;    // CRS of clouds whose PLY has no CRS comment (0: such clouds are refused)
+  int t_srs_epsg = 0;  // output CRS (0: --like's, else the first cloud's)
+  AccumulateOptions accumulate;
+  Fusion fusion = Fusion::None;
+  int fill_holes = 0;            // fill NaN holes of at most this many cells (0: off)
+  std::string format = "GTiff";  // or "COG"
+  std::vector<std::string> creation_options;
+  double memory_limit_mb = 8192;
+  std::size_t chunk_points = std::size_t{1} << 20;
+};
+
+// Runs the job and returns the sidecar it wrote. Errors: Usage (options), Input (clouds, CRS,
+// nothing inside the grid: no DSM is written then), Resource (memory budget).
+nlohmann::json run_rasterize(const RasterizeJob& job, const io::Provenance& provenance,
+                             const Execution& execution = {});
+
+}  // namespace diastereo::dsm

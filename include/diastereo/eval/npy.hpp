@@ -1,0 +1,30 @@
+#pragma once
+// NumPy files, as the paper's training code reads them (MONSTER.md §5.1): `.iio` = NPY v1.0,
+// little-endian float32, C order, H × W × C; `.npz` = an uncompressed zip of NPY members
+// (np.load reads stored archives). Written atomically.
+
+#include <array>
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "diastereo/core/image.hpp"
+
+namespace diastereo::eval {
+
+// The NPY bytes of a float32 array of `shape` (C order) holding `values`.
+std::string npy_bytes_f32(const std::vector<float>& values, const std::vector<std::size_t>& shape);
+std::string npy_bytes_f64(const std::vector<double>& values, const std::vector<std::size_t>& shape);
+
+// A band-sequential image as H × W × bands (pixel-interleaved), float32.
+void write_npy_image(const std::filesystem::path& path, const ImageF& image);
+
+// {name → NPY bytes} as a stored (uncompressed) zip; names get ".npy" appended.
+void write_npz(const std::filesystem::path& path,
+               const std::vector<std::pair<std::string, std::string>>& members);
+
+// A 3×3 row-major float64 array's NPY bytes.
+std::string npy_matrix3(const std::array<double, 9>& row_major);
+
+}  // namespace diastereo::eval

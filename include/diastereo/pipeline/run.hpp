@@ -1,0 +1,75 @@
+#pragma once
+// Running a plan: one unit (rectify → match → triangulate in its own folder), the merge
+// (rasterize every unit's cloud, fuse the pairs), and the whole run (units in a thread pool,
+// then the merge, with a run log). The executables `diastereo run | run-unit | merge` are thin
+// shells over these.
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "diastereo/core/execution.hpp"
+#include "diastereo/io/sidecar.hpp"
+#include "diastereo/pipeline/plan.hpp"
+
+namespace diastereo::pipeline {
+
+inline constexpr const char* kUnitKind = "unit";
+inline constexpr const char* kRunKind = "run";
+
+enum class Stage { Rectify = 0, Match = 1, Triangulate = 2, Merge = 3 };
+Stage parse_stage(const std::string& name);  // rectify, match, triangulate, merge
+const char* to_string(Stage stage);
+
+struct RunOptions {
+  bool force = false;         // recompute every unit and stage
+  std::optional<Stage> from;  // recompute this stage and the later ones
+};
+
+struct UnitReport {
+  int index = 0;
+  std::string dir;
+  std::string status;  // "ok", "skipped" (complete from an earlier run) or "failed"
+  std::string error;   // when failed
+  int exit_code = 0;   // of the error (ARCHITECTURE.md §7)
+  nlohmann::json timings_s = nlohmann::json::object();  // per stage run
+};
+
+// The unit's folder, and whether its outputs are complete and belong to this plan.
+std::filesystem::path unit_folder(const Plan& plan, const Unit& unit);
+bool unit_complete(const Plan& plan, const Unit& unit);
+
+// Runs one unit (never throws for the unit's own failure: the report says it, and unit.json in
+// its folder too). Writes unit.json last.
+UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
+                    const io::Provenance& provenance, const Execution& execution = {});
+
+struct MergeReport {
+  std::vector<int> missing;  // units without complete outputs
+  nlohmann::json dsm;        // the dsm sidecar, null when no DSM was written
+};
+
+// Rasterizes and fuses the complete units into <output>/dsm.tif. With missing units it writes
+// nothing (dsm stays null; the caller lists them) unless `partial`; then it merges what is there.
+// Error(Input) when no unit at all is complete.
+MergeReport merge_plan(const Plan& plan, bool partial, const io::Provenance& provenance,
+                       const Execution& execution = {});
+
+// "3 (pairs/00_01/tile_...), 5 (...)": the units for a message, at most 20.
+std::string list_units(const Plan& plan, const std::vector<int>& indices);
+
+struct RunReport {
+  std::vector<UnitReport> units;
+  MergeReport merge;
+  std::vector<int> failed() const;
+};
+
+// Plans (writing plan.json and config.resolved.json), runs the units `config.parallel_units`
+// at a time, merges, and writes run.json (version, command line, config, per-unit status and
+// timings, peak memory). Unit failures are reported, not thrown.
+RunReport run_pipeline(const Config& config, const RunOptions& options,
+                       const io::Provenance& provenance, const Execution& execution = {});
+
+}  // namespace diastereo::pipeline

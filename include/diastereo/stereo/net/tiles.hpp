@@ -1,0 +1,44 @@
+#pragma once
+// How an image is cut into network inputs: one window when it fits an exported shape, else
+// overlapping tiles of the largest shape (or the one asked for), each run at the smallest shape
+// holding it, and blended back (a documented deviation: the paper centre-crops to 1024 px and
+// never tiles; MONSTER.md §4). Also the paper's centre crop. No LibTorch here.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "diastereo/stereo/net/metadata.hpp"
+#include "diastereo/stereo/net/prepare.hpp"
+
+namespace diastereo::stereo::net {
+
+struct Tile {
+  Window window;     // in the (cropped) image
+  InputShape shape;  // the network input it is padded to
+  int pad_left = 0, pad_top = 0;
+};
+
+struct TileRequest {
+  std::optional<InputShape> tile;  // the tile size asked for (must be an exported shape)
+  int overlap = 64;                // px between neighbouring tiles (at least)
+};
+
+// The windows covering a width×height image. NetError(Usage) for a tile that is not one of the
+// export's shapes (nor a multiple of size_multiple for a dynamic export), or an overlap that is
+// negative or not smaller than the tile.
+std::vector<Tile> plan_tiles(const StereoMetadata& metadata, int width, int height,
+                             const TileRequest& request);
+
+// The blending weight of each pixel of `tile` (window-sized, row-major). On a side that touches
+// the image border the weight stays 1. On an inner side along y it ramps linearly over
+// `overlap` px. Along x it follows the stereo geometry: a left pixel's match lies to its left,
+// so the pixels near a tile's inner left side may have their match outside the tile — the first
+// ⌊overlap/2⌋ there get weight 0 and the next ⌈overlap/2⌉ ramp up, while the right side ramps
+// down over its last ⌈overlap/2⌉, where the left neighbour has full weight.
+std::vector<float> tile_weights(const Tile& tile, int width, int height, int overlap);
+
+// MONSTER.md §2.2: a side longer than `size` is cut to `size`, centred (offset ⌊(W − size)/2⌋).
+Window centre_crop(int width, int height, int size);
+
+}  // namespace diastereo::stereo::net

@@ -1,0 +1,24 @@
+#pragma once
+// What triangulate derives from the rectified points: the coloured point cloud, and the heights
+// resampled onto the left image's own pixel grid.
+
+#include "diastereo/core/homography.hpp"
+#include "diastereo/core/image.hpp"
+#include "diastereo/io/ply.hpp"
+#include "diastereo/match/epipolar.hpp"
+#include "diastereo/triangulate/triangulate.hpp"
+
+namespace diastereo::triangulate {
+
+// Every kept point, row by row, with the colour of its rectified left pixel (1–99 % stretch to
+// 8 bits, a grey image in all three channels; S2P_REFERENCE.md §5.4) when `colours` is not
+// empty, and its epipolar error as the float column "epipolar_error".
+io::PlyCloud make_cloud(const RectifiedPoints& points, const ImageF& colours);
+
+// Heights on the left image grid over `box` (integer corner, size rounded up):
+// out(i, j) = height(H_left·(x0 + i, y0 + j)), bilinear, NaN unless all four rectified pixels
+// around have a height (no interpolation across holes or occlusion edges).
+ImageF heights_on_left_grid(const ImageF& rectified_height, const Homography& h_left,
+                            const match::Box& box);
+
+}  // namespace diastereo::triangulate

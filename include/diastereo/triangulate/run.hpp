@@ -1,0 +1,50 @@
+#pragma once
+// triangulate as a library call (the executable and the pipeline driver both use it): reads a
+// disparity and its rect.json, triangulates, optionally filters isolated points, and writes the
+// heights (rectified-left grid), the epipolar-error raster, the coloured PLY cloud and the
+// heights on the left image grid, each with its sidecar, data first and sidecars last.
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "diastereo/core/execution.hpp"
+#include "diastereo/io/sidecar.hpp"
+#include "diastereo/triangulate/isolated_points.hpp"
+#include "diastereo/triangulate/triangulate.hpp"
+
+namespace diastereo::triangulate {
+
+inline constexpr const char* kHeightsKind = "heights";
+inline constexpr const char* kPointCloudKind = "pointcloud";
+
+struct TriangulateJob {
+  std::filesystem::path disparity;       // disp.tif or its sidecar disp.json
+  std::filesystem::path rectification;   // empty: the one the disparity's sidecar names
+  std::filesystem::path output;          // height.tif; sidecar height.json
+  std::filesystem::path epipolar_error;  // empty: X.epipolar.tif beside the output
+  std::filesystem::path cloud;           // empty: cloud.ply beside the output
+  bool write_cloud = true;
+  bool colours = true;              // from the rectified left image
+  std::filesystem::path left_grid;  // optional: heights on the left image grid
+  std::string t_srs;                // "EPSG:<code>"; empty: UTM of the ROI centre
+  TriangulationOptions options;
+  IsolatedPointFilter filter;
+  std::vector<std::string> creation_options;
+};
+
+// X.tif → X.epipolar.tif; X.tif → cloud.ply in X's folder.
+std::filesystem::path epipolar_error_path_for(const std::filesystem::path& heights);
+std::filesystem::path cloud_path_for(const std::filesystem::path& heights);
+
+// Parses "EPSG:<code>" (or a bare code); Error(Usage) otherwise.
+int parse_epsg(const std::string& crs);
+
+// Runs the job and returns the heights sidecar it wrote. Errors: Usage (options), Input
+// (disparity or rect.json missing, inconsistent, or without a single valid disparity; no point
+// survives), Runtime (writing).
+nlohmann::json run_triangulate(const TriangulateJob& job, const io::Provenance& provenance,
+                               const Execution& execution = {});
+
+}  // namespace diastereo::triangulate

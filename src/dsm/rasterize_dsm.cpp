@@ -1,0 +1,311 @@
+#include "diastereo/dsm/rasterize_dsm.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "diastereo/core/error.hpp"
+#include "diastereo/dsm/fuse.hpp"
+#include "diastereo/dsm/quicklook.hpp"
+#include "diastereo/dsm/sources.hpp"
+#include "diastereo/io/raster.hpp"
+
+namespace diastereo::dsm {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+Fusion parse_fusion(const std::string& name) {
+  if (name == "none") return Fusion::None;
+  if (name == "median") return Fusion::Median;
+  throw_usage_error("unknown fusion \"", name, "\"; expected none or median");
+}
+
+namespace {
+
+struct SourceStats {
+  std::size_t points = 0, invalid = 0, in_grid = 0;
+};
+
+struct GroupResult {
+  ImageF dsm;
+  Image<std::uint32_t> counts;
+};
+
+struct OutputCrs {
+  int epsg = 0;
+  std::string crs;  // what PROJ and GDAL take
+};
+
+void check_job(const RasterizeJob& job) {
+  if (job.groups.empty()) throw_usage_error("no point cloud given");
+  for (const auto& group : job.groups)
+    if (group.empty()) throw_usage_error("an empty group of point clouds (check the commas)");
+  if (job.output.empty()) throw_usage_error("no output DSM given (-o)");
+  if (job.bounds && !job.like.empty()) throw_usage_error("give --bounds or --like, not both");
+  if (!(job.resolution > 0) || !std::isfinite(job.resolution))
+    throw_usage_error("--resolution must be a positive number, got ", job.resolution);
+  if (job.format != "GTiff" && job.format != "COG")
+    throw_usage_error("--of must be GTiff or COG, got ", job.format);
+  if (job.chunk_points == 0) throw_usage_error("the chunk size must be at least one point");
+  check_options(job.accumulate);
+  if (job.fill_holes < 0) throw_usage_error("--fill-holes must be >= 0, got ", job.fill_holes);
+}
+
+std::vector<std::vector<CloudSource>> open_sources(const RasterizeJob& job) {
+  if (job.crs_epsg > 0) check_epsg_known(job.crs_epsg, "--crs");
+  std::vector<std::vector<CloudSource>> groups;
+  for (const auto& group : job.groups) {
+    groups.emplace_back();
+    for (const fs::path& input : group) groups.back().push_back(open_source(input, job.crs_epsg));
+  }
+  return groups;
+}
+
+OutputCrs output_crs(const RasterizeJob& job, const std::optional<Grid>& like,
+                     const CloudSource& first) {
+  if (like) {
+    if (job.t_srs_epsg > 0 && job.t_srs_epsg != like->epsg)
+      throw_usage_error("--t-srs EPSG:", job.t_srs_epsg, " differs from the CRS of --like ",
+                        job.like.string(), "; leave --t-srs out (the --like grid decides)");
+    return {like->epsg, like->crs()};
+  }
+  if (job.t_srs_epsg > 0) {
+    check_epsg_known(job.t_srs_epsg, "--t-srs");
+    return {job.t_srs_epsg, "EPSG:" + std::to_string(job.t_srs_epsg)};
+  }
+  return {first.epsg, "EPSG:" + std::to_string(first.epsg)};
+}
+
+std::size_t total_points(const std::vector<std::vector<CloudSource>>& groups) {
+  std::size_t total = 0;
+  for (const auto& group : groups)
+    for (const CloudSource& source : group) total += source.count;
+  return total;
+}
+
+Grid make_grid(const RasterizeJob& job, const std::vector<std::vector<CloudSource>>& groups,
+               const OutputCrs& crs, std::optional<Grid> like, ProgressCounter& progress) {
+  if (like) return *like;
+  if (job.bounds) return grid_for_box(*job.bounds, job.resolution, crs.epsg);
+  Bounds bounds;
+  for (const auto& group : groups)
+    for (const CloudSource& source : group)
+      stream_points(
+          source, crs.epsg, crs.crs, job.chunk_points, [&](const std::vector<double>& xyz) {
+            for (std::size_t i = 0; i + 2 < xyz.size(); i += 3)
+              if (std::isfinite(xyz[i]) && std::isfinite(xyz[i + 1]) && std::isfinite(xyz[i + 2]))
+                bounds.add(xyz[i], xyz[i + 1]);
+            progress.advance(xyz.size() / 3);
+          });
+  if (bounds.empty())
+    throw_input_error(groups[0][0].given.string(),
+                      total_points(groups) > 1 ? " and the others" : "",
+                      ": no point with finite x, y, z (", total_points(groups),
+                      " points in all); no DSM written");
+  return grid_for_points(bounds, job.resolution, crs.epsg);
+}
+
+void check_memory(const RasterizeJob& job, const Grid& grid,
+                  const std::vector<std::vector<CloudSource>>& groups) {
+  const double cells = static_cast<double>(grid.cells());
+  double bytes = cells * bytes_per_cell(job.accumulate);
+  std::size_t largest_group = 0;
+  for (const auto& group : groups) {
+    std::size_t points = 0;
+    for (const CloudSource& source : group) points += source.count;
+    largest_group =
+        std::max(largest_group, job.fusion == Fusion::None ? total_points(groups) : points);
+  }
+  const double splat = std::pow(2.0 * job.accumulate.radius + 1, 2);
+  bytes += static_cast<double>(largest_group) * splat * bytes_per_point(job.accumulate);
+  if (job.fusion == Fusion::Median) bytes += cells * (4.0 + 4.0) * groups.size();
+  bytes += static_cast<double>(std::min(job.chunk_points, largest_group + 1)) * 64;
+  const double mib = bytes / (1 << 20);
+  if (mib > job.memory_limit_mb)
+    throw_resource_error("rasterizing ", total_points(groups), " points onto ", grid.width, " x ",
+                         grid.height, " cells needs about ", std::ceil(mib),
+                         " MiB, above --memory-limit-mb ", job.memory_limit_mb,
+                         "; raise it, use a coarser --resolution or split the area with --bounds");
+}
+
+GroupResult rasterize_group(const RasterizeJob& job, const std::vector<const CloudSource*>& group,
+                            const Grid& grid, const OutputCrs& crs, std::vector<SourceStats>& stats,
+                            std::size_t first_stat, ProgressCounter& progress) {
+  Accumulator accumulator(grid, job.accumulate);
+  for (std::size_t k = 0; k < group.size(); ++k) {
+    SourceStats& s = stats[first_stat + k];
+    stream_points(*group[k], crs.epsg, crs.crs, job.chunk_points,
+                  [&](const std::vector<double>& xyz) {
+                    const std::size_t n = xyz.size() / 3;
+                    s.points += n;
+                    for (std::size_t i = 0; i < n; ++i)
+                      if (!std::isfinite(xyz[3 * i]) || !std::isfinite(xyz[3 * i + 1]) ||
+                          !std::isfinite(xyz[3 * i + 2]))
+                        ++s.invalid;
+                    s.in_grid += accumulator.add(xyz);
+                    progress.advance(n);
+                  });
+  }
+  GroupResult result;
+  result.dsm = accumulator.finish();
+  result.counts = accumulator.counts();
+  return result;
+}
+
+GroupResult rasterize_all(const RasterizeJob& job,
+                          const std::vector<std::vector<CloudSource>>& groups, const Grid& grid,
+                          const OutputCrs& crs, std::vector<SourceStats>& stats,
+                          ProgressCounter& progress) {
+  std::vector<std::vector<const CloudSource*>> passes(job.fusion == Fusion::None ? 1
+                                                                                 : groups.size());
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    for (const CloudSource& source : groups[g])
+      passes[job.fusion == Fusion::None ? 0 : g].push_back(&source);
+  std::vector<ImageF> dsms;
+  GroupResult total;
+  total.counts = Image<std::uint32_t>(grid.width, grid.height, 1, 0);
+  std::size_t first_stat = 0;
+  for (const auto& pass : passes) {
+    GroupResult one = rasterize_group(job, pass, grid, crs, stats, first_stat, progress);
+    first_stat += pass.size();
+    for (std::size_t i = 0; i < one.counts.size(); ++i)
+      total.counts.values()[i] += one.counts.values()[i];
+    dsms.push_back(std::move(one.dsm));
+  }
+  total.dsm = dsms.size() == 1 ? std::move(dsms[0]) : fuse_median(dsms);
+  return total;
+}
+
+json source_json(const fs::path& sidecar, const CloudSource& source, const SourceStats& s,
+                 std::size_t group, int target_epsg) {
+  return {{"file", io::path_for_sidecar(sidecar, fs::absolute(source.given))},
+          {"ply", io::path_for_sidecar(sidecar, fs::absolute(source.ply))},
+          {"group", group},
+          {"epsg", source.epsg},
+          {"crs_from_option", source.crs_from_option},
+          {"transformed", source.epsg != target_epsg},
+          {"points", s.points},
+          {"invalid_points", s.invalid},
+          {"points_in_grid", s.in_grid},
+          {"points_outside", s.points - s.invalid - s.in_grid}};
+}
+
+json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
+  json params = {
+      {"resolution", {grid.dx, grid.dy}},
+      {"grid_from", !job.like.empty() ? "like"
+                    : job.bounds      ? "bounds"
+                                      : "points"},
+      {"bounds",
+       job.bounds ? json{job.bounds->x_min, job.bounds->y_min, job.bounds->x_max, job.bounds->y_max}
+                  : json(nullptr)},
+      {"aggregation", to_string(job.accumulate.aggregation)},
+      {"radius", job.accumulate.radius},
+      {"sigma", std::isfinite(job.accumulate.sigma) ? json(job.accumulate.sigma) : json(nullptr)},
+      {"fuse", job.fusion == Fusion::Median ? "median" : "none"},
+      {"fill_holes", job.fill_holes},
+      {"crs", job.crs_epsg > 0 ? json(job.crs_epsg) : json(nullptr)},
+      {"t_srs", job.t_srs_epsg > 0 ? json(job.t_srs_epsg) : json(nullptr)},
+      {"format", job.format},
+      {"creation_options", job.creation_options},
+      {"memory_limit_mb", job.memory_limit_mb},
+      {"chunk_points", job.chunk_points},
+      {"threads", threads}};
+  return params;
+}
+
+void write_outputs(const RasterizeJob& job, const Grid& grid, const GroupResult& result) {
+  io::WriteOptions options;
+  options.geotransform = grid.geotransform();
+  options.crs = grid.crs();
+  options.creation_options = job.creation_options;
+  options.format = job.format;
+  options.band_descriptions = {"height above the WGS84 ellipsoid (m), " +
+                               std::string(to_string(job.accumulate.aggregation)) + " per cell"};
+  io::write_raster(job.output, result.dsm, options);
+  if (!job.count.empty()) {
+    options.band_descriptions = {"points per cell"};
+    io::write_raster(job.count, result.counts, options);
+  }
+  if (!job.quicklook.empty()) write_quicklook(job.quicklook, result.dsm, grid);
+}
+
+}  // namespace
+
+json run_rasterize(const RasterizeJob& job, const io::Provenance& provenance,
+                   const Execution& execution) {
+  const auto start = std::chrono::steady_clock::now();
+  check_job(job);
+  const std::vector<std::vector<CloudSource>> groups = open_sources(job);
+  const std::optional<Grid> like =
+      job.like.empty() ? std::nullopt : std::optional(grid_like(job.like));
+  const OutputCrs crs = output_crs(job, like, groups[0][0]);
+  const std::size_t points = total_points(groups);
+  const bool bounds_pass = !like && !job.bounds;
+  ProgressCounter progress(execution.progress_sink(), points * (bounds_pass ? 2 : 1) + 1,
+                           "rasterizing");
+  Grid grid = make_grid(job, groups, crs, like, progress);
+  check_memory(job, grid, groups);
+
+  std::vector<SourceStats> stats;
+  for (const auto& group : groups) stats.resize(stats.size() + group.size());
+  GroupResult result = rasterize_all(job, groups, grid, crs, stats, progress);
+  const std::size_t filled = fill_small_holes(result.dsm, job.fill_holes);
+
+  std::size_t cells_with_data = 0;
+  float lowest = std::numeric_limits<float>::infinity(), highest = -lowest;
+  for (float v : result.dsm.values())
+    if (std::isfinite(v))
+      ++cells_with_data, lowest = std::min(lowest, v), highest = std::max(highest, v);
+  if (cells_with_data == 0)
+    throw_input_error(groups[0][0].given.string(), points > 1 ? " and the other clouds" : "",
+                      ": no valid point falls inside the DSM grid [", grid.x_min, ", ",
+                      grid.y_min(), ", ", grid.x_max(), ", ", grid.y_max, "] (",
+                      grid.crs().substr(0, 20), "); no DSM written");
+
+  if (!job.output.parent_path().empty()) fs::create_directories(job.output.parent_path());
+  write_outputs(job, grid, result);
+
+  const fs::path sidecar = io::sidecar_path_for(job.output);
+  json inputs = {{"clouds", json::array()}};
+  json sources = json::array();
+  std::size_t k = 0, invalid = 0, in_grid = 0;
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    for (const CloudSource& source : groups[g]) {
+      inputs["clouds"].push_back(io::path_for_sidecar(sidecar, fs::absolute(source.given)));
+      sources.push_back(source_json(sidecar, source, stats[k], g, crs.epsg));
+      invalid += stats[k].invalid, in_grid += stats[k].in_grid, ++k;
+    }
+  if (!job.like.empty()) inputs["like"] = io::path_for_sidecar(sidecar, fs::absolute(job.like));
+  json doc = io::make_sidecar(kDsmKind, provenance, inputs,
+                              params_json(job, grid, execution.resolved_threads()));
+  doc["grid"] = grid_json(grid);
+  doc["crs"] = crs.epsg > 0 ? json("EPSG:" + std::to_string(crs.epsg)) : json(grid.crs_wkt);
+  doc["epsg"] = crs.epsg;
+  doc["aggregation"] = to_string(job.accumulate.aggregation);
+  doc["fusion"] = job.fusion == Fusion::Median ? "median" : "none";
+  doc["pairs"] = groups.size();
+  doc["sources"] = sources;
+  doc["counts"] = {{"points", points},
+                   {"invalid_points", invalid},
+                   {"points_in_grid", in_grid},
+                   {"cells", grid.cells()},
+                   {"cells_with_data", cells_with_data},
+                   {"filled_fraction", double(cells_with_data) / double(grid.cells())},
+                   {"hole_cells_filled", filled}};
+  doc["height_range_m"] = {lowest, highest};
+  json files = {{"dsm", io::path_for_sidecar(sidecar, fs::absolute(job.output))}};
+  files["count"] = job.count.empty() ? json(nullptr)
+                                     : json(io::path_for_sidecar(sidecar, fs::absolute(job.count)));
+  files["quicklook"] = job.quicklook.empty()
+                           ? json(nullptr)
+                           : json(io::path_for_sidecar(sidecar, fs::absolute(job.quicklook)));
+  doc["files"] = files;
+  doc["timings_s"] = {
+      {"total", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
+  progress.advance(1);
+  io::write_sidecar(sidecar, doc);
+  return doc;
+}
+
+}  // namespace diastereo::dsm

@@ -1,0 +1,65 @@
+#include <map>
+
+#include "diastereo/core/error.hpp"
+#include "diastereo/dsm/rasterize_dsm.hpp"
+#include "diastereo/pipeline/run.hpp"
+
+namespace diastereo::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+}  // namespace
+
+std::string list_units(const Plan& plan, const std::vector<int>& indices) {
+  std::string text;
+  for (std::size_t k = 0; k < indices.size() && k < 20; ++k)
+    text += (k ? ", " : "") + std::to_string(indices[k]) + " (" + plan.units[indices[k]].dir + ")";
+  if (indices.size() > 20) text += ", ... (" + std::to_string(indices.size()) + " in all)";
+  return text;
+}
+
+namespace {
+
+dsm::RasterizeJob rasterize_job(const Plan& plan,
+                                const std::map<std::array<int, 2>, std::vector<fs::path>>& clouds) {
+  const Config::Dsm& d = plan.config.dsm;
+  dsm::RasterizeJob job;
+  for (const auto& [pair, files] : clouds) job.groups.push_back(files);
+  job.output = plan.config.output / "dsm.tif";
+  if (d.quicklook) job.quicklook = plan.config.output / "dsm.png";
+  job.resolution = d.resolution;
+  if (d.bounds) {
+    dsm::Bounds b;
+    b.add((*d.bounds)[0], (*d.bounds)[1]);
+    b.add((*d.bounds)[2], (*d.bounds)[3]);
+    job.bounds = b;
+  }
+  job.like = d.like;
+  job.t_srs_epsg = d.like.empty() ? d.epsg : 0;
+  job.accumulate.aggregation = dsm::parse_aggregation(d.aggregation);
+  job.fusion = job.groups.size() > 1 ? dsm::parse_fusion(d.fusion) : dsm::Fusion::None;
+  job.fill_holes = d.fill_holes;
+  return job;
+}
+
+}  // namespace
+
+MergeReport merge_plan(const Plan& plan, bool partial, const io::Provenance& provenance,
+                       const Execution& execution) {
+  MergeReport report;
+  std::map<std::array<int, 2>, std::vector<fs::path>> clouds;  // by pair, in plan order
+  for (const Unit& u : plan.units) {
+    if (unit_complete(plan, u))
+      clouds[{u.left, u.right}].push_back(unit_folder(plan, u) / "cloud.json");
+    else
+      report.missing.push_back(u.index);
+  }
+  if (!report.missing.empty() && !partial) return report;  // the caller lists them
+  if (clouds.empty())
+    throw_input_error("merge: no unit of the plan is complete; nothing to rasterize");
+  report.dsm = dsm::run_rasterize(rasterize_job(plan, clouds), provenance, execution);
+  return report;
+}
+
+}  // namespace diastereo::pipeline

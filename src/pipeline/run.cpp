@@ -1,0 +1,137 @@
+#include "diastereo/pipeline/run.hpp"
+
+#include <sys/resource.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <iostream>
+#include <mutex>
+#include <thread>
+
+#include "diastereo/core/error.hpp"
+
+namespace diastereo::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+double peak_memory_mib() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_maxrss / 1024.0;  // Linux reports kilobytes
+}
+
+json unit_json(const UnitReport& r) {
+  return {{"index", r.index},
+          {"dir", r.dir},
+          {"status", r.status},
+          {"error", r.error.empty() ? json(nullptr) : json(r.error)},
+          {"timings_s", r.timings_s}};
+}
+
+json stage_totals(const std::vector<UnitReport>& units) {
+  json totals = json::object();
+  for (const UnitReport& r : units)
+    for (const auto& [stage, seconds] : r.timings_s.items())
+      totals[stage] = totals.value(stage, 0.0) + seconds.get<double>();
+  return totals;
+}
+
+// Units `parallel` at a time, each with its share of the threads. Results are per unit, so the
+// order they finish in changes nothing.
+std::vector<UnitReport> run_units(const Plan& plan, const RunOptions& options,
+                                  const io::Provenance& provenance, const Execution& execution) {
+  const int n = static_cast<int>(plan.units.size());
+  const int parallel = std::max(1, std::min(plan.config.parallel_units, n));
+  const int threads = std::max(1, execution.resolved_threads() / parallel);
+  std::vector<UnitReport> reports(n);
+  std::atomic<int> next{0}, done{0};
+  std::mutex log;
+  Progress& progress = execution.progress_sink();
+  auto worker = [&] {
+    NullProgress quiet;
+    for (int i = next++; i < n; i = next++) {
+      reports[i] = run_unit(plan, i, options, provenance, Execution{threads, &quiet});
+      if (reports[i].status == "failed") {
+        const std::lock_guard<std::mutex> lock(log);
+        std::cerr << "error: unit " << i << " (" << reports[i].dir << "): " << reports[i].error
+                  << '\n';
+      }
+      progress.update(double(++done) / n, reports[i].dir);
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int k = 1; k < parallel; ++k) pool.emplace_back(worker);
+  worker();
+  for (std::thread& t : pool) t.join();
+  return reports;
+}
+
+}  // namespace
+
+Stage parse_stage(const std::string& name) {
+  for (Stage s : {Stage::Rectify, Stage::Match, Stage::Triangulate, Stage::Merge})
+    if (name == to_string(s)) return s;
+  throw_usage_error("unknown stage '", name, "': expected rectify, match, triangulate or merge");
+}
+
+const char* to_string(Stage stage) {
+  switch (stage) {
+    case Stage::Rectify: return "rectify";
+    case Stage::Match: return "match";
+    case Stage::Triangulate: return "triangulate";
+    case Stage::Merge: return "merge";
+  }
+  return "?";
+}
+
+std::vector<int> RunReport::failed() const {
+  std::vector<int> out;
+  for (const UnitReport& u : units)
+    if (u.status == "failed") out.push_back(u.index);
+  return out;
+}
+
+RunReport run_pipeline(const Config& config, const RunOptions& options,
+                       const io::Provenance& provenance, const Execution& execution) {
+  const Clock::time_point start = Clock::now();
+  const Plan plan = make_plan(config);
+  fs::create_directories(config.output);
+  write_plan(config.output / "plan.json", plan, provenance);
+  json resolved = to_json(plan.config);
+  io::write_sidecar(config.output / "config.resolved.json", resolved);
+
+  RunReport report;
+  const Clock::time_point units_start = Clock::now();
+  report.units = run_units(plan, options, provenance, execution);
+  const double units_s = std::chrono::duration<double>(Clock::now() - units_start).count();
+  const Clock::time_point merge_start = Clock::now();
+  std::string merge_error;
+  try {
+    report.merge = merge_plan(plan, true, provenance, execution);
+  } catch (const Error& e) {
+    merge_error = e.what();
+  }
+  const double merge_s = std::chrono::duration<double>(Clock::now() - merge_start).count();
+
+  json doc = io::make_sidecar(kRunKind, provenance, {{"config", config.source}}, resolved);
+  json units = json::array();
+  for (const UnitReport& u : report.units) units.push_back(unit_json(u));
+  doc["units"] = units;
+  doc["failed"] = report.failed();
+  doc["dsm"] = report.merge.dsm.is_null() ? json(nullptr) : json("dsm.tif");
+  doc["merge_error"] = merge_error.empty() ? json(nullptr) : json(merge_error);
+  doc["timings_s"] = {{"units", units_s},
+                      {"stages_summed_over_units", stage_totals(report.units)},
+                      {"merge", merge_s},
+                      {"total", std::chrono::duration<double>(Clock::now() - start).count()}};
+  doc["peak_memory_mib"] = peak_memory_mib();
+  io::write_sidecar(config.output / "run.json", doc);
+  if (!merge_error.empty() && report.failed().empty()) throw_input_error(merge_error);
+  return report;
+}
+
+}  // namespace diastereo::pipeline

@@ -1,0 +1,201 @@
+#include <algorithm>
+#include <chrono>
+
+#include "diastereo/core/error.hpp"
+#include "diastereo/pipeline/images.hpp"
+#include "diastereo/pipeline/run.hpp"
+#include "diastereo/rectify/run.hpp"
+#include "diastereo/stereo/monster_infer.hpp"
+#include "diastereo/stereo/sgm_match.hpp"
+#include "diastereo/triangulate/run.hpp"
+
+namespace diastereo::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+struct UnitPaths {
+  fs::path dir, rect, disparity, heights, cloud, cloud_sidecar, record;
+};
+
+UnitPaths paths_of(const fs::path& dir) {
+  return {dir,
+          dir / "rect" / "rect.json",
+          dir / "disp.tif",
+          dir / "height.tif",
+          dir / "cloud.ply",
+          dir / "cloud.json",
+          dir / "unit.json"};
+}
+
+// A stage runs when asked to, when an earlier one ran, or when any of its outputs is missing.
+bool stage_needed(Stage stage, const RunOptions& o, const std::vector<fs::path>& outputs,
+                  bool earlier_ran) {
+  if (o.force || earlier_ran || (o.from && *o.from <= stage)) return true;
+  return std::any_of(outputs.begin(), outputs.end(),
+                     [](const fs::path& p) { return !fs::exists(p); });
+}
+
+void rectify_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
+                  const io::Provenance& provenance, const Execution& execution) {
+  const Config& c = plan.config;
+  rectify::RectifyJob job;
+  job.left = c.images[u.left].image;
+  job.right = c.images[u.right].image;
+  job.left_rpc = c.images[u.left].rpc;
+  job.right_rpc = c.images[u.right].rpc;
+  job.out_dir = p.rect.parent_path();
+  job.dem = c.dem;
+  job.matcher = c.rectification.matcher;
+  job.model = c.rectification.model;
+  job.warp = c.matcher.method == "monster" ? "paper" : c.rectification.warp;
+  rectify::RectifyOptions& o = job.options;
+  const int m = c.tiles.margin;
+  o.roi = match::Box{double(u.tile.x - m), double(u.tile.y - m), double(u.tile.w + 2 * m),
+                     double(u.tile.h + 2 * m)};
+  if (c.altitude_range) o.h_min = (*c.altitude_range)[0], o.h_max = (*c.altitude_range)[1];
+  o.margin_px = c.rectification.margin_px;
+  o.quantile = c.rectification.quantile;
+  o.vertical_gate_px = c.rectification.vertical_gate_px;
+  o.min_matches = c.rectification.min_matches;
+  o.extend_left = true;  // every tile pixel's match inside the canvas: no strip lost per tile
+  rectify::run_rectify(job, provenance, execution);
+}
+
+void match_unit(const Plan& plan, const UnitPaths& p, const io::Provenance& provenance,
+                const Execution& execution) {
+  const Config::Matcher& m = plan.config.matcher;
+  if (m.method == "monster") {
+    stereo::MonsterInferJob job;
+    job.rectification = p.rect;
+    job.model = m.model;
+    job.output = p.disparity;
+    job.device = m.device;
+    job.precision = m.precision;
+    stereo::run_monster_infer(job, provenance, execution);
+    return;
+  }
+  stereo::SgmMatchJob job;
+  job.rectification = p.rect;
+  job.output = p.disparity;
+  job.options.paths = m.paths;
+  job.options.mgm = m.mgm;
+  job.options.census = {m.census[0], m.census[1]};
+  job.options.p1 = m.p1;
+  job.options.p2 = m.p2;
+  job.options.memory_limit_mb = m.memory_limit_mb;
+  stereo::run_sgm_match(job, provenance, execution);
+}
+
+void triangulate_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
+                      const io::Provenance& provenance, const Execution& execution) {
+  const Config::Triangulation& t = plan.config.triangulation;
+  triangulate::TriangulateJob job;
+  job.disparity = io::sidecar_path_for(p.disparity);
+  job.output = p.heights;
+  job.cloud = p.cloud;
+  job.t_srs = "EPSG:" + std::to_string(plan.config.dsm.epsg);
+  job.options.max_epipolar_error_px = t.max_epipolar_error_px;
+  job.options.border_trim = t.border_trim;
+  // Each unit owns the points of its own tile pixels (round(p) inside, edges included), so
+  // neighbouring tiles neither overlap nor leave a gap: no seam, no double count.
+  job.options.left_roi =
+      match::Box{double(u.tile.x), double(u.tile.y), double(u.tile.w - 1), double(u.tile.h - 1)};
+  job.filter.radius_m = t.filter_radius_m;
+  job.filter.min_count = t.filter_min_count;
+  triangulate::run_triangulate(job, provenance, execution);
+}
+
+void write_record(const Plan& plan, const Unit& u, const UnitPaths& p, const UnitReport& r,
+                  const io::Provenance& provenance) {
+  json doc = io::make_sidecar(kUnitKind, provenance, {{"plan_unit", u.index}}, {});
+  doc["status"] = r.status;
+  doc["error"] = r.error.empty() ? json(nullptr) : json(r.error);
+  doc["fingerprint"] = unit_fingerprint(plan, u);
+  doc["pair"] = {u.left, u.right};
+  doc["tile"] = {u.tile.x, u.tile.y, u.tile.w, u.tile.h};
+  doc["timings_s"] = r.timings_s;
+  doc["cloud"] = r.status == "ok" ? json("cloud.json") : json(nullptr);
+  io::write_sidecar(p.record, doc);
+}
+
+bool same_fingerprint(const fs::path& record, const std::string& fingerprint) {
+  if (!fs::exists(record)) return false;
+  try {
+    return io::read_sidecar(record, kUnitKind).value("fingerprint", "") == fingerprint;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+}  // namespace
+
+fs::path unit_folder(const Plan& plan, const Unit& unit) {
+  return plan.config.output / unit.dir;
+}
+
+bool unit_complete(const Plan& plan, const Unit& unit) {
+  const UnitPaths p = paths_of(unit_folder(plan, unit));
+  if (!fs::exists(p.record) || !fs::exists(p.cloud) || !fs::exists(p.cloud_sidecar)) return false;
+  try {
+    const json doc = io::read_sidecar(p.record, kUnitKind);
+    return doc.value("status", "") == "ok" &&
+           doc.value("fingerprint", "") == unit_fingerprint(plan, unit);
+  } catch (const Error&) {
+    return false;  // a damaged record: recompute
+  }
+}
+
+UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
+                    const io::Provenance& provenance, const Execution& execution) {
+  if (index < 0 || index >= static_cast<int>(plan.units.size()))
+    throw_usage_error("unit index ", index, " is not in the plan (0 to ", plan.units.size() - 1,
+                      ")");
+  const Unit& u = plan.units[index];
+  UnitReport report{index, u.dir, "ok", "", 0, json::object()};
+  const bool only_merge = options.from && *options.from == Stage::Merge;
+  if (!options.force && (!options.from || only_merge) && unit_complete(plan, u)) {
+    report.status = "skipped";
+    return report;
+  }
+  const UnitPaths p = paths_of(unit_folder(plan, u));
+  fs::create_directories(p.dir);
+  // Outputs of an earlier run are reused stage by stage only when that run was of this very
+  // unit (same fingerprint): after a config change everything is recomputed.
+  RunOptions effective = options;
+  if (!same_fingerprint(p.record, unit_fingerprint(plan, u))) effective.force = true;
+  std::error_code ignored;
+  fs::remove(p.record, ignored);  // a crash from here on leaves no record that looks complete
+  bool ran = false;
+  auto stage = [&](Stage s, const std::vector<fs::path>& outputs, auto&& body) {
+    if (!stage_needed(s, effective, outputs, ran)) return;
+    const Clock::time_point t0 = Clock::now();
+    body();
+    report.timings_s[to_string(s)] = std::chrono::duration<double>(Clock::now() - t0).count();
+    ran = true;
+  };
+  try {
+    const fs::path rect_dir = p.rect.parent_path();
+    stage(Stage::Rectify, {rect_dir / "left.tif", rect_dir / "right.tif", p.rect},
+          [&] { rectify_unit(plan, u, p, provenance, execution); });
+    stage(Stage::Match, {p.disparity, io::sidecar_path_for(p.disparity)},
+          [&] { match_unit(plan, p, provenance, execution); });
+    stage(Stage::Triangulate,
+          {p.heights, io::sidecar_path_for(p.heights), p.cloud, p.cloud_sidecar},
+          [&] { triangulate_unit(plan, u, p, provenance, execution); });
+  } catch (const Error& e) {
+    report.status = "failed";
+    report.error = e.what();
+    report.exit_code = exit_code(e.kind());
+  } catch (const std::exception& e) {
+    report.status = "failed";
+    report.error = e.what();
+    report.exit_code = 1;
+  }
+  write_record(plan, u, p, report, provenance);
+  return report;
+}
+
+}  // namespace diastereo::pipeline

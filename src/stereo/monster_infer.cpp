@@ -1,0 +1,265 @@
+#include "diastereo/stereo/monster_infer.hpp"
+
+#include "diastereo/core/error.hpp"
+
+#if defined(DIASTEREO_WITH_TORCH)
+#include <chrono>
+#include <cmath>
+
+#include "diastereo/io/raster.hpp"
+#include "diastereo/match/net/error.hpp"
+#include "diastereo/rectify/sidecar.hpp"
+#include "diastereo/stereo/net/model.hpp"
+#include "diastereo/stereo/sgm_match.hpp"
+#include "sha256.hpp"
+#endif
+
+namespace diastereo::stereo {
+
+#if defined(DIASTEREO_WITH_TORCH)
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+ErrorKind error_kind(diastereo::net::NetErrorKind kind) {
+  switch (kind) {
+    case diastereo::net::NetErrorKind::Usage: return ErrorKind::Usage;
+    case diastereo::net::NetErrorKind::Input: return ErrorKind::Input;
+    case diastereo::net::NetErrorKind::Resource: return ErrorKind::Resource;
+    default: return ErrorKind::Runtime;
+  }
+}
+
+// MONSTER.md §2.4: the network only outputs d ≥ 0 and reaches about max_disp. A range entirely
+// outside is refused; one partly outside is a warning (or refused with strict_range).
+std::vector<std::string> check_range(const rectify::Rectification& r, int max_disp,
+                                     const MonsterInferJob& job) {
+  const std::string where = job.rectification.string();
+  if (r.d_max <= 0 || r.d_min >= max_disp)
+    throw_input_error(where, ": the disparity range [", r.d_min, ", ", r.d_max,
+                      "] lies outside what the network outputs ([0, ", max_disp,
+                      "] px: MonSter cannot output negative disparities); rectify the pair so "
+                      "that disparities are positive and below max_disp");
+  std::vector<std::string> warnings;
+  if (r.d_min < 0)
+    warnings.push_back(cat("rect.json's range starts at ", r.d_min,
+                           " px, but the network cannot output negative disparities: those "
+                           "pixels will be wrong"));
+  if (r.d_max > max_disp)
+    warnings.push_back(cat("rect.json's range reaches ", r.d_max,
+                           " px, beyond the network's max_disp (", max_disp,
+                           " px): the farthest pixels may be wrong"));
+  if (job.strict_range && !warnings.empty())
+    throw_input_error(where, ": ", warnings.front(), " (refused: --strict-range)");
+  return warnings;
+}
+
+ImageF read_pair_image(const fs::path& path, const rectify::Rectification& r, const char* what) {
+  const io::RasterInfo info = io::raster_info(path);
+  if (info.width != r.width || info.height != r.height)
+    throw_input_error(path.string(), ": the ", what, " is ", info.width, "x", info.height,
+                      " but rect.json says the rectified pair is ", r.width, "x", r.height);
+  return io::read_raster(path);
+}
+
+net::PlanarImage to_planar(const ImageF& image) {
+  return {image.width(), image.height(), image.bands(), image.values()};
+}
+
+// NaN where the left pixel has no data, or its match (u − d, v) falls outside the right image
+// or on a right pixel without data: the network answers everywhere, the stage must not.
+std::size_t mask_unmatched(ImageF& d, const ImageF& left, const ImageF& right) {
+  std::size_t valid = 0;
+  const auto no_data = [](const ImageF& image, int x, int y) {
+    for (int b = 0; b < image.bands(); ++b)
+      if (!std::isfinite(image(x, y, b))) return true;
+    return false;
+  };
+  for (int y = 0; y < d.height(); ++y)
+    for (int x = 0; x < d.width(); ++x) {
+      float& v = d(x, y);
+      if (!std::isfinite(v)) continue;
+      const double u = x - static_cast<double>(v);
+      const int ur = static_cast<int>(std::lround(u));
+      if (no_data(left, x, y) || u < -0.5 || ur >= right.width() || ur < 0 || no_data(right, ur, y))
+        v = NAN;
+      else
+        ++valid;
+    }
+  return valid;
+}
+
+net::ModelRequest model_request(const MonsterInferJob& job) {
+  net::ModelRequest r;
+  r.device = job.device;
+  r.precision = net::parse_precision(job.precision);
+  r.architecture = job.architecture;
+  r.iterations = job.iterations;
+  r.batch = job.batch;
+  return r;
+}
+
+net::RunOptions run_options(const MonsterInferJob& job, const Execution& execution) {
+  net::RunOptions o;
+  o.normalization = net::parse_normalization(job.normalize);
+  if (job.tile) o.tiles.tile = net::InputShape{(*job.tile)[0], (*job.tile)[1], ""};
+  o.tiles.overlap = job.overlap;
+  o.centre_crop = job.centre_crop;
+  Progress* progress = &execution.progress_sink();
+  o.progress = [progress](double f) { progress->update(f, "tiles"); };
+  return o;
+}
+
+nlohmann::json shapes_json(const net::StereoMetadata& m) {
+  nlohmann::json shapes = nlohmann::json::array();
+  for (const net::InputShape& s : m.shapes)
+    shapes.push_back({{"width", s.width}, {"height", s.height}, {"method", s.method}});
+  return shapes;
+}
+
+nlohmann::json tiles_json(const net::StereoResult& result) {
+  nlohmann::json tiles = nlohmann::json::array();
+  for (const net::TileTiming& t : result.tiles)
+    tiles.push_back(
+        {{"window", {t.tile.window.x, t.tile.window.y, t.tile.window.width, t.tile.window.height}},
+         {"input", {t.tile.shape.width, t.tile.shape.height}},
+         {"method", t.tile.shape.method},
+         {"padding", {t.tile.pad_left, t.tile.pad_top}},
+         {"seconds", t.seconds}});
+  return tiles;
+}
+
+nlohmann::json stats_json(const net::NormalizationStats& s) {
+  return {{"rule", s.rule}, {"low", s.low}, {"high", s.high}};
+}
+
+nlohmann::json params_json(const MonsterInferJob& job, const net::StereoModel& model) {
+  nlohmann::json p = {{"device_requested", job.device},
+                      {"device", model.device()},
+                      {"precision", net::to_string(model.precision())},
+                      {"normalize", job.normalize},
+                      {"overlap", job.overlap},
+                      {"centre_crop", job.centre_crop},
+                      {"batch", model.metadata().batch},
+                      {"strict_range", job.strict_range}};
+  p["tile"] = job.tile ? nlohmann::json(*job.tile) : nlohmann::json(nullptr);
+  return p;
+}
+
+nlohmann::json model_json(const MonsterInferJob& job, const fs::path& sidecar,
+                          const net::StereoModel& model, const std::string& sha256) {
+  const net::StereoMetadata& m = model.metadata();
+  return {{"file", io::path_for_sidecar(sidecar, fs::absolute(job.model))},
+          {"sha256", sha256},
+          {"architecture", m.architecture},
+          {"iterations", m.iterations},
+          {"max_disp", m.max_disp},
+          {"channels", m.channels},
+          {"value_range", m.value_range},
+          {"dtype", m.dtype},
+          {"traced_device", m.device},
+          {"batch", m.batch},
+          {"input_shapes", shapes_json(m)},
+          {"size_multiple", m.size_multiple}};
+}
+
+}  // namespace
+
+bool monster_available() {
+  return true;
+}
+
+nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenance& provenance,
+                                 const Execution& execution) {
+  const auto start = Clock::now();
+  if (job.model.empty()) throw_usage_error("monster-infer needs a model file (--model)");
+  if (job.centre_crop < 0)
+    throw_usage_error("--center-crop must be positive, not ", job.centre_crop);
+  const rectify::RectifiedPair pair = rectify::read_rectification(job.rectification);
+  const rectify::Rectification& r = pair.rectification;
+  try {
+    const net::StereoModel model(job.model.string(), model_request(job));
+    const std::vector<std::string> warnings = check_range(r, model.metadata().max_disp, job);
+    auto step = Clock::now();
+    const std::string sha256 = sha256_file(job.model);
+    const double hash_seconds = seconds_since(step);
+    step = Clock::now();
+    const ImageF left = read_pair_image(pair.left_image, r, "rectified left image");
+    const ImageF right = read_pair_image(pair.right_image, r, "rectified right image");
+    if (left.bands() != right.bands())
+      throw_input_error(pair.right_image.string(), ": has ", right.bands(),
+                        " bands, the left image ", left.bands());
+    const double read_seconds = seconds_since(step);
+    const net::StereoResult result =
+        model.run(to_planar(left), to_planar(right), run_options(job, execution));
+    ImageF disparity(r.width, r.height);
+    disparity.values() = result.disparity;
+    const std::size_t valid = mask_unmatched(disparity, left, right);
+
+    const fs::path sidecar_path = io::sidecar_path_for(job.output);
+    if (!job.output.parent_path().empty()) fs::create_directories(job.output.parent_path());
+    io::WriteOptions options;
+    options.creation_options = job.creation_options;
+    options.band_descriptions = {"disparity (right pixel = (u - d, v))"};
+    io::write_raster(job.output, disparity, options);
+
+    const nlohmann::json inputs = {
+        {"rectification", io::path_for_sidecar(sidecar_path, fs::absolute(job.rectification))},
+        {"left_image", io::path_for_sidecar(sidecar_path, pair.left_image)},
+        {"right_image", io::path_for_sidecar(sidecar_path, pair.right_image)},
+        {"model", io::path_for_sidecar(sidecar_path, fs::absolute(job.model))}};
+    nlohmann::json doc =
+        io::make_sidecar(kDisparityKind, provenance, inputs, params_json(job, model));
+    doc["method"] = "monster";
+    doc["device"] = model.device();
+    doc["precision"] = net::to_string(model.precision());
+    doc["convention"] = "left (u, v) matches right (u - d, v); NaN = no disparity";
+    doc["size"] = {r.width, r.height};
+    doc["disparity_range"] = {static_cast<int>(std::floor(r.d_min)),
+                              static_cast<int>(std::ceil(r.d_max))};
+    doc["network_range"] = {0, model.metadata().max_disp};
+    doc["model"] = model_json(job, sidecar_path, model, sha256);
+    doc["crop"] = {{"offset", {result.crop.x, result.crop.y}},
+                   {"size", {result.crop.width, result.crop.height}},
+                   {"meaning", "the network saw only this part; the disparity is NaN outside"}};
+    doc["normalization"] = {{"left", stats_json(result.left_stats)},
+                            {"right", stats_json(result.right_stats)}};
+    doc["tiles"] = tiles_json(result);
+    doc["forward_calls"] = result.calls;
+    const auto pixels = static_cast<double>(disparity.band_size());
+    doc["valid_fraction"] = pixels > 0 ? valid / pixels : 0.0;
+    doc["warnings"] = warnings;
+    doc["timings_s"] = {{"load", model.load_seconds()},
+                        {"sha256", hash_seconds},
+                        {"read", read_seconds},
+                        {"prepare", result.prepare_seconds},
+                        {"forward", result.forward_seconds},
+                        {"blend", result.blend_seconds},
+                        {"total", seconds_since(start)}};
+    io::write_sidecar(sidecar_path, doc);
+    return doc;
+  } catch (const diastereo::net::NetError& e) {
+    throw Error(error_kind(e.kind()), e.what());
+  }
+}
+
+#else
+
+bool monster_available() {
+  return false;
+}
+
+nlohmann::json run_monster_infer(const MonsterInferJob&, const io::Provenance&, const Execution&) {
+  throw_usage_error(
+      "this build has no LibTorch, so it cannot run MonSter: rebuild with LibTorch "
+      "(DIASTEREO_WITH_TORCH=ON; scripts/setup.sh installs libtorch-dev), or use sgm-match");
+}
+
+#endif
+
+}  // namespace diastereo::stereo

@@ -1,0 +1,242 @@
+#include "diastereo/triangulate/run.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <chrono>
+#include <cmath>
+
+#include "diastereo/core/error.hpp"
+#include "diastereo/io/ply.hpp"
+#include "diastereo/io/raster.hpp"
+#include "diastereo/rectify/sidecar.hpp"
+#include "diastereo/triangulate/products.hpp"
+
+namespace diastereo::triangulate {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+struct Inputs {
+  fs::path disparity_raster, disparity_sidecar, rectification;
+};
+
+Inputs locate_inputs(const TriangulateJob& job) {
+  Inputs in;
+  const bool given_sidecar = job.disparity.extension() == ".json";
+  in.disparity_sidecar = given_sidecar ? job.disparity : io::sidecar_path_for(job.disparity);
+  in.disparity_raster =
+      given_sidecar ? fs::path(job.disparity).replace_extension(".tif") : job.disparity;
+  if (!fs::exists(in.disparity_raster))
+    throw_input_error(in.disparity_raster.string(), ": no such disparity raster");
+  in.rectification = job.rectification;
+  if (in.rectification.empty()) {
+    if (!fs::exists(in.disparity_sidecar))
+      throw_input_error(in.disparity_raster.string(), ": its sidecar ",
+                        in.disparity_sidecar.string(),
+                        " is missing; give the rectification with --rect rect.json");
+    const nlohmann::json doc = io::read_sidecar(in.disparity_sidecar, "disparity");
+    in.rectification = io::resolve_from_sidecar(
+        in.disparity_sidecar,
+        io::sidecar_field<std::string>(doc, "/inputs/rectification", in.disparity_sidecar));
+  }
+  return in;
+}
+
+ImageF read_disparity(const fs::path& path, const rectify::Rectification& r) {
+  const io::RasterInfo info = io::raster_info(path);
+  if (info.bands.size() != 1)
+    throw_input_error(path.string(), ": a disparity has 1 band, not ", info.bands.size());
+  if (info.width != r.width || info.height != r.height)
+    throw_input_error(path.string(), ": the disparity is ", info.width, "x", info.height,
+                      " but its rect.json says the rectified pair is ", r.width, "x", r.height);
+  return io::read_raster(path);
+}
+
+void check_some_disparity(const ImageF& d, const fs::path& path) {
+  if (std::none_of(d.values().begin(), d.values().end(), [](float v) { return std::isfinite(v); }))
+    throw_input_error(path.string(),
+                      ": no valid disparity (every pixel is NaN); nothing to "
+                      "triangulate");
+}
+
+nlohmann::json quantiles(std::vector<float> values) {
+  if (values.empty()) return nullptr;
+  std::sort(values.begin(), values.end());
+  auto at = [&](double q) { return double(values[std::size_t(q * (values.size() - 1))]); };
+  double sum = 0;
+  for (float v : values) sum += v;
+  return {{"mean", sum / values.size()},
+          {"median", at(0.5)},
+          {"p90", at(0.9)},
+          {"p99", at(0.99)},
+          {"max", values.back()}};
+}
+
+std::vector<float> finite_values(const ImageF& image) {
+  std::vector<float> out;
+  for (float v : image.values())
+    if (std::isfinite(v)) out.push_back(v);
+  return out;
+}
+
+nlohmann::json counts_json(const TriangulationCounts& c, std::int64_t filtered) {
+  return {{"pixels", c.pixels},
+          {"with_disparity", c.with_disparity},
+          {"trimmed", c.trimmed},
+          {"outside_roi", c.outside_roi},
+          {"not_converged", c.not_converged},
+          {"epipolar_rejected", c.epipolar_rejected},
+          {"outside_crs", c.outside_crs},
+          {"isolated_removed", filtered},
+          {"points", c.points - filtered}};
+}
+
+nlohmann::json params_json(const TriangulateJob& job, int epsg, double gsd) {
+  const TriangulationOptions& o = job.options;
+  nlohmann::json roi = nullptr;
+  if (o.left_roi) roi = {o.left_roi->x, o.left_roi->y, o.left_roi->width, o.left_roi->height};
+  return {{"crs", "EPSG:" + std::to_string(epsg)},
+          {"max_epipolar_error_px", std::isfinite(o.max_epipolar_error_px)
+                                        ? nlohmann::json(o.max_epipolar_error_px)
+                                        : nlohmann::json("inf")},
+          {"border_trim", o.border_trim},
+          {"left_roi", roi},
+          {"height_tolerance_m", o.solver.tolerance_m},
+          {"max_iterations", o.solver.max_iterations},
+          {"filter_radius_m", job.filter.radius_m},
+          {"filter_min_count", job.filter.min_count},
+          {"filter_gsd_m", gsd},
+          {"colours", job.colours}};
+}
+
+void write_float(const fs::path& path, const ImageF& image, const TriangulateJob& job,
+                 const std::string& description) {
+  io::WriteOptions w;
+  w.creation_options = job.creation_options;
+  w.band_descriptions = {description};
+  io::write_raster(path, image, w);
+}
+
+void check_no_collision(const TriangulateJob& job, const fs::path& cloud) {
+  if (job.write_cloud && io::sidecar_path_for(cloud) == io::sidecar_path_for(job.output))
+    throw_usage_error("the heights ", job.output.string(), " and the cloud ", cloud.string(),
+                      " would share the sidecar ", io::sidecar_path_for(cloud).string(),
+                      "; give them different names");
+}
+
+}  // namespace
+
+fs::path epipolar_error_path_for(const fs::path& heights) {
+  fs::path p = heights;
+  return p.replace_extension(".epipolar.tif");
+}
+
+fs::path cloud_path_for(const fs::path& heights) {
+  return heights.parent_path() / "cloud.ply";
+}
+
+int parse_epsg(const std::string& crs) {
+  std::string_view s(crs);
+  if (s.size() > 5 && (s.substr(0, 5) == "EPSG:" || s.substr(0, 5) == "epsg:")) s.remove_prefix(5);
+  int code = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), code);
+  if (ec != std::errc() || end != s.data() + s.size() || code <= 0)
+    throw_usage_error("--t-srs: expected EPSG:<code> (e.g. EPSG:32617), got '", crs, "'");
+  return code;
+}
+
+nlohmann::json run_triangulate(const TriangulateJob& job, const io::Provenance& provenance,
+                               const Execution& execution) {
+  const Clock::time_point start = Clock::now();
+  const fs::path cloud = job.cloud.empty() ? cloud_path_for(job.output) : job.cloud;
+  check_no_collision(job, cloud);
+  const Inputs in = locate_inputs(job);
+  const rectify::RectifiedPair pair = rectify::read_rectification(in.rectification);
+  const rectify::Rectification& r = pair.rectification;
+  const ImageF disparity = read_disparity(in.disparity_raster, r);
+  check_some_disparity(disparity, in.disparity_raster);
+
+  TriangulationOptions options = job.options;
+  options.epsg =
+      job.t_srs.empty() ? default_epsg(pair.inputs.left_rpc, r.roi) : parse_epsg(job.t_srs);
+  const PairGeometry geometry{pair.inputs.left_rpc, pair.inputs.right_rpc, r.h_left, r.h_right};
+  const Clock::time_point t0 = Clock::now();
+  RectifiedPoints points = triangulate_disparity(disparity, geometry, options, execution);
+  const double triangulation_s = seconds_since(t0);
+  IsolatedPointFilter filter = job.filter;
+  if (filter.radius_m > 0 && filter.gsd_m <= 0) filter.gsd_m = grid_gsd(points);
+  const std::int64_t filtered = remove_isolated_points(points, filter, execution);
+  const std::int64_t kept = points.counts.points - filtered;
+  if (kept == 0)
+    throw_input_error(
+        in.disparity_raster.string(), ": no point survived (", points.counts.not_converged,
+        " did not converge, ", points.counts.epipolar_rejected, " were farther than ",
+        options.max_epipolar_error_px, " px from their epipolar curve, ", filtered,
+        " isolated); check that the disparity belongs to ", in.rectification.string());
+
+  if (!job.output.parent_path().empty()) fs::create_directories(job.output.parent_path());
+  const fs::path error_path =
+      job.epipolar_error.empty() ? epipolar_error_path_for(job.output) : job.epipolar_error;
+  write_float(job.output, points.height, job, "height above the WGS84 ellipsoid (m)");
+  write_float(error_path, points.epipolar_error, job, "epipolar error (right-image px)");
+  if (!job.left_grid.empty())
+    write_float(job.left_grid, heights_on_left_grid(points.height, r.h_left, r.roi), job,
+                "height above the WGS84 ellipsoid (m), left image grid");
+
+  const fs::path sidecar = io::sidecar_path_for(job.output);
+  const nlohmann::json inputs = {
+      {"disparity", io::path_for_sidecar(sidecar, fs::absolute(in.disparity_raster))},
+      {"rectification", io::path_for_sidecar(sidecar, fs::absolute(in.rectification))}};
+  nlohmann::json common;
+  common["crs"] = "EPSG:" + std::to_string(options.epsg);
+  common["vertical"] = "metres above the WGS84 ellipsoid (EPSG:4979)";
+  common["counts"] = counts_json(points.counts, filtered);
+  common["epipolar_error_px"] = quantiles(finite_values(points.epipolar_error));
+  common["height_m"] = quantiles(finite_values(points.height));
+
+  if (job.write_cloud) {
+    const Clock::time_point tc = Clock::now();
+    const io::PlyCloud ply =
+        make_cloud(points, job.colours ? io::read_raster(pair.left_image) : ImageF());
+    io::write_ply(cloud, ply);
+    nlohmann::json doc = io::make_sidecar(
+        kPointCloudKind, provenance,
+        {{"disparity", inputs["disparity"]},
+         {"heights", io::path_for_sidecar(io::sidecar_path_for(cloud), fs::absolute(job.output))}},
+        params_json(job, options.epsg, filter.gsd_m));
+    doc.update(common);
+    doc["cloud"] = io::path_for_sidecar(io::sidecar_path_for(cloud), fs::absolute(cloud));
+    doc["count"] = ply.size();
+    doc["timings_s"] = {{"write", seconds_since(tc)}};
+    io::write_sidecar(io::sidecar_path_for(cloud), doc);
+  }
+
+  nlohmann::json doc = io::make_sidecar(kHeightsKind, provenance, inputs,
+                                        params_json(job, options.epsg, filter.gsd_m));
+  doc.update(common);
+  doc["size"] = {disparity.width(), disparity.height()};
+  doc["grid"] = "rectified left (rect.json H_left); NaN where no point was kept";
+  doc["epipolar_error"] = io::path_for_sidecar(sidecar, fs::absolute(error_path));
+  doc["cloud"] = job.write_cloud
+                     ? nlohmann::json(io::path_for_sidecar(sidecar, fs::absolute(cloud)))
+                     : nlohmann::json(nullptr);
+  if (!job.left_grid.empty()) {
+    const int x0 = int(std::floor(r.roi.x)), y0 = int(std::floor(r.roi.y));
+    doc["left_grid"] = {{"file", io::path_for_sidecar(sidecar, fs::absolute(job.left_grid))},
+                        {"origin", {x0, y0}},
+                        {"meaning", "pixel (i, j) is left image pixel (origin + (i, j))"}};
+  }
+  const double total = seconds_since(start);
+  doc["timings_s"] = {{"triangulation", triangulation_s}, {"total", total}};
+  doc["points_per_second"] =
+      triangulation_s > 0 ? points.counts.with_disparity / triangulation_s : 0.0;
+  io::write_sidecar(sidecar, doc);
+  return doc;
+}
+
+}  // namespace diastereo::triangulate

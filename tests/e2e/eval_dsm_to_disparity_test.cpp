@@ -1,0 +1,193 @@
+// dsm-to-disparity run as a user runs it: the GT disparity of a synthetic synchronic pair from
+// its GT DSM, against the exact disparities of the xyz rasters (cross-checks the rectification,
+// the RPC fit and Algorithm 2 against each other), the NPY training layout, and bad input.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
+
+#include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/raster.hpp"
+#include "diastereo/io/sidecar.hpp"
+#include "diastereo/rectify/sidecar.hpp"
+#include "diastereo/synth/dataset.hpp"
+#include "support/synthetic_truth.hpp"
+#include "support/test_support.hpp"
+
+namespace diastereo::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+double bilinear(const ImageF& map, double u, double v) {
+  const int x0 = static_cast<int>(std::floor(u)), y0 = static_cast<int>(std::floor(v));
+  if (x0 < 0 || y0 < 0 || x0 + 1 >= map.width() || y0 + 1 >= map.height()) return NAN;
+  const double fx = u - x0, fy = v - y0;
+  return (1 - fy) * ((1 - fx) * map(x0, y0) + fx * map(x0 + 1, y0)) +
+         fy * ((1 - fx) * map(x0, y0 + 1) + fx * map(x0 + 1, y0 + 1));
+}
+
+double quantile(std::vector<double> v, double q) {
+  const std::size_t k = static_cast<std::size_t>(q * (v.size() - 1));
+  std::nth_element(v.begin(), v.begin() + k, v.end());
+  return v[k];
+}
+
+// The synchronic preset, small (128 m, 256×256 views, as the rpc-rectify and sgm-match tests).
+class DsmToDisparity : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new ScratchDir;
+    const fs::path dir = scratch_->path();
+    synth::DatasetSpec spec = synth::preset_spec("synchronic");
+    spec.scene.size_m = 128;
+    for (synth::ViewSpec& v : spec.views) v.width = v.height = 256, v.supersampling = 2;
+    const nlohmann::json doc = synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}},
+                                                    {"test", "0", "test", "x"}, Execution{});
+    epsg_ = doc["epsg"].get<int>();
+    const CommandResult run =
+        run_tool("rpc-rectify", q(dir / "left.tif") + " " + q(dir / "right.tif") + " -o " +
+                                    q(dir / "rect") + " --quiet --alt-range -40 60");
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+  }
+  static void TearDownTestSuite() { delete scratch_; }
+  static fs::path dir() { return scratch_->path(); }
+  static fs::path rect() { return dir() / "rect" / "rect.json"; }
+
+  static ScratchDir* scratch_;
+  static int epsg_;
+};
+ScratchDir* DsmToDisparity::scratch_ = nullptr;
+int DsmToDisparity::epsg_ = 0;
+
+// Non-edge: the left view's xyz heights vary by less than 1 m over the 5×5 pixels around.
+bool away_from_edges(const Image<double>& xyz, int x, int y) {
+  double lo = INFINITY, hi = -INFINITY;
+  for (int j = y - 2; j <= y + 2; ++j)
+    for (int i = x - 2; i <= x + 2; ++i) {
+      if (i < 0 || j < 0 || i >= xyz.width() || j >= xyz.height()) return false;
+      const double h = xyz(i, j, 2);
+      if (!std::isfinite(h)) return false;
+      lo = std::min(lo, h), hi = std::max(hi, h);
+    }
+  return hi - lo < 1.0;
+}
+
+// Measured (GCC 12, x86-64): away from edges median |Δ| 0.0045 px, p90 0.009 px over ~9100
+// samples, all with a GT value (the residual is the z-buffer max on slopes); near edges 17.2 %
+// of ~2400 samples off by > 1 px or NaN (bilinear lookups across roof edges, as the paper's).
+// What each bound catches: an error in D itself (sign, u vs u_R, a half-pixel in how D applies
+// the homographies, the wrong RPC or a datum offset) moves the non-edge median by ≥ 0.5 px; a
+// half-pixel misplacement of the projected DSM (splat rounding, corner vs centre of the DSM cells)
+// only shows at the edges: tried, it gives 22.0 % there (and 0.007 px away from them), hence the 20
+// % bound.
+TEST_F(DsmToDisparity, AgreesWithTheExactDisparitiesOnVisibleNonEdgePixels) {
+  const CommandResult run =
+      run_tool("dsm-to-disparity", q(rect()) + " --dsm " + q(dir() / "gt_dsm.tif") + " -o " +
+                                       q(dir() / "gt_disp.tif") + " --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const ImageF d = io::read_raster(dir() / "gt_disp.tif");
+  const rectify::Rectification r = rectify::read_rectification(rect()).rectification;
+  const Truth truth = exact_correspondences(dir(), "left", "right", epsg_, 2);
+  const Image<double> xyz = io::read_raster_as<double>(dir() / "left.xyz.tif");
+  // The views see the town past the GT tile; only points over the DSM (1 m inside) can get GT.
+  const io::RasterInfo dsm = io::raster_info(dir() / "gt_dsm.tif");
+  const std::array<double, 6> g = *dsm.geotransform;
+  const auto over_dsm = [&](const Point2& p) {
+    const double e = xyz(int(p.x), int(p.y), 0), n = xyz(int(p.x), int(p.y), 1);
+    return e > g[0] + 1 && e < g[0] + dsm.width * g[1] - 1 && n < g[3] - 1 &&
+           n > g[3] + dsm.height * g[5] + 1;
+  };
+  std::vector<double> errors;  // visible, away from edges
+  std::size_t samples = 0, near_edges = 0, near_edges_bad = 0;
+  for (const match::Match& m : truth.pairs) {
+    if (!over_dsm(m.left)) continue;
+    const Point2 a = r.h_left.apply(m.left);
+    if (a.x < 2 || a.y < 2 || a.x > d.width() - 3 || a.y > d.height() - 3) continue;
+    const double exact = a.x - r.h_right.apply(m.right).x, gt = bilinear(d, a.x, a.y);
+    if (!away_from_edges(xyz, static_cast<int>(m.left.x), static_cast<int>(m.left.y))) {
+      // Edges: bilinear lookups mix roof and ground; counted to catch misplaced edges.
+      ++near_edges;
+      near_edges_bad += !(std::abs(gt - exact) <= 1);
+      continue;
+    }
+    ++samples;
+    if (std::isfinite(gt)) errors.push_back(gt - exact);
+  }
+  ASSERT_GT(samples, 5000u);
+  std::vector<double> abs_errors;
+  for (double e : errors) abs_errors.push_back(std::abs(e));
+  const double median = quantile(abs_errors, 0.5), p90 = quantile(abs_errors, 0.9);
+  std::printf(
+      "[ gt disparity ] %zu samples, %.1f%% with GT; |Δ| median %.4f px, p90 %.4f px, "
+      "signed median %+.4f px; near edges %zu samples, %.1f%% off by > 1 px or NaN\n",
+      samples, 100.0 * errors.size() / samples, median, p90, quantile(errors, 0.5), near_edges,
+      100.0 * near_edges_bad / near_edges);
+  EXPECT_GT(double(errors.size()) / samples, 0.99);
+  EXPECT_LT(median, 0.05);
+  EXPECT_LT(p90, 0.2);
+  EXPECT_LT(std::abs(quantile(errors, 0.5)), 0.05);
+  EXPECT_LT(double(near_edges_bad) / near_edges, 0.20);
+
+  const nlohmann::json doc = io::read_sidecar(dir() / "gt_disp.json", "gt_disparity");
+  EXPECT_LT(doc["qa"]["dv"]["max_abs"].get<double>(), 0.05);  // synthetic RPCs: rows aligned
+  EXPECT_EQ(doc["qa"]["below_range_fraction"].get<double>(), 0.0);
+  EXPECT_TRUE(fs::exists(dir() / "gt_disp.dv.tif"));
+}
+
+// The .iio/NPY layout of MONSTER.md §5.1: NPY v1.0 float32 H×W×C, npz with Hleft/Hright, and
+// the pair listed once in its CSV however often the command runs.
+TEST_F(DsmToDisparity, WritesTheTrainingLayout) {
+  const fs::path root = dir() / "train";
+  for (int i = 0; i < 2; ++i) {
+    const CommandResult run = run_tool(
+        "dsm-to-disparity", q(rect()) + " --dsm " + q(dir() / "gt_dsm.tif") + " -o " +
+                                q(dir() / "npy_gt.tif") + " --quiet --format npy --npy-root " +
+                                q(root) + " --split diachronic --sift-matches 12");
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+  }
+  const rectify::Rectification r = rectify::read_rectification(rect()).rectification;
+  const std::string shape = "(" + std::to_string(r.height) + ", " + std::to_string(r.width);
+  for (const char* sub : {"L", "R", "disparity"}) {
+    const std::string bytes = io::read_file(root / sub / "left-right.iio");
+    ASSERT_GT(bytes.size(), 128u) << sub;
+    EXPECT_EQ(bytes.substr(0, 8), std::string("\x93NUMPY\x01\x00", 8));
+    const std::size_t header = 10 + (unsigned char)bytes[8] + 256 * (unsigned char)bytes[9];
+    EXPECT_EQ(header % 64, 0u);
+    const std::string dict = bytes.substr(10, header - 10);
+    EXPECT_NE(dict.find("'descr': '<f4'"), std::string::npos);
+    const int channels = std::string(sub) == "disparity" ? 1 : 3;
+    EXPECT_NE(dict.find(shape + ", " + std::to_string(channels) + ")"), std::string::npos) << dict;
+    EXPECT_EQ(bytes.size(), header + 4u * r.width * r.height * channels);
+  }
+  const std::string npz = io::read_file(root / "homography" / "left-right.npz");
+  EXPECT_EQ(npz.substr(0, 4), std::string("PK\x03\x04", 4));
+  EXPECT_NE(npz.find("Hleft.npy"), std::string::npos);
+  EXPECT_NE(npz.find("Hright.npy"), std::string::npos);
+  EXPECT_EQ(io::read_file(root / "diachronic_pairs.csv"),
+            "left_image,right_image,num_sift_matches\nleft.tif,right.tif,12\n");
+}
+
+TEST_F(DsmToDisparity, RefusesBadInput) {
+  // A DSM without georeferencing and no DFC .txt: exit 3 naming the file.
+  const fs::path bare = dir() / "bare.tif";
+  io::write_raster(bare, ImageF(8, 8, 1, 1.0f));
+  CommandResult run = run_tool("dsm-to-disparity", q(rect()) + " --dsm " + q(bare) + " -o " +
+                                                       q(dir() / "x.tif") + " --quiet");
+  EXPECT_EQ(run.exit_code, 3) << run.err;
+  EXPECT_NE(run.err.find("bare.tif"), std::string::npos) << run.err;
+  run = run_tool("dsm-to-disparity",
+                 q(rect()) + " --dsm " + q(dir() / "gt_dsm.tif") + " -o x.tif --upsample 0");
+  EXPECT_EQ(run.exit_code, 2) << run.err;
+}
+
+}  // namespace
+}  // namespace diastereo::test

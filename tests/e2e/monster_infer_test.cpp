@@ -1,0 +1,234 @@
+// monster-infer run as a user runs it, on the synthetic synchronic pair through rpc-rectify,
+// with a tiny "network" made here: 9×9 SAD block matching over d in [0, 160) with
+// winner-take-all, traced nowhere, just TorchScript. Scored against the exact disparity it
+// checks the whole path — rect.json, image reading, the paper's normalisation, padding, the
+// sign convention (right pixel = u − d), masking, the raster and the sidecar — plus the centre
+// crop and the refusals (exit 3). Without LibTorch the suite is skipped.
+
+#include <gtest/gtest.h>
+
+#if defined(DIASTEREO_WITH_TORCH)
+
+#include <torch/script.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <nlohmann/json.hpp>
+
+#include "diastereo/io/raster.hpp"
+#include "diastereo/io/sidecar.hpp"
+#include "diastereo/rectify/sidecar.hpp"
+#include "diastereo/synth/dataset.hpp"
+#include "stereo/disparity_truth.hpp"
+#include "support/test_support.hpp"
+
+namespace diastereo::test {
+namespace {
+
+namespace fs = std::filesystem;
+using stereo::test::Accuracy;
+
+std::string q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+const char* kBlockMatcher = R"(
+def forward(self, image1, image2):
+    left = image1[:, 0:1]
+    right = image2[:, 0:1]
+    w = left.size(3)
+    costs = [torch.conv2d(torch.abs(left - right), self.box, None, [1, 1], [4, 4])]
+    for d in range(1, 160):
+        shifted = torch.cat([right[:, :, :, 0:1].expand(-1, -1, -1, d), right[:, :, :, 0:w - d]], 3)
+        costs.append(torch.conv2d(torch.abs(left - shifted), self.box, None, [1, 1], [4, 4]))
+    return torch.argmin(torch.cat(costs, 1), 1, True).float()
+)";
+
+std::string metadata(const std::string& extra = "") {
+  return R"({"version": 1, "architecture": "monster", "output": "disparity", "iterations": 32,
+             "max_disp": 192, "channels": 3, "value_range": [0, 255], "device": "cpu")" +
+         extra + "}";
+}
+
+std::string save_model(const fs::path& path, const std::string& meta) {
+  torch::jit::Module module("BlockMatcher");
+  module.register_buffer("box", torch::full({1, 1, 9, 9}, 1.0 / 81));
+  module.define(kBlockMatcher);
+  torch::jit::ExtraFilesMap extra;
+  extra["diastereo.json"] = meta;
+  module.save(path.string(), extra);
+  return path.string();
+}
+
+// The synchronic preset at 256×256 (as the sgm-match tests): range [35.5, 139.4] px.
+class MonsterInfer : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new ScratchDir;
+    const fs::path dir = scratch_->path();
+    synth::DatasetSpec spec = synth::preset_spec("synchronic");
+    spec.scene.size_m = 128;
+    for (synth::ViewSpec& v : spec.views) v.width = v.height = 256, v.supersampling = 2;
+    const nlohmann::json doc = synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}},
+                                                    {"test", "0", "test", "x"}, Execution{});
+    const CommandResult run =
+        run_tool("rpc-rectify", q(dir / "left.tif") + " " + q(dir / "right.tif") + " -o " +
+                                    q(dir / "rect") + " --quiet --alt-range -40 60");
+    ASSERT_EQ(run.exit_code, 0) << run.err;
+    rect_ = new fs::path(dir / "rect" / "rect.json");
+    const rectify::RectifiedPair pair = rectify::read_rectification(*rect_);
+    truth_ = new stereo::test::DisparityTruth(stereo::test::disparity_truth(
+        dir, "left", "right", doc["epsg"].get<int>(), pair.rectification));
+    model_ = new std::string(save_model(dir / "block.pt", metadata()));
+  }
+  static void TearDownTestSuite() {
+    delete model_;
+    delete truth_;
+    delete rect_;
+    delete scratch_;
+  }
+
+  static CommandResult infer(const std::string& name, const std::string& options,
+                             const std::string& model = "") {
+    return run_tool("monster-infer", q(*rect_) + " --model " + q(model.empty() ? *model_ : model) +
+                                         " -o " + q(output(name)) + " --device cpu --quiet " +
+                                         options);
+  }
+  static fs::path output(const std::string& name) { return scratch_->path() / (name + ".tif"); }
+
+  static ScratchDir* scratch_;
+  static fs::path* rect_;
+  static stereo::test::DisparityTruth* truth_;
+  static std::string* model_;
+};
+ScratchDir* MonsterInfer::scratch_ = nullptr;
+fs::path* MonsterInfer::rect_ = nullptr;
+stereo::test::DisparityTruth* MonsterInfer::truth_ = nullptr;
+std::string* MonsterInfer::model_ = nullptr;
+
+std::string sha256sum(const fs::path& file, const fs::path& scratch) {
+  const fs::path out = scratch / "sum.txt";
+  if (std::system(("sha256sum " + q(file) + " > " + q(out)).c_str()) != 0) return "";
+  return read_text(out).substr(0, 64);
+}
+
+// Measured (GCC 12, x86-64; deterministic): 90.3% valid, bad-1px 29.9%, median |e| 0.48 px,
+// bias within 1 px +0.15 px, spread 0.32 px — the +0.1 px offset and 0.3 px spread every matcher
+// shows on this rendering (docs/sgm-match.md); the outliers are plain SAD's (no aggregation, no
+// left-right check). A sign flip makes the median error tens of px; a 1-px padding or crop
+// offset moves the median above 0.7 and the bias to about ±0.6.
+TEST_F(MonsterInfer, TinyBlockMatcherFindsTheSyntheticDisparity) {
+  const CommandResult r = infer("block", "");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ImageF d = io::read_raster(output("block"));
+  const Accuracy a = stereo::test::accuracy(d, truth_->visible);
+  std::printf(
+      "[ block matcher ] %zu GT px: %.1f%% valid; bad-1px %.2f%%, mean |e| %.3f px, median "
+      "%.3f px; within 1 px: bias %+.3f, spread %.3f px\n",
+      a.samples, 100 * a.valid_fraction(), 100 * a.bad1_rate(), a.mean_abs, a.median_abs,
+      a.inlier_bias, a.inlier_spread);
+  EXPECT_GT(a.samples, 40000u);
+  EXPECT_GT(a.valid_fraction(), 0.8);
+  EXPECT_LT(a.median_abs, 0.7);
+  EXPECT_LT(a.bad1_rate(), 0.4);
+  EXPECT_LT(std::abs(a.inlier_bias), 0.3);
+
+  const nlohmann::json doc = io::read_sidecar(scratch_->path() / "block.json", "disparity");
+  EXPECT_EQ(doc["method"], "monster");
+  EXPECT_EQ(doc["device"], "cpu");
+  EXPECT_EQ(doc["precision"], "fp32");
+  EXPECT_EQ(doc["inputs"]["rectification"], "rect/rect.json");
+  EXPECT_EQ(doc["disparity_range"], nlohmann::json::array({35, 140}));
+  EXPECT_EQ(doc["model"]["sha256"], sha256sum(*model_, scratch_->path()));
+  EXPECT_EQ(doc["model"]["iterations"], 32);
+  EXPECT_EQ(doc["tiles"].size(), 1u);
+  EXPECT_EQ(doc["crop"]["offset"], nlohmann::json::array({0, 0}));
+  EXPECT_EQ(doc["normalization"]["left"]["rule"], "min-max");
+  EXPECT_TRUE(doc["warnings"].empty());
+  EXPECT_GT(doc["timings_s"]["forward"].get<double>(), 0.0);
+  const io::RasterInfo info = io::raster_info(output("block"));
+  EXPECT_EQ(info.bands[0].type, io::PixelType::Float32);
+  EXPECT_TRUE(info.bands[0].nodata && std::isnan(*info.bands[0].nodata));
+}
+
+// Only the centred 192×192 is processed; the disparity keeps the full size, NaN outside, and
+// inside agrees with the full run away from the crop's left edge (SAD is local).
+TEST_F(MonsterInfer, CentreCropKeepsTheFullSizeAndRecordsTheOffset) {
+  ASSERT_EQ(infer("full", "").exit_code, 0);
+  const CommandResult r = infer("crop", "--center-crop 192");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ImageF full = io::read_raster(output("full")), crop = io::read_raster(output("crop"));
+  ASSERT_EQ(full.width(), crop.width());
+  const nlohmann::json doc = io::read_sidecar(scratch_->path() / "crop.json", "disparity");
+  const int x0 = doc["crop"]["offset"][0], y0 = doc["crop"]["offset"][1];
+  EXPECT_EQ(x0, (full.width() - 192) / 2);
+  EXPECT_EQ(y0, (full.height() - 192) / 2);
+  std::size_t inside = 0, same = 0;
+  for (int y = 0; y < full.height(); ++y)
+    for (int x = 0; x < full.width(); ++x) {
+      const bool in = x >= x0 && x < x0 + 192 && y >= y0 && y < y0 + 192;
+      if (!in) {
+        ASSERT_TRUE(std::isnan(crop(x, y))) << x << "," << y;
+        continue;
+      }
+      // The 9×9 windows of the pixel and of its match lie inside the crop.
+      if (y < y0 + 4 || y >= y0 + 188 || x >= x0 + 188 || !std::isfinite(full(x, y)) ||
+          !std::isfinite(crop(x, y)) || x - full(x, y) < x0 + 4)
+        continue;
+      ++inside;
+      same += crop(x, y) == full(x, y);
+    }
+  EXPECT_GT(inside, 1000u);
+  EXPECT_GT(same, 0.9 * inside);
+}
+
+TEST_F(MonsterInfer, MetadataMismatchExitsThree) {
+  const fs::path dir = scratch_->path();
+  const std::string matcher = save_model(
+      dir / "matcher.pt", R"({"version": 1, "architecture": "lightglue", "output": "matches"})");
+  const CommandResult a = infer("bad1", "", matcher);
+  EXPECT_EQ(a.exit_code, 3) << a.err;
+  EXPECT_NE(a.err.find("output"), std::string::npos) << a.err;
+  const CommandResult b = infer("bad2", "--iters-check 22");
+  EXPECT_EQ(b.exit_code, 3) << b.err;
+  EXPECT_NE(b.err.find("iterations"), std::string::npos) << b.err;
+  const std::string cuda = save_model(dir / "cuda.pt", metadata(R"(, "device": "cuda")"));
+  const CommandResult c = infer("bad3", "", cuda);
+  EXPECT_EQ(c.exit_code, 3) << c.err;
+  const CommandResult d = infer("bad4", "--batch 2");
+  EXPECT_EQ(d.exit_code, 2) << d.err;
+  EXPECT_NE(d.err.find("batch 1"), std::string::npos) << d.err;
+  EXPECT_EQ(infer("bad5", "--precision fp16").exit_code, 2);
+  EXPECT_FALSE(fs::exists(output("bad1")));
+  EXPECT_FALSE(fs::exists(dir / "bad2.json"));
+}
+
+// A range the network cannot output at all is refused; one partly outside is a warning.
+TEST_F(MonsterInfer, DisparityRangeIsChecked) {
+  const fs::path dir = scratch_->path();
+  const std::string small = save_model(dir / "small.pt", metadata(R"(, "max_disp": 100)"));
+  const CommandResult warn = infer("warn", "", small);
+  EXPECT_EQ(warn.exit_code, 0) << warn.err;
+  const nlohmann::json doc = io::read_sidecar(dir / "warn.json", "disparity");
+  ASSERT_EQ(doc["warnings"].size(), 1u);
+  EXPECT_NE(doc["warnings"][0].get<std::string>().find("max_disp"), std::string::npos);
+  const CommandResult strict = infer("strict", "--strict-range", small);
+  EXPECT_EQ(strict.exit_code, 3) << strict.err;
+  const std::string tiny = save_model(dir / "tiny.pt", metadata(R"(, "max_disp": 30)"));
+  const CommandResult refused = infer("refused", "", tiny);
+  EXPECT_EQ(refused.exit_code, 3) << refused.err;
+  EXPECT_NE(refused.err.find("positive"), std::string::npos) << refused.err;
+}
+
+}  // namespace
+}  // namespace diastereo::test
+
+#else
+
+TEST(MonsterInfer, NeedsLibTorch) {
+  GTEST_SKIP() << "built without LibTorch (DIASTEREO_WITH_TORCH=OFF): monster-infer only says "
+                  "so; nothing to run";
+}
+
+#endif

@@ -1,0 +1,260 @@
+// diastereo run as a user runs it: a small synthetic pair cut into 4 tiles gives the same DSM as
+// one tile (no seams), a rerun reuses the complete units and recomputes only a damaged one, a
+// failing unit is reported with exit code 5 while the others go on, plan / run-unit / merge give
+// the DSM of run, and on the real Pléiades pair the DSM agrees with s2p's.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "diastereo/io/crs.hpp"
+#include "diastereo/io/raster.hpp"
+#include "diastereo/io/sidecar.hpp"
+#include "diastereo/rpc/read.hpp"
+#include "diastereo/synth/dataset.hpp"
+#include "support/test_support.hpp"
+
+namespace diastereo::test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
+
+struct Comparison {
+  std::size_t both = 0, only_a = 0, only_b = 0, far = 0;
+  double mean = 0, median_abs = 0, p99_abs = 0;
+};
+
+Comparison compare(const ImageF& a, const ImageF& b, double far_m = 1.0) {
+  EXPECT_EQ(a.width(), b.width());
+  EXPECT_EQ(a.height(), b.height());
+  Comparison c;
+  std::vector<double> abs;
+  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
+    const bool fa = std::isfinite(a.data()[i]), fb = std::isfinite(b.data()[i]);
+    c.only_a += fa && !fb, c.only_b += fb && !fa;
+    if (!fa || !fb) continue;
+    const double d = double(a.data()[i]) - b.data()[i];
+    ++c.both, c.mean += d, c.far += std::abs(d) > far_m;
+    abs.push_back(std::abs(d));
+  }
+  if (c.both) {
+    c.mean /= c.both;
+    std::sort(abs.begin(), abs.end());
+    c.median_abs = abs[abs.size() / 2];
+    c.p99_abs = abs[std::size_t(0.99 * (abs.size() - 1))];
+  }
+  return c;
+}
+
+class Pipeline : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new ScratchDir;
+    // The preset at its own size (512² views): tiles of 256 px are then 4 units, each big
+    // enough for its disparity range (~100 px); much smaller tiles would measure SGM's border
+    // effects, not the tiling.
+    const synth::DatasetSpec spec = synth::preset_spec("synchronic");
+    synth::write_dataset(spec, {scratch_->path() / "scene", false, false, "plain", "SYN", {}},
+                         {"test", "0", "test", "x"}, Execution{});
+  }
+  static void TearDownTestSuite() { delete scratch_; }
+
+  // A config over the scene with tiles of `tile` px, writing to `name`; returns its path.
+  static fs::path config(const std::string& name, int tile, const json& extra = json::object()) {
+    json doc = {{"images", {"scene/left.tif", "scene/right.tif"}},
+                {"altitude_range", {-40, 60}},
+                {"tiles", {{"size", tile}}},
+                {"dsm", {{"like", "scene/gt_dsm.tif"}}},
+                {"output", name}};
+    doc.update(extra);
+    const fs::path path = scratch_->path() / (name + ".json");
+    write_text(path, doc.dump(2));
+    return path;
+  }
+  static fs::path out(const std::string& name) { return scratch_->path() / name; }
+  static json run_log(const std::string& name) {
+    return io::read_sidecar(out(name) / "run.json", "run");
+  }
+
+  static inline ScratchDir* scratch_ = nullptr;
+};
+
+// The DSM cells within `band` cells of where the left image's tile borders (column and row
+// `at`) land on the ground (localized at the scene's ground height, 0 m).
+std::vector<std::uint8_t> seam_cells(const fs::path& scene, int at, int band) {
+  const io::RasterInfo gt = io::raster_info(scene / "gt_dsm.tif");
+  const std::array<double, 6> g = *gt.geotransform;
+  const rpc::RpcModel left = rpc::read_rpc(scene / "left.tif");
+  const io::CrsTransform to_grid("EPSG:4326", "EPSG:" + std::to_string(*gt.epsg));
+  std::vector<std::uint8_t> seam(std::size_t(gt.width) * gt.height, 0);
+  auto mark = [&](double x, double y) {
+    const rpc::Localization l = rpc::localize(left, {x, y}, 0.0);
+    double e = l.lon, n = l.lat;
+    if (!l.converged || !to_grid.forward(e, n)) return;
+    const int c = int(std::floor((e - g[0]) / g[1])), r = int(std::floor((n - g[3]) / g[5]));
+    for (int dr = -band; dr <= band; ++dr)
+      for (int dc = -band; dc <= band; ++dc)
+        if (c + dc >= 0 && r + dr >= 0 && c + dc < gt.width && r + dr < gt.height)
+          seam[std::size_t(r + dr) * gt.width + c + dc] = 1;
+  };
+  for (double t = 0; t < 512; t += 0.25) mark(at - 0.5, t), mark(t, at - 0.5);
+  return seam;
+}
+
+TEST_F(Pipeline, TilesLeaveNoSeams) {
+  CommandResult run = run_tool("diastereo", "run " + q(config("one", 1024)) + " --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  run = run_tool("diastereo", "run " + q(config("four", 256)) + " --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  EXPECT_EQ(run_log("one")["units"].size(), 1u);
+  EXPECT_EQ(run_log("four")["units"].size(), 4u);
+  const ImageF one = io::read_raster(out("one") / "dsm.tif");
+  const ImageF four = io::read_raster(out("four") / "dsm.tif");
+  const Comparison c = compare(four, one);
+  ASSERT_GT(c.both, 150000u);  // of the 512² GT grid: what both views see
+  // Each tile is rectified and matched on its own, so the two DSMs differ a little everywhere
+  // (SGM on another canvas: ~6 % of the cells valid in one only, ~0.12 m median): no tolerance
+  // can be 0. A seam is a difference *concentrated at the tile borders*: along them (±3 m) the
+  // tiled DSM must not lose more cells, nor be farther from the single-tile one, than elsewhere.
+  const std::vector<std::uint8_t> seam = seam_cells(scratch_->path() / "scene", 256, 6);
+  std::size_t in_seam[2] = {}, lost[2] = {}, far[2] = {};
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    if (!std::isfinite(one.data()[i])) continue;
+    const int k = seam[i];
+    ++in_seam[k];
+    if (!std::isfinite(four.data()[i]))
+      ++lost[k];
+    else if (std::abs(four.data()[i] - one.data()[i]) > 1.0)
+      ++far[k];
+  }
+  ASSERT_GT(in_seam[1], 5000u);
+  const double lost_seam = double(lost[1]) / in_seam[1], lost_rest = double(lost[0]) / in_seam[0];
+  const double far_seam = double(far[1]) / in_seam[1], far_rest = double(far[0]) / in_seam[0];
+  std::cout << "tiles: lost " << lost_seam << " at the seams vs " << lost_rest
+            << " elsewhere; > 1 m " << far_seam << " vs " << far_rest << "\n";
+  EXPECT_LT(lost_seam, 1.5 * lost_rest + 0.01);
+  EXPECT_LT(far_seam, 1.5 * far_rest + 0.01);
+  EXPECT_LT(lost_rest, 0.1);
+  EXPECT_LT(c.median_abs, 0.2);
+  // Against the scene's truth, the paper's metric.
+  run = run_tool("eval-mae", "--pred " + q(out("four") / "dsm.tif") + " --gt " +
+                                 q(scratch_->path() / "scene" / "gt_dsm.tif") + " -o " +
+                                 q(out("four") / "report.json") + " --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const json report = io::read_sidecar(out("four") / "report.json", "evaluation");
+  EXPECT_LT(report["variants"]["raw"]["mae"].get<double>(), 1.0);
+}
+
+TEST_F(Pipeline, RerunReusesCompleteUnitsAndRedoesDamagedOnes) {
+  const fs::path cfg = config("rerun", 256);
+  ASSERT_EQ(run_tool("diastereo", "run " + q(cfg) + " --quiet").exit_code, 0);
+  const ImageF first = io::read_raster(out("rerun") / "dsm.tif");
+  ASSERT_EQ(run_tool("diastereo", "run " + q(cfg) + " --quiet").exit_code, 0);
+  for (const json& u : run_log("rerun")["units"]) EXPECT_EQ(u["status"], "skipped");
+  const std::string damaged = run_log("rerun")["units"][2]["dir"];
+  fs::remove(out("rerun") / damaged / "cloud.ply");
+  ASSERT_EQ(run_tool("diastereo", "run " + q(cfg) + " --quiet").exit_code, 0);
+  const json log = run_log("rerun");
+  for (const json& u : log["units"])
+    EXPECT_EQ(u["status"], u["dir"] == damaged ? "ok" : "skipped") << u["dir"];
+  const Comparison c = compare(io::read_raster(out("rerun") / "dsm.tif"), first, 0);
+  EXPECT_EQ(c.far, 0u);
+  EXPECT_EQ(c.only_a + c.only_b, 0u);
+}
+
+TEST_F(Pipeline, ConfigChangeRecomputesEveryStage) {
+  ASSERT_EQ(run_tool("diastereo", "run " + q(config("change", 256)) + " --quiet").exit_code, 0);
+  const json p2 = {{"matcher", {{"p2", 64}}}};
+  ASSERT_EQ(run_tool("diastereo", "run " + q(config("change", 256, p2)) + " --quiet").exit_code, 0);
+  for (const json& u : run_log("change")["units"]) {
+    EXPECT_EQ(u["status"], "ok");
+    for (const char* stage : {"rectify", "match", "triangulate"})
+      EXPECT_TRUE(u["timings_s"].contains(stage)) << u["dir"] << " " << stage;
+  }
+}
+
+TEST_F(Pipeline, FailingUnitIsReportedAndTheOthersGoOn) {
+  const fs::path cfg = config("failing", 256);
+  ASSERT_EQ(run_tool("diastereo", "run " + q(cfg) + " --quiet").exit_code, 0);
+  const std::string broken = run_log("failing")["units"][1]["dir"];
+  write_text(out("failing") / broken / "rect" / "rect.json", "{ not json");
+  const CommandResult run = run_tool("diastereo", "run " + q(cfg) + " --quiet --from match");
+  EXPECT_EQ(run.exit_code, 5) << run.err;
+  EXPECT_NE(run.err.find(broken), std::string::npos) << run.err;
+  const json log = run_log("failing");
+  EXPECT_EQ(log["failed"], json({1}));
+  for (const json& u : log["units"])
+    EXPECT_EQ(u["status"], u["index"] == 1 ? "failed" : "ok") << u["dir"];
+  EXPECT_TRUE(fs::exists(out("failing") / "dsm.tif"));  // from the three good units
+  const json unit = io::read_sidecar(out("failing") / broken / "unit.json", "unit");
+  EXPECT_EQ(unit["status"], "failed");
+  EXPECT_NE(unit["error"].get<std::string>().find("rect.json"), std::string::npos);
+}
+
+TEST_F(Pipeline, PlanRunUnitMergeGiveTheDsmOfRun) {
+  const fs::path cfg = config("batch", 256);
+  CommandResult r = run_tool("diastereo", "plan " + q(cfg) + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "4\n");
+  const fs::path plan = out("batch") / "plan.json";
+  r = run_tool("diastereo", "merge " + q(plan) + " --quiet");
+  EXPECT_EQ(r.exit_code, 5) << r.err;  // nothing done yet: says which units are missing
+  EXPECT_NE(r.err.find("4 of 4 units are not complete"), std::string::npos) << r.err;
+  for (int i = 3; i >= 0; --i)  // any order
+    ASSERT_EQ(
+        run_tool("diastereo", "run-unit " + q(plan) + " --index " + std::to_string(i) + " --quiet")
+            .exit_code,
+        0);
+  r = run_tool("diastereo", "run-unit " + q(plan) + " --index 4 --quiet");
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  ASSERT_EQ(run_tool("diastereo", "merge " + q(plan) + " --quiet").exit_code, 0);
+  ASSERT_EQ(run_tool("diastereo", "run " + q(config("batch_ref", 256)) + " --quiet").exit_code, 0);
+  const Comparison c = compare(io::read_raster(out("batch") / "dsm.tif"),
+                               io::read_raster(out("batch_ref") / "dsm.tif"), 0);
+  EXPECT_EQ(c.far, 0u);
+  EXPECT_EQ(c.only_a + c.only_b, 0u);
+}
+
+TEST_F(Pipeline, BadConfigIsRefused) {
+  const fs::path path = scratch_->path() / "bad.json";
+  write_text(path, R"({"images": ["scene/left.tif", "scene/right.tif"], "tile": {"size": 9}})");
+  const CommandResult r = run_tool("diastereo", "run " + q(path));
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("unknown key /tile"), std::string::npos) << r.err;
+}
+
+// The real Pléiades pair over s2p's test ROI, on s2p's DSM grid, mean aggregation as s2p.
+TEST(PipelinePleiades, AgreesWithS2p) {
+  DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
+  DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
+  DIASTEREO_REQUIRE_DATA(s2p, "pleiades_pair/s2p_dsm.tif");
+  ScratchDir scratch;
+  const json doc = {{"images", {left.string(), right.string()}},
+                    {"roi", {{"x", 150}, {"y", 150}, {"w", 700}, {"h", 700}}},
+                    {"tiles", {{"size", 800}}},
+                    {"dsm", {{"like", s2p.string()}, {"aggregation", "mean"}}},
+                    {"output", "out"}};
+  write_text(scratch / "config.json", doc.dump());
+  const CommandResult r = run_tool("diastereo", "run " + q(scratch / "config.json") + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ImageF ours = io::read_raster(scratch.path() / "out" / "dsm.tif");
+  const ImageF theirs = io::read_raster(s2p);
+  const Comparison c = compare(ours, theirs, 2.0);
+  const std::size_t s2p_valid = c.both + c.only_b;
+  std::cout << "Pleiades vs s2p: mean " << c.mean << " m, median |d| " << c.median_abs
+            << " m, p99 |d| " << c.p99_abs << " m, valid " << c.both + c.only_a << " vs s2p "
+            << s2p_valid << "\n";
+  EXPECT_LT(std::abs(c.mean), 0.1);
+  EXPECT_LT(c.p99_abs, 2.0);
+  EXPECT_GE(double(c.both + c.only_a), 0.95 * s2p_valid);
+}
+
+}  // namespace
+}  // namespace diastereo::test

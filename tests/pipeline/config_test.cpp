@@ -1,0 +1,107 @@
+// The pipeline config and plan: strict keys, defaults, paths relative to the config file, the
+// pair selections and s2p's tiling rule.
+
+#include "diastereo/pipeline/config.hpp"
+
+#include <gtest/gtest.h>
+
+#include "diastereo/core/error.hpp"
+#include "diastereo/pipeline/plan.hpp"
+#include "support/test_support.hpp"
+
+namespace diastereo::pipeline {
+namespace {
+
+using nlohmann::json;
+
+Config parse(const json& doc) {
+  return parse_config(doc, "/data/run", "config.json");
+}
+
+std::string error_of(const json& doc) {
+  return diastereo::test::error_from([&] { parse(doc); }).what();
+}
+
+TEST(PipelineConfig, DefaultsAndRelativePaths) {
+  const Config c = parse({{"images", {"a.tif", {{"image", "/abs/b.tif"}, {"rpc", "b.json"}}}}});
+  ASSERT_EQ(c.images.size(), 2u);
+  EXPECT_EQ(c.images[0].image, "/data/run/a.tif");
+  EXPECT_EQ(c.images[1].image, "/abs/b.tif");
+  EXPECT_EQ(c.images[1].rpc, "/data/run/b.json");
+  EXPECT_EQ(c.output, "/data/run/out");
+  EXPECT_EQ(c.pairs, "reference");
+  EXPECT_EQ(c.matcher.method, "sgm");
+  EXPECT_EQ(c.dsm.aggregation, "max");
+  EXPECT_DOUBLE_EQ(c.dsm.resolution, 0.5);
+  EXPECT_FALSE(c.roi.has_value());
+}
+
+TEST(PipelineConfig, ResolvedConfigReadsBackTheSame) {
+  const Config c = parse({{"images", {"a.tif", "b.tif", "c.tif"}},
+                          {"roi", {{"x", 10}, {"y", 20}, {"w", 300}, {"h", 200}}},
+                          {"pairs", {{0, 2}, {1, 2}}},
+                          {"triangulation", {{"filter_3d", {5, 50}}, {"border_trim", 8}}},
+                          {"dsm", {{"aggregation", "mean"}, {"bounds", {1, 2, 3, 4}}}}});
+  const json once = to_json(c);
+  const json twice = to_json(parse_config(once, "/elsewhere", "resolved.json"));
+  EXPECT_EQ(once, twice);
+  EXPECT_EQ(once["pairs"], json({{0, 2}, {1, 2}}));
+  EXPECT_EQ(once["triangulation"]["filter_3d"], json({5.0, 50}));
+}
+
+TEST(PipelineConfig, RefusesWhatItDoesNotKnow) {
+  EXPECT_NE(error_of({{"images", {"a", "b"}}, {"tile", 3}}).find("unknown key /tile"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"images", {"a", "b"}}, {"dsm", {{"resolutoin", 1}}}})
+                .find("unknown key /dsm/resolutoin"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"images", {"a"}}}).find("at least 2"), std::string::npos);
+  EXPECT_NE(error_of({{"images", {"a", "b"}}, {"dsm", {{"resolution", "fine"}}}})
+                .find("/dsm/resolution must be a number"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"images", {"a", "b"}}, {"pairs", {{0, 0}}}}).find("two different"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"images", {"a", "b"}}, {"matcher", {{"method", "monster"}}}})
+                .find("/matcher/model"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"images", {"a", "b"}},
+                      {"triangulation", {{"border_trim", 64}}},
+                      {"tiles", {{"margin", 32}}}})
+                .find("border_trim"),
+            std::string::npos);
+  const Error e = diastereo::test::error_from([] { parse({{"images", {"a", "b"}}, {"x", 1}}); });
+  EXPECT_EQ(e.kind(), ErrorKind::Input);
+}
+
+TEST(PipelineConfig, PairSelections) {
+  Config c = parse({{"images", {"a", "b", "c"}}});
+  EXPECT_EQ(select_pairs(c), (std::vector<std::array<int, 2>>{{0, 1}, {0, 2}}));
+  c.pairs = "all";
+  EXPECT_EQ(select_pairs(c), (std::vector<std::array<int, 2>>{{0, 1}, {0, 2}, {1, 2}}));
+  c.images[0].date = "2019-01-05";
+  c.images[1].date = "2018-01-20";  // 15 days apart in the season: synchronic
+  c.images[2].date = "2019-07-01";
+  c.pairs = "synchronic";
+  EXPECT_EQ(select_pairs(c), (std::vector<std::array<int, 2>>{{0, 1}}));
+  c.pairs = "diachronic";
+  EXPECT_EQ(select_pairs(c), (std::vector<std::array<int, 2>>{{0, 2}, {1, 2}}));
+}
+
+// S2P_REFERENCE.md §1.2: 700 px with tile size 300 gives round(2.33) = 2 tiles of 350.
+TEST(PipelineConfig, TilingFollowsS2p) {
+  const std::vector<Tile> tiles = tile_region({150, 150, 700, 700}, 300);
+  ASSERT_EQ(tiles.size(), 4u);
+  EXPECT_EQ(tiles[0].x, 150);
+  EXPECT_EQ(tiles[0].w, 350);
+  EXPECT_EQ(tiles[1].x, 500);
+  EXPECT_EQ(tiles[1].w, 350);
+  EXPECT_EQ(tiles[3].y, 500);
+  const std::vector<Tile> uneven = tile_region({0, 0, 1000, 100}, 300);  // 3 tiles: 334, 334, 332
+  ASSERT_EQ(uneven.size(), 3u);
+  EXPECT_EQ(uneven[2].x, 668);
+  EXPECT_EQ(uneven[2].w, 332);
+  EXPECT_EQ(tile_region({0, 0, 100, 100}, 512).size(), 1u);
+}
+
+}  // namespace
+}  // namespace diastereo::pipeline
