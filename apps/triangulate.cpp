@@ -103,6 +103,9 @@ int main(int argc, char** argv) {
   app.add_option("--height-tolerance", job.options.solver.tolerance_m,
                  "Stop the height iteration below this update (m)")
       ->capture_default_str();
+  app.add_flag("--exact", job.options.exact,
+               "Solve every pixel through the RPCs (default: interpolate exact epipolar curves "
+               "of a 16-px lattice, ~30x faster, same heights to ~1e-4 m)");
   app.add_option("--max-iterations", job.options.solver.max_iterations,
                  "Height iterations per point at most")
       ->capture_default_str();

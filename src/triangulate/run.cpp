@@ -93,6 +93,7 @@ nlohmann::json counts_json(const TriangulationCounts& c, std::int64_t filtered) 
           {"epipolar_rejected", c.epipolar_rejected},
           {"outside_crs", c.outside_crs},
           {"isolated_removed", filtered},
+          {"solved_exactly", c.exact_fallbacks},
           {"points", c.points - filtered}};
 }
 
@@ -111,7 +112,8 @@ nlohmann::json params_json(const TriangulateJob& job, int epsg, double gsd) {
           {"filter_radius_m", job.filter.radius_m},
           {"filter_min_count", job.filter.min_count},
           {"filter_gsd_m", gsd},
-          {"colours", job.colours}};
+          {"colours", job.colours},
+          {"solver", o.exact ? "exact" : "lattice"}};
 }
 
 void write_float(const fs::path& path, const ImageF& image, const TriangulateJob& job,

@@ -1,13 +1,16 @@
 #include "diastereo/triangulate/triangulate.hpp"
 
+#include <array>
 #include <atomic>
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/crs.hpp"
+#include "epipolar_grid.hpp"
 
 namespace diastereo::triangulate {
 namespace {
@@ -18,6 +21,18 @@ enum class Outcome { None, Trimmed, OutsideRoi, NotConverged, EpipolarRejected, 
 
 struct RowCounts {
   std::int64_t by_outcome[7] = {};
+  std::int64_t exact = 0;  // pixels the lattice sent to the exact solver
+};
+
+// A homography as plain numbers: applied to every pixel, without the checks of
+// Homography::apply (a point on the line sent to infinity gives NaN, which fails later tests).
+struct PlainHomography {
+  explicit PlainHomography(const Homography& h) : m(h.row_major()) {}
+  Point2 operator()(double x, double y) const {
+    const double w = m[6] * x + m[7] * y + m[8];
+    return {(m[0] * x + m[1] * y + m[2]) / w, (m[3] * x + m[4] * y + m[5]) / w};
+  }
+  std::array<double, 9> m;
 };
 
 bool inside_roi(const Point2& p, const match::Box& roi) {
@@ -28,8 +43,9 @@ bool inside_roi(const Point2& p, const match::Box& roi) {
 class RowTriangulator {
  public:
   RowTriangulator(const ImageF& disparity, const PairGeometry& g, const TriangulationOptions& o,
-                  RectifiedPoints& out)
-      : disparity_(disparity),
+                  RectifiedPoints& out, const detail::EpipolarGrid* grid)
+      : grid_(grid),
+        disparity_(disparity),
         geometry_(g),
         options_(o),
         out_(out),
@@ -42,40 +58,54 @@ class RowTriangulator {
   void run(int v, RowCounts& counts) {
     HeightStart start{geometry_.left_rpc.alt_offset};
     for (int u = 0; u < disparity_.width(); ++u) {
-      const Outcome outcome = triangulate_pixel(u, v, start);
+      const Outcome outcome = triangulate_pixel(u, v, start, counts);
       ++counts.by_outcome[static_cast<int>(outcome)];
     }
   }
 
  private:
-  Outcome triangulate_pixel(int u, int v, HeightStart& start) {
-    const float d = disparity_(u, v);
-    if (!std::isfinite(d)) return Outcome::None;
-    const int trim = options_.border_trim;
-    if (u < trim || v < trim || u >= disparity_.width() - trim || v >= disparity_.height() - trim)
-      return Outcome::Trimmed;
-    const Point2 p = left_inverse_.apply({double(u), double(v)});
-    if (options_.left_roi && !inside_roi(p, *options_.left_roi)) return Outcome::OutsideRoi;
-    const Point2 q = right_inverse_.apply({u - double(d), double(v)});
-    const HeightSolution s =
-        solve_height(geometry_.left_rpc, geometry_.right_rpc, p, q, start, options_.solver);
-    if (!s.converged) return Outcome::NotConverged;
-    start = {s.h, s.lon, s.lat};
-    out_.epipolar_error(u, v) = static_cast<float>(s.epipolar_error_px);
-    if (!(s.epipolar_error_px <= options_.max_epipolar_error_px)) return Outcome::EpipolarRejected;
-    double x = s.lon, y = s.lat;
-    if (!to_crs_.forward(x, y)) return Outcome::OutsideCrs;
-    out_.height(u, v) = static_cast<float>(s.h);
+  Outcome keep(int u, int v, double h, double x, double y, double error) {
+    out_.epipolar_error(u, v) = static_cast<float>(error);
+    if (!(error <= options_.max_epipolar_error_px)) return Outcome::EpipolarRejected;
+    out_.height(u, v) = static_cast<float>(h);
     out_.x(u, v) = x;
     out_.y(u, v) = y;
     return Outcome::Kept;
   }
 
+  Outcome triangulate_pixel(int u, int v, HeightStart& start, RowCounts& counts) {
+    const float d = disparity_(u, v);
+    if (!std::isfinite(d)) return Outcome::None;
+    const int trim = options_.border_trim;
+    if (u < trim || v < trim || u >= disparity_.width() - trim || v >= disparity_.height() - trim)
+      return Outcome::Trimmed;
+    const Point2 p = left_inverse_(u, v);
+    if (options_.left_roi && !inside_roi(p, *options_.left_roi)) return Outcome::OutsideRoi;
+    const Point2 q = right_inverse_(u - double(d), v);
+    if (!std::isfinite(p.x + p.y + q.x + q.y)) return Outcome::NotConverged;
+    if (grid_) {
+      if (const auto c = grid_->solve(u, v, q, options_.solver.tolerance_m))
+        return keep(u, v, c->h, c->x, c->y, c->epipolar_error_px);
+      ++counts.exact;
+    }
+    const HeightSolution s =
+        solve_height(geometry_.left_rpc, geometry_.right_rpc, p, q, start, options_.solver);
+    if (!s.converged) return Outcome::NotConverged;
+    start = {s.h, s.lon, s.lat};
+    double x = s.lon, y = s.lat;
+    if (!to_crs_.forward(x, y)) {
+      out_.epipolar_error(u, v) = static_cast<float>(s.epipolar_error_px);
+      return Outcome::OutsideCrs;
+    }
+    return keep(u, v, s.h, x, y, s.epipolar_error_px);
+  }
+
+  const detail::EpipolarGrid* grid_;
   const ImageF& disparity_;
   const PairGeometry& geometry_;
   const TriangulationOptions& options_;
   RectifiedPoints& out_;
-  Homography left_inverse_, right_inverse_;
+  PlainHomography left_inverse_, right_inverse_;
   io::CrsTransform to_crs_;  // PROJ objects are not shared between threads
 };
 
@@ -85,6 +115,28 @@ void check_options(const TriangulationOptions& o) {
     throw_usage_error("--max-epipolar-error must be > 0 px, got ", o.max_epipolar_error_px);
   if (o.solver.max_iterations < 1 || !(o.solver.tolerance_m > 0))
     throw_usage_error("the height iteration needs max_iterations >= 1 and a tolerance > 0");
+}
+
+// The heights the lattice must span: exact solutions on a sparse sample of the pixels, widened
+// (pixels beyond still get the exact solver). Nothing when no sample converges.
+std::optional<std::array<double, 2>> sampled_height_range(const ImageF& disparity,
+                                                          const PairGeometry& g,
+                                                          const TriangulationOptions& o) {
+  const Homography left_inverse = g.h_left.inverse(), right_inverse = g.h_right.inverse();
+  double lo = INFINITY, hi = -INFINITY;
+  const int step = 8;
+  for (int v = 0; v < disparity.height(); v += step)
+    for (int u = 0; u < disparity.width(); u += step) {
+      const float d = disparity(u, v);
+      if (!std::isfinite(d)) continue;
+      const HeightSolution s = solve_height(
+          g.left_rpc, g.right_rpc, left_inverse.apply({double(u), double(v)}),
+          right_inverse.apply({u - double(d), double(v)}), {g.left_rpc.alt_offset}, o.solver);
+      if (s.converged) lo = std::min(lo, s.h), hi = std::max(hi, s.h);
+    }
+  if (!(lo <= hi)) return std::nullopt;
+  const double widen = std::max(20.0, 0.2 * (hi - lo));
+  return std::array<double, 2>{lo - widen, hi + widen};
 }
 
 }  // namespace
@@ -113,13 +165,19 @@ RectifiedPoints triangulate_disparity(const ImageF& disparity, const PairGeometr
                       options.epsg};
   io::CrsTransform probe("EPSG:4326", "EPSG:" + std::to_string(options.epsg));  // fails early
 
+  std::optional<detail::EpipolarGrid> grid;
+  if (!options.exact)
+    if (const auto range = sampled_height_range(disparity, geometry, options))
+      grid.emplace(geometry, w, h, (*range)[0], (*range)[1], probe);
+
   Progress& progress = execution.progress_sink();
   std::atomic<int> rows_done{0};
+  std::int64_t exact_fallbacks = 0;
   std::int64_t totals[7] = {};
   std::exception_ptr failure;
 #pragma omp parallel num_threads(execution.resolved_threads())
   {
-    RowTriangulator row(disparity, geometry, options, out);
+    RowTriangulator row(disparity, geometry, options, out, grid ? &*grid : nullptr);
     RowCounts counts;
 #pragma omp for schedule(dynamic, 4)
     for (int v = 0; v < h; ++v) {
@@ -132,7 +190,10 @@ RectifiedPoints triangulate_disparity(const ImageF& disparity, const PairGeometr
       progress.update(double(++rows_done) / h);
     }
 #pragma omp critical
-    for (int k = 0; k < 7; ++k) totals[k] += counts.by_outcome[k];
+    {
+      for (int k = 0; k < 7; ++k) totals[k] += counts.by_outcome[k];
+      exact_fallbacks += counts.exact;
+    }
   }
   if (failure) std::rethrow_exception(failure);
   TriangulationCounts& c = out.counts;
@@ -144,6 +205,7 @@ RectifiedPoints triangulate_disparity(const ImageF& disparity, const PairGeometr
   c.outside_crs = totals[int(Outcome::OutsideCrs)];
   c.points = totals[int(Outcome::Kept)];
   c.with_disparity = c.pixels - totals[int(Outcome::None)];
+  c.exact_fallbacks = grid ? exact_fallbacks : c.with_disparity - c.trimmed - c.outside_roi;
   return out;
 }
 

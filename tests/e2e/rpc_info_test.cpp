@@ -125,7 +125,9 @@ struct BadFile {
   std::string contents;
   const char* field;  // what the error must name
 };
-void PrintTo(const BadFile& f, std::ostream* os) { *os << f.name; }
+void PrintTo(const BadFile& f, std::ostream* os) {
+  *os << f.name;
+}
 class RpcInfoBadInput : public ::testing::TestWithParam<BadFile> {};
 
 std::string ikonos_like(const std::string& line_off, int coefficients,

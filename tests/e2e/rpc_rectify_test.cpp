@@ -14,7 +14,9 @@ namespace diastereo::test {
 namespace {
 
 namespace fs = std::filesystem;
-std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string q(const fs::path& p) {
+  return "'" + p.string() + "'";
+}
 
 double median_abs(std::vector<double> v) {
   for (double& x : v) x = std::abs(x);
@@ -30,8 +32,9 @@ double quantile_abs(std::vector<double> v, double p) {
 
 // SIFT matches found afresh on the rectified pair: an independent check of its rows.
 nlohmann::json match_rectified(const fs::path& dir) {
-  const CommandResult r = run_tool("lightglue-match", q(dir / "left.tif") + " " + q(dir / "right.tif") + " -o " +
-                                                          q(dir / "check.json") + " --quiet");
+  const CommandResult r =
+      run_tool("lightglue-match", q(dir / "left.tif") + " " + q(dir / "right.tif") + " -o " +
+                                      q(dir / "check.json") + " --quiet");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return nlohmann::json::parse(read_text(dir / "check.json"))["matches"];
 }
@@ -40,8 +43,9 @@ TEST(RpcRectifyCli, PleiadesPairRowsAlignAndTheRangeHoldsTheMatches) {
   DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
   DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
   ScratchDir dir;
-  const CommandResult r = run_tool("rpc-rectify", q(left) + " " + q(right) + " -o " + q(dir.path()) +
-                                                      " --roi 150 150 700 700 --quiet");
+  const CommandResult r =
+      run_tool("rpc-rectify", q(left) + " " + q(right) + " -o " + q(dir.path()) +
+                                  " --roi 150 150 700 700 --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const rectify::RectifiedPair pair = rectify::read_rectification(dir / "rect.json");
   EXPECT_TRUE(pair.rectification.fallback.empty());
@@ -54,9 +58,11 @@ TEST(RpcRectifyCli, PleiadesPairRowsAlignAndTheRangeHoldsTheMatches) {
     const double d = m[0].get<double>() - m[2].get<double>();
     inside += d >= pair.rectification.d_min && d <= pair.rectification.d_max;
   }
-  std::printf("[ pleiades   ] %zu check matches: |vL-vR| median %.3f px, p99 %.3f px, %.1f%% in [%.1f, %.1f]\n",
-              matches.size(), median_abs(vertical), quantile_abs(vertical, 0.99), 100.0 * inside / matches.size(),
-              pair.rectification.d_min, pair.rectification.d_max);
+  std::printf(
+      "[ pleiades   ] %zu check matches: |vL-vR| median %.3f px, p99 %.3f px, %.1f%% in [%.1f, "
+      "%.1f]\n",
+      matches.size(), median_abs(vertical), quantile_abs(vertical, 0.99),
+      100.0 * inside / matches.size(), pair.rectification.d_min, pair.rectification.d_max);
   EXPECT_LT(median_abs(vertical), 0.2);
   EXPECT_GE(inside, 0.99 * matches.size());
 }
@@ -67,16 +73,17 @@ struct SyntheticRun {
   CommandResult result;
 };
 
-SyntheticRun rectify_synthetic(const fs::path& dir, synth::DatasetSpec spec, const std::string& extra = "") {
+SyntheticRun rectify_synthetic(const fs::path& dir, synth::DatasetSpec spec,
+                               const std::string& extra = "") {
   spec.scene.size_m = 128;
   for (synth::ViewSpec& v : spec.views) v.width = v.height = 256, v.supersampling = 2;
-  const nlohmann::json doc =
-      synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}}, {"test", "0", "test", "x"}, Execution{});
+  const nlohmann::json doc = synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}},
+                                                  {"test", "0", "test", "x"}, Execution{});
   const std::string l = spec.views[0].name, r = spec.views[1].name;
   SyntheticRun run;
   run.truth = exact_correspondences(dir, l, r, doc["epsg"].get<int>());
-  run.result = run_tool("rpc-rectify", q(dir / (l + ".tif")) + " " + q(dir / (r + ".tif")) + " -o " + q(dir / "rect") +
-                                           " --quiet " + extra);
+  run.result = run_tool("rpc-rectify", q(dir / (l + ".tif")) + " " + q(dir / (r + ".tif")) +
+                                           " -o " + q(dir / "rect") + " --quiet " + extra);
   if (run.result.exit_code == 0) run.pair = rectify::read_rectification(dir / "rect" / "rect.json");
   return run;
 }
@@ -90,10 +97,12 @@ void expect_exact_rows(const SyntheticRun& run, double median_px, double p99_px)
     vertical.push_back(a.y - b.y);
     dmin = std::min(dmin, a.x - b.x), dmax = std::max(dmax, a.x - b.x);
   }
-  std::printf("[ synthetic  ] %zu exact matches: |vL-vR| median %.3f px, p99 %.3f px; true d [%.1f, %.1f] in [%.1f, %.1f]; "
-              "%d SIFT matches used; s = %.3f\n",
-              run.truth.pairs.size(), median_abs(vertical), quantile_abs(vertical, 0.99), dmin, dmax, r.d_min, r.d_max,
-              r.matches_used, r.vertical_s);
+  std::printf(
+      "[ synthetic  ] %zu exact matches: |vL-vR| median %.3f px, p99 %.3f px; true d [%.1f, %.1f] "
+      "in [%.1f, %.1f]; "
+      "%d SIFT matches used; s = %.3f\n",
+      run.truth.pairs.size(), median_abs(vertical), quantile_abs(vertical, 0.99), dmin, dmax,
+      r.d_min, r.d_max, r.matches_used, r.vertical_s);
   EXPECT_LT(median_abs(vertical), median_px);
   EXPECT_LT(quantile_abs(vertical, 0.99), p99_px);
   EXPECT_GT(dmin, 0.0);
@@ -105,7 +114,8 @@ TEST(RpcRectifyCli, SynchronicSyntheticPairWithSift) {
   ScratchDir dir;
   // The scene spans about −28 to +40 m: the altitude range a DEM would give. Without it the
   // range would come from the SIFT matches alone, which miss the towers' roofs.
-  const SyntheticRun run = rectify_synthetic(dir.path(), synth::preset_spec("synchronic"), "--alt-range -40 60");
+  const SyntheticRun run =
+      rectify_synthetic(dir.path(), synth::preset_spec("synchronic"), "--alt-range -40 60");
   ASSERT_EQ(run.result.exit_code, 0) << run.result.err;
   EXPECT_TRUE(run.pair.rectification.fallback.empty());
   expect_exact_rows(run, 0.05, 0.2);
@@ -131,7 +141,8 @@ TEST(RpcRectifyCli, DiachronicPairWithoutMatchesFallsBackLoudly) {
                                              "--alt-range -40 60 --min-matches 1000000");
   ASSERT_EQ(run.result.exit_code, 0) << run.result.err;
   EXPECT_FALSE(run.pair.rectification.fallback.empty());
-  EXPECT_NE(run.result.err.find("warning:"), std::string::npos) << "the fallback must be said on stderr";
+  EXPECT_NE(run.result.err.find("warning:"), std::string::npos)
+      << "the fallback must be said on stderr";
   expect_exact_rows(run, 0.3, 1.0);
 }
 

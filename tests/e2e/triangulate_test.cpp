@@ -153,6 +153,39 @@ TEST_F(Triangulate, HeightsAndPointsAreTheSceneOnes) {
   EXPECT_EQ(cloud_doc["count"].get<std::size_t>(), cloud.size());
 }
 
+// The default lattice solver against the exact per-pixel one: the same points, the same heights
+// to well below a millimetre (float32 keeps ~4e-6 m at these heights).
+TEST_F(Triangulate, LatticeAgreesWithExactSolver) {
+  ASSERT_EQ(run_tool("triangulate",
+                     q(*disparity_) + " -o " + q(out("lattice/height.tif")) + " --quiet --no-cloud")
+                .exit_code,
+            0);
+  ASSERT_EQ(run_tool("triangulate", q(*disparity_) + " -o " + q(out("exact/height.tif")) +
+                                        " --quiet --no-cloud --exact")
+                .exit_code,
+            0);
+  const ImageF a = io::read_raster(out("lattice/height.tif"));
+  const ImageF b = io::read_raster(out("exact/height.tif"));
+  const ImageF ea = io::read_raster(out("lattice/height.epipolar.tif"));
+  const ImageF eb = io::read_raster(out("exact/height.epipolar.tif"));
+  std::size_t both = 0, one = 0;
+  double worst = 0, worst_error = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    const bool fa = std::isfinite(a.data()[i]), fb = std::isfinite(b.data()[i]);
+    if (fa != fb) ++one;
+    if (!fa || !fb) continue;
+    ++both;
+    worst = std::max(worst, double(std::abs(a.data()[i] - b.data()[i])));
+    worst_error = std::max(worst_error, double(std::abs(ea.data()[i] - eb.data()[i])));
+  }
+  ASSERT_GT(both, 20000u);
+  EXPECT_EQ(one, 0u);
+  EXPECT_LT(worst, 1e-3);
+  EXPECT_LT(worst_error, 1e-3);
+  const nlohmann::json doc = io::read_sidecar(out("lattice/height.json"), "heights");
+  EXPECT_LT(doc["counts"]["solved_exactly"].get<double>(), 0.01 * both);
+}
+
 TEST_F(Triangulate, BorderTrimAndLeftGrid) {
   const CommandResult run =
       run_tool("triangulate", q(*disparity_) + " -o " + q(out("trim/height.tif")) +
