@@ -2,6 +2,7 @@
 #include <chrono>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/raster.hpp"
 #include "diastereo/pipeline/images.hpp"
 #include "diastereo/pipeline/run.hpp"
 #include "diastereo/rectify/run.hpp"
@@ -52,9 +53,14 @@ void rectify_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
   job.model = c.rectification.model;
   job.warp = c.matcher.method == "monster" ? "paper" : c.rectification.warp;
   rectify::RectifyOptions& o = job.options;
+  // The tile and its margin, inside the left image: beyond it there is nothing to match, and a
+  // network fed with the black surround returns garbage there.
   const int m = c.tiles.margin;
-  o.roi = match::Box{double(u.tile.x - m), double(u.tile.y - m), double(u.tile.w + 2 * m),
-                     double(u.tile.h + 2 * m)};
+  const io::RasterInfo info = io::raster_info(job.left);
+  const int x0 = std::max(0, u.tile.x - m), y0 = std::max(0, u.tile.y - m);
+  const int x1 = std::min(info.width, u.tile.x + u.tile.w + m);
+  const int y1 = std::min(info.height, u.tile.y + u.tile.h + m);
+  o.roi = match::Box{double(x0), double(y0), double(x1 - x0), double(y1 - y0)};
   if (c.altitude_range) o.h_min = (*c.altitude_range)[0], o.h_max = (*c.altitude_range)[1];
   o.margin_px = c.rectification.margin_px;
   o.quantile = c.rectification.quantile;

@@ -221,6 +221,37 @@ TEST_F(MonsterInfer, DisparityRangeIsChecked) {
   EXPECT_NE(refused.err.find("positive"), std::string::npos) << refused.err;
 }
 
+// The driver with "matcher": {"method": "monster"}: the network stage runs in every unit
+// (paper warp, the model's range checks) and the chain still gives a DSM of the scene.
+TEST_F(MonsterInfer, PipelineRunsTheNetwork) {
+  const fs::path dir = scratch_->path();
+  const nlohmann::json config = {
+      {"images", {(dir / "left.tif").string(), (dir / "right.tif").string()}},
+      {"altitude_range", {-40, 60}},
+      {"matcher", {{"method", "monster"}, {"model", *model_}, {"device", "cpu"}}},
+      {"dsm", {{"like", (dir / "gt_dsm.tif").string()}}},
+      {"output", (dir / "pipeline").string()}};
+  write_text(dir / "pipeline.json", config.dump());
+  CommandResult run = run_tool("diastereo", "run " + q(dir / "pipeline.json") + " --quiet");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json log = io::read_sidecar(dir / "pipeline" / "run.json", "run");
+  ASSERT_EQ(log["units"].size(), 1u);
+  const fs::path unit = dir / "pipeline" / log["units"][0]["dir"].get<std::string>();
+  const nlohmann::json disp = io::read_sidecar(unit / "disp.json", "disparity");
+  EXPECT_EQ(disp["model"]["architecture"], "monster");
+  const nlohmann::json rect = io::read_sidecar(unit / "rect" / "rect.json", "rectification");
+  EXPECT_EQ(rect["warp"], "paper");
+  run = run_tool("eval-mae", "--pred " + q(dir / "pipeline" / "dsm.tif") + " --gt " +
+                                 q(dir / "gt_dsm.tif") + " -o " +
+                                 q(dir / "pipeline" / "report.json") + " --quiet --no-align");
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const nlohmann::json report = io::read_sidecar(dir / "pipeline" / "report.json", "evaluation");
+  // Plain 9x9 SAD without any filtering (outliers: MAE ~5 m, and they mislead the NCC
+  // registration, hence --no-align): coarse, but the median shows the chain is right (0.39 m
+  // measured; a sign or 1-px offset error gives metres).
+  EXPECT_LT(report["variants"]["raw"]["median_abs"].get<double>(), 1.0);
+}
+
 }  // namespace
 }  // namespace diastereo::test
 
