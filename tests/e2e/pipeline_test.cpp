@@ -230,6 +230,40 @@ TEST_F(Pipeline, BadConfigIsRefused) {
   EXPECT_NE(r.err.find("unknown key /tile"), std::string::npos) << r.err;
 }
 
+// The diachronic preset (winter with snow / summer) through the classical path: SIFT finds too
+// few matches to register the pair, the rectification falls back to the altitude range (said in
+// rect.json), census SGM matches little across the seasons, and the DSM is poor: measured raw MAE
+// 11.2 m here (one tile; 7.0 m with the demo's 256-px tiles; 12.1 ± 1.4 m over 3 seeds through
+// the single stages) against 0.5 m for the synchronic preset; the run is deterministic. The bound
+// (15 m) catches a chain that breaks further (wrong sign, wrong grid: tens of metres, or no DSM);
+// the gap to the synchronic figure is the problem the paper's network solves.
+TEST(PipelineDiachronic, ClassicalPathRunsAndIsPoor) {
+  ScratchDir scratch;
+  const synth::DatasetSpec spec = synth::preset_spec("diachronic");
+  synth::write_dataset(spec, {scratch.path() / "scene", false, false, "plain", "SYN", {}},
+                       {"test", "0", "test", "x"}, Execution{});
+  const json doc = {{"images", {"scene/winter.tif", "scene/summer.tif"}},
+                    {"altitude_range", {-40, 60}},
+                    {"tiles", {{"size", 1024}}},
+                    {"dsm", {{"like", "scene/gt_dsm.tif"}}},
+                    {"output", "out"}};
+  write_text(scratch / "config.json", doc.dump());
+  CommandResult r = run_tool("diastereo", "run " + q(scratch / "config.json") + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json log = io::read_sidecar(scratch.path() / "out" / "run.json", "run");
+  const fs::path unit = scratch.path() / "out" / log["units"][0]["dir"].get<std::string>();
+  const json rect = io::read_sidecar(unit / "rect" / "rect.json", "rectification");
+  EXPECT_FALSE(rect["fallback"].is_null());
+  r = run_tool("eval-mae", "--pred " + q(scratch.path() / "out" / "dsm.tif") + " --gt " +
+                               q(scratch.path() / "scene" / "gt_dsm.tif") + " -o " +
+                               q(scratch.path() / "out" / "report.json") + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json report = io::read_sidecar(scratch.path() / "out" / "report.json", "evaluation");
+  const double mae = report["variants"]["raw"]["mae"].get<double>();
+  std::cout << "diachronic classical MAE " << mae << " m\n";
+  EXPECT_LT(mae, 15.0);
+}
+
 // The real Pléiades pair over s2p's test ROI, on s2p's DSM grid, mean aggregation as s2p.
 TEST(PipelinePleiades, AgreesWithS2p) {
   DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
