@@ -39,30 +39,20 @@ if(DIASTEREO_WITH_TORCH)
     # Imported targets found in tests/ are local to that folder, so find GTest here as well.
     find_package(GTest REQUIRED)
     include(GoogleTest)
-    file(GLOB _match_net_tests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/tests/match_net/*_test.cpp")
-    add_executable(match_net_tests ${_match_net_tests}
-                   "${PROJECT_SOURCE_DIR}/tests/support/test_support.cpp")
-    target_include_directories(match_net_tests PRIVATE "${PROJECT_SOURCE_DIR}/tests")
-    target_link_libraries(match_net_tests PRIVATE diastereo_match_net GTest::gtest
-                          GTest::gtest_main)
-    target_compile_options(match_net_tests PRIVATE ${DIASTEREO_WARNINGS})
-    target_compile_definitions(match_net_tests PRIVATE
-      DIASTEREO_DEFAULT_TEST_DATA="${DIASTEREO_TEST_DATA}"
-      DIASTEREO_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
-    gtest_discover_tests(match_net_tests DISCOVERY_TIMEOUT 60
-                         PROPERTIES LABELS match_net TIMEOUT 300)
-
-    file(GLOB _stereo_net_tests CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/tests/stereo_net/*_test.cpp")
-    add_executable(stereo_net_tests ${_stereo_net_tests}
-                   "${PROJECT_SOURCE_DIR}/tests/support/test_support.cpp")
-    target_include_directories(stereo_net_tests PRIVATE "${PROJECT_SOURCE_DIR}/tests")
-    target_link_libraries(stereo_net_tests PRIVATE diastereo_stereo_net GTest::gtest
-                          GTest::gtest_main)
-    target_compile_options(stereo_net_tests PRIVATE ${DIASTEREO_WARNINGS})
-    target_compile_definitions(stereo_net_tests PRIVATE
-      DIASTEREO_DEFAULT_TEST_DATA="${DIASTEREO_TEST_DATA}"
-      DIASTEREO_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
-    gtest_discover_tests(stereo_net_tests DISCOVERY_TIMEOUT 60
-                         PROPERTIES LABELS stereo_net TIMEOUT 300)
+    # One test executable per LibTorch library: tests/<name>/*_test.cpp.
+    function(diastereo_add_net_tests name)
+      file(GLOB _sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/tests/${name}/*_test.cpp")
+      add_executable(${name}_tests ${_sources} "${PROJECT_SOURCE_DIR}/tests/support/test_support.cpp")
+      target_include_directories(${name}_tests PRIVATE "${PROJECT_SOURCE_DIR}/tests")
+      target_link_libraries(${name}_tests PRIVATE diastereo_${name} GTest::gtest GTest::gtest_main)
+      target_compile_options(${name}_tests PRIVATE ${DIASTEREO_WARNINGS})
+      target_compile_definitions(${name}_tests PRIVATE
+        DIASTEREO_DEFAULT_TEST_DATA="${DIASTEREO_TEST_DATA}"
+        DIASTEREO_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
+      gtest_discover_tests(${name}_tests DISCOVERY_TIMEOUT 60
+                           PROPERTIES LABELS ${name} TIMEOUT 300)
+    endfunction()
+    diastereo_add_net_tests(match_net)
+    diastereo_add_net_tests(stereo_net)
   endif()
 endif()

@@ -8,6 +8,7 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/raster.hpp"
+#include "text.hpp"
 
 namespace diastereo::eval {
 namespace fs = std::filesystem;
@@ -15,10 +16,7 @@ using nlohmann::json;
 
 namespace {
 
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
-  return s;
-}
+using detail::lower;
 
 json number_or_null(double v) {
   return std::isfinite(v) ? json(v) : json();

@@ -7,6 +7,7 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/eval/table.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "text.hpp"
 
 namespace diastereo::eval {
 namespace fs = std::filesystem;
@@ -14,10 +15,7 @@ using nlohmann::json;
 
 namespace {
 
-std::string lower(std::string s) {
-  std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return std::tolower(c); });
-  return s;
-}
+using detail::lower;
 
 PairRecord record_from_report(const fs::path& path) {
   const json doc = io::read_sidecar(path, kEvaluationKind);
