@@ -32,8 +32,11 @@ med = {}
 for mode in ("lattice", "exact"):
     docs = [json.load(open(f"{work}/{mode}{i}/height.json")) for i in range(1, runs + 1)]
     t = statistics.median(d["timings_s"]["triangulation"] for d in docs)
+    loop = statistics.median(d["timings_s"]["per_pixel"] for d in docs)
+    setup = statistics.median(d["timings_s"]["lattice"] for d in docs)
     n = docs[0]["counts"]["with_disparity"]
     med[mode] = n / t
-    print(f"{mode:8s} {n:9d} points  median {t:7.3f} s  {n / t / 1e6:6.2f} M points/s")
+    print(f"{mode:8s} {n:9d} points  median {t:7.3f} s (lattice {setup:6.3f} s, per-pixel "
+          f"loop {loop:6.3f} s)  {n / t / 1e6:6.2f} M points/s, loop {n / loop / 1e6:6.2f} M/s")
 print(f"lattice / exact: {med['lattice'] / med['exact']:.1f}x")
 PY

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string>
+
+#include "diastereo/core/error.hpp"
 
 namespace diastereo::triangulate::detail {
 namespace {
@@ -43,7 +46,7 @@ double slope(const std::array<double, 4>& c, double t) {
 }  // namespace
 
 EpipolarGrid::EpipolarGrid(const PairGeometry& g, int width, int height, double h_lo, double h_hi,
-                           const io::CrsTransform& to_crs)
+                           int epsg, int threads)
     : lo_(h_lo),
       hi_(h_hi),
       node_u_(node_positions(width, kSpacing)),
@@ -52,17 +55,27 @@ EpipolarGrid::EpipolarGrid(const PairGeometry& g, int width, int height, double 
   nodes_y_ = static_cast<int>(node_v_.size());
   nodes_.resize(std::size_t(nodes_x_) * nodes_y_);
   const Homography left_inverse = g.h_left.inverse();
-  for (int j = 0; j < nodes_y_; ++j)
-    for (int i = 0; i < nodes_x_; ++i)
-      nodes_[std::size_t(j) * nodes_x_ + i] =
-          exact_node(g, left_inverse, node_u_[i], node_v_[j], to_crs);
+#pragma omp parallel num_threads(threads)
+  {
+    const io::CrsTransform to_crs("EPSG:4326", "EPSG:" + std::to_string(epsg));  // one per thread
+#pragma omp for schedule(dynamic)
+    for (int j = 0; j < nodes_y_; ++j)
+      for (int i = 0; i < nodes_x_; ++i)
+        nodes_[std::size_t(j) * nodes_x_ + i] =
+            exact_node(g, left_inverse, node_u_[i], node_v_[j], to_crs);
+  }
 }
 
 EpipolarGrid::Node EpipolarGrid::exact_node(const PairGeometry& g, const Homography& left_inverse,
                                             double u, double v,
                                             const io::CrsTransform& to_crs) const {
   Node node;
-  const Point2 p = left_inverse.apply({u, v});
+  Point2 p;
+  try {
+    p = left_inverse.apply({u, v});
+  } catch (const Error&) {  // on the line the homography sends to infinity: no node
+    return node;
+  }
   std::array<double, 4> xr{}, yr{}, e{}, n{};
   for (int k = 0; k < 4; ++k) {
     const double h = 0.5 * (lo_ + hi_) + 0.5 * (hi_ - lo_) * kT[k];

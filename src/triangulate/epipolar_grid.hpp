@@ -25,9 +25,10 @@ class EpipolarGrid {
  public:
   static constexpr int kSpacing = 16;
 
-  // Nodes over the w×h rectified grid for heights [h_lo, h_hi]; PROJ through `to_crs`.
+  // Nodes over the w×h rectified grid for heights [h_lo, h_hi], ground positions in EPSG:epsg
+  // (known to PROJ: checked by the caller), computed on `threads` threads.
   EpipolarGrid(const PairGeometry& geometry, int width, int height, double h_lo, double h_hi,
-               const io::CrsTransform& to_crs);
+               int epsg, int threads);
 
   // The height of rectified pixel (u, v) matching right-image point q; nothing when this pixel
   // needs the exact solver.

@@ -234,9 +234,15 @@ nlohmann::json run_triangulate(const TriangulateJob& job, const io::Provenance& 
                         {"meaning", "pixel (i, j) is left image pixel (origin + (i, j))"}};
   }
   const double total = seconds_since(start);
-  doc["timings_s"] = {{"triangulation", triangulation_s}, {"total", total}};
+  doc["timings_s"] = {{"triangulation", triangulation_s},
+                      {"lattice", points.lattice_seconds},
+                      {"per_pixel", points.solve_seconds},
+                      {"total", total}};
+  // Whole call (PROJ set-up and the lattice included), and the per-pixel loop alone.
   doc["points_per_second"] =
       triangulation_s > 0 ? points.counts.with_disparity / triangulation_s : 0.0;
+  doc["per_pixel_points_per_second"] =
+      points.solve_seconds > 0 ? points.counts.with_disparity / points.solve_seconds : 0.0;
   io::write_sidecar(sidecar, doc);
   return doc;
 }

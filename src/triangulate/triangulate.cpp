@@ -2,6 +2,7 @@
 
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <limits>
@@ -51,7 +52,7 @@ class RowTriangulator {
         out_(out),
         left_inverse_(g.h_left.inverse()),
         right_inverse_(g.h_right.inverse()),
-        to_crs_("EPSG:4326", "EPSG:" + std::to_string(out.epsg)) {}
+        epsg_(out.epsg) {}
 
   // Each row starts from the RPC's altitude offset and then from its previous point, so the
   // result depends on the row only, not on the thread that ran it.
@@ -93,7 +94,10 @@ class RowTriangulator {
     if (!s.converged) return Outcome::NotConverged;
     start = {s.h, s.lon, s.lat};
     double x = s.lon, y = s.lat;
-    if (!to_crs_.forward(x, y)) {
+    // Made on first use: with the lattice most rows never need it, and PROJ takes milliseconds
+    // to set one up.
+    if (!to_crs_) to_crs_.emplace("EPSG:4326", "EPSG:" + std::to_string(epsg_));
+    if (!to_crs_->forward(x, y)) {
       out_.epipolar_error(u, v) = static_cast<float>(s.epipolar_error_px);
       return Outcome::OutsideCrs;
     }
@@ -106,7 +110,8 @@ class RowTriangulator {
   const TriangulationOptions& options_;
   RectifiedPoints& out_;
   PlainHomography left_inverse_, right_inverse_;
-  io::CrsTransform to_crs_;  // PROJ objects are not shared between threads
+  int epsg_;
+  std::optional<io::CrsTransform> to_crs_;  // PROJ objects are not shared between threads
 };
 
 void check_options(const TriangulationOptions& o) {
@@ -121,17 +126,22 @@ void check_options(const TriangulationOptions& o) {
 // (pixels beyond still get the exact solver). Nothing when no sample converges.
 std::optional<std::array<double, 2>> sampled_height_range(const ImageF& disparity,
                                                           const PairGeometry& g,
-                                                          const TriangulationOptions& o) {
-  const Homography left_inverse = g.h_left.inverse(), right_inverse = g.h_right.inverse();
+                                                          const TriangulationOptions& o,
+                                                          int threads) {
+  const PlainHomography left_inverse(g.h_left.inverse()), right_inverse(g.h_right.inverse());
   double lo = INFINITY, hi = -INFINITY;
-  const int step = 8;
+  const int step = 16;
+#pragma omp parallel for schedule(dynamic) reduction(min                 \
+                                                     : lo) reduction(max \
+                                                                     : hi) num_threads(threads)
   for (int v = 0; v < disparity.height(); v += step)
     for (int u = 0; u < disparity.width(); u += step) {
       const float d = disparity(u, v);
       if (!std::isfinite(d)) continue;
-      const HeightSolution s = solve_height(
-          g.left_rpc, g.right_rpc, left_inverse.apply({double(u), double(v)}),
-          right_inverse.apply({u - double(d), double(v)}), {g.left_rpc.alt_offset}, o.solver);
+      const Point2 p = left_inverse(u, v), q = right_inverse(u - double(d), v);
+      if (!std::isfinite(p.x + p.y + q.x + q.y)) continue;
+      const HeightSolution s =
+          solve_height(g.left_rpc, g.right_rpc, p, q, {g.left_rpc.alt_offset}, o.solver);
       if (s.converged) lo = std::min(lo, s.h), hi = std::max(hi, s.h);
     }
   if (!(lo <= hi)) return std::nullopt;
@@ -165,11 +175,16 @@ RectifiedPoints triangulate_disparity(const ImageF& disparity, const PairGeometr
                       options.epsg};
   io::CrsTransform probe("EPSG:4326", "EPSG:" + std::to_string(options.epsg));  // fails early
 
+  const auto lattice_start = std::chrono::steady_clock::now();
   std::optional<detail::EpipolarGrid> grid;
   if (!options.exact)
-    if (const auto range = sampled_height_range(disparity, geometry, options))
-      grid.emplace(geometry, w, h, (*range)[0], (*range)[1], probe);
+    if (const auto range =
+            sampled_height_range(disparity, geometry, options, execution.resolved_threads()))
+      grid.emplace(geometry, w, h, (*range)[0], (*range)[1], options.epsg,
+                   execution.resolved_threads());
 
+  const auto solve_start = std::chrono::steady_clock::now();
+  out.lattice_seconds = std::chrono::duration<double>(solve_start - lattice_start).count();
   Progress& progress = execution.progress_sink();
   std::atomic<int> rows_done{0};
   std::int64_t exact_fallbacks = 0;
@@ -195,6 +210,8 @@ RectifiedPoints triangulate_disparity(const ImageF& disparity, const PairGeometr
       exact_fallbacks += counts.exact;
     }
   }
+  out.solve_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start).count();
   if (failure) std::rethrow_exception(failure);
   TriangulationCounts& c = out.counts;
   c.pixels = std::int64_t{w} * h;

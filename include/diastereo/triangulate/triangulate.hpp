@@ -61,6 +61,8 @@ struct RectifiedPoints {
   Image<double> x, y;     // in the output CRS (e.g. UTM easting, northing)
   TriangulationCounts counts;
   int epsg = 0;
+  double lattice_seconds = 0;  // the height-range sample and the lattice of exact curves
+  double solve_seconds = 0;    // the per-pixel loop
 };
 
 // `disparity` is the rectified-left disparity map (NaN = none).
