@@ -14,6 +14,7 @@
 #include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/synth/dataset.hpp"
 #include "stereo/disparity_truth.hpp"
+#include "support/small_synthetic_pair.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::test {
@@ -33,19 +34,12 @@ class SgmMatch : public ::testing::Test {
   static void SetUpTestSuite() {
     scratch_ = new ScratchDir;
     const fs::path dir = scratch_->path();
-    synth::DatasetSpec spec = synth::preset_spec("synchronic");
-    spec.scene.size_m = 128;
-    for (synth::ViewSpec& v : spec.views) v.width = v.height = 256, v.supersampling = 2;
-    const nlohmann::json doc = synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}},
-                                                    {"test", "0", "test", "x"}, Execution{});
-    const CommandResult run =
-        run_tool("rpc-rectify", q(dir / "left.tif") + " " + q(dir / "right.tif") + " -o " +
-                                    q(dir / "rect") + " --quiet --alt-range -40 60");
-    ASSERT_EQ(run.exit_code, 0) << run.err;
-    rect_ = new fs::path(dir / "rect" / "rect.json");
+    const SmallSyntheticPair scene = make_small_synthetic_pair(dir);
+    ASSERT_EQ(scene.rectification.exit_code, 0) << scene.rectification.err;
+    rect_ = new fs::path(scene.rect);
     const rectify::RectifiedPair pair = rectify::read_rectification(*rect_);
-    truth_ = new stereo::test::DisparityTruth(stereo::test::disparity_truth(
-        dir, "left", "right", doc["epsg"].get<int>(), pair.rectification));
+    truth_ = new stereo::test::DisparityTruth(
+        stereo::test::disparity_truth(dir, "left", "right", scene.epsg, pair.rectification));
   }
   static void TearDownTestSuite() {
     delete truth_;

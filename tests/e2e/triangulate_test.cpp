@@ -14,6 +14,7 @@
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/synth/dataset.hpp"
+#include "support/small_synthetic_pair.hpp"
 #include "support/synthetic_truth.hpp"
 #include "support/test_support.hpp"
 
@@ -56,16 +57,9 @@ class Triangulate : public ::testing::Test {
   static void SetUpTestSuite() {
     scratch_ = new ScratchDir;
     const fs::path dir = scratch_->path();
-    synth::DatasetSpec spec = synth::preset_spec("synchronic");
-    spec.scene.size_m = 128;
-    for (synth::ViewSpec& v : spec.views) v.width = v.height = 256, v.supersampling = 2;
-    const nlohmann::json doc = synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}},
-                                                    {"test", "0", "test", "x"}, Execution{});
-    epsg_ = doc["epsg"].get<int>();
-    const CommandResult run =
-        run_tool("rpc-rectify", q(dir / "left.tif") + " " + q(dir / "right.tif") + " -o " +
-                                    q(dir / "rect") + " --quiet --alt-range -40 60");
-    ASSERT_EQ(run.exit_code, 0) << run.err;
+    const SmallSyntheticPair scene = make_small_synthetic_pair(dir);
+    ASSERT_EQ(scene.rectification.exit_code, 0) << scene.rectification.err;
+    epsg_ = scene.epsg;
     make_exact_disparity(dir);
   }
   static void TearDownTestSuite() { delete scratch_; }

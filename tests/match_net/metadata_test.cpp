@@ -11,21 +11,12 @@
 
 #include "diastereo/match/net/error.hpp"
 #include "diastereo/match/net/preprocess.hpp"
+#include "support/net_errors.hpp"
 
 namespace diastereo::net {
 namespace {
 
-// The NetError that `call` throws; a test failure if none.
-template <class F>
-NetError net_error_from(F&& call) {
-  try {
-    call();
-  } catch (const NetError& error) {
-    return error;
-  }
-  ADD_FAILURE() << "expected a NetError";
-  return NetError(NetErrorKind::Runtime, "");
-}
+using diastereo::test::net_error_from;
 
 ModelMetadata with_resize(int long_side, int stride = 1) {
   ModelMetadata m;

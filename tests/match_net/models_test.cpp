@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "diastereo/match/net/error.hpp"
+#include "support/net_errors.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::net {
@@ -26,20 +27,8 @@ namespace {
 namespace fs = std::filesystem;
 using test::ScratchDir;
 
-template <class F>
-NetError net_error_from(F&& call) {
-  try {
-    call();
-  } catch (const NetError& error) {
-    return error;
-  }
-  ADD_FAILURE() << "expected a NetError";
-  return NetError(NetErrorKind::Runtime, "");
-}
-
-bool mentions(const NetError& error, const std::string& text) {
-  return std::string(error.what()).find(text) != std::string::npos;
-}
+using diastereo::test::mentions;
+using diastereo::test::net_error_from;
 
 // diastereo.json as key -> raw JSON value, so a test can change or drop one field.
 using Fields = std::map<std::string, std::string>;

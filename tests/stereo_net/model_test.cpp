@@ -13,6 +13,7 @@
 #include <string>
 
 #include "diastereo/match/net/error.hpp"
+#include "support/net_errors.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::stereo::net {
@@ -21,20 +22,8 @@ namespace {
 using diastereo::net::NetError;
 using diastereo::net::NetErrorKind;
 
-template <class F>
-NetError net_error_from(F&& call) {
-  try {
-    call();
-  } catch (const NetError& error) {
-    return error;
-  }
-  ADD_FAILURE() << "expected a NetError";
-  return NetError(NetErrorKind::Runtime, "");
-}
-
-bool mentions(const NetError& e, const std::string& text) {
-  return std::string(e.what()).find(text) != std::string::npos;
-}
+using diastereo::test::mentions;
+using diastereo::test::net_error_from;
 
 std::string metadata(const std::string& shapes, const std::string& extra = "") {
   return R"({"version": 1, "architecture": "monster", "output": "disparity", "iterations": 32,

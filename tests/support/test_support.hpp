@@ -57,6 +57,6 @@ CommandResult run_tool(const std::string& tool, const std::string& args);
 }  // namespace diastereo::test
 
 // Skips the current test, saying which file of the shared data is missing.
-#define DIASTEREO_REQUIRE_DATA(var, relative)                                   \
-  const std::filesystem::path var = ::diastereo::test::data_file(relative);     \
+#define DIASTEREO_REQUIRE_DATA(var, relative)                               \
+  const std::filesystem::path var = ::diastereo::test::data_file(relative); \
   if (var.empty()) GTEST_SKIP() << ::diastereo::test::missing_data_message(relative)
