@@ -32,7 +32,8 @@ int run(Options& opt, const cli::Context& ctx) {
     std::cerr << "rectified " << r.width << "x" << r.height << ", disparity [" << r.d_min << ", "
               << r.d_max << "], " << r.matches_used << "/" << r.matches_found
               << " matches, |vL-vR| median " << r.after.median << " px after s = " << r.vertical_s
-              << (r.flipped ? ", flipped" : "") << '\n';
+              << (r.flipped ? ", flipped" : "") << ", altitude [" << r.h_min << ", " << r.h_max
+              << "] m from " << r.range_source << '\n';
   return 0;
 }
 
@@ -44,10 +45,13 @@ int main(int argc, char** argv) {
        "Rectify a pair of RPC images for stereo matching, safely for images taken months apart: "
        "virtual RPC matches give an affine epipolar geometry, rectifying similarities and a shear "
        "at the mean altitude; both images are mirrored if needed so that disparity grows with "
-       "altitude; sparse matches on a preliminary warp then give a robust translation (minimum "
-       "disparity = --margin at the --quantile of the matches) and the vertical correction "
-       "s = median(vL - vR). With fewer than --min-matches matches the disparity range comes from "
-       "the altitude range and this is reported. Writes left.tif, right.tif and rect.json into -o.",
+       "altitude. The pair is first surveyed: sparse matches over the ROI grown by "
+       "--survey-context (on a downsampled overview when large) are triangulated, and the heights "
+       "of those in and around the ROI give its altitude range (quantiles --quantile, plus a "
+       "margin) and so its disparity range (minimum = --margin), and their vertical residuals "
+       "the correction s = median(vL - vR). With fewer than --min-matches usable matches the "
+       "range is --alt-range's or the RPC's whole one, loudly. Writes left.tif, right.tif, "
+       "rect.json and survey.json into -o.",
        "rpc-rectify img_01.tif img_02.tif -o rect --roi 150 150 700 700\n"
        "  rpc-rectify winter.tif summer.tif -o pair --alt-range -40 60 --warp paper"});
   Options opt;
@@ -72,7 +76,13 @@ int main(int argc, char** argv) {
   app.add_option("--margin", opt.job.options.margin_px,
                  "Minimum disparity after the translation (px)")
       ->capture_default_str();
-  app.add_option("--quantile", opt.job.options.quantile, "Quantile of uL - uR that gets --margin")
+  app.add_option("--quantile", opt.job.options.quantile,
+                 "Quantile of the matches' heights taken on each side of the range")
+      ->capture_default_str();
+  app.add_option("--survey-context", opt.job.survey_context_px,
+                 "Survey the ROI grown by this many pixels (default: the ROI's larger side)");
+  app.add_option("--survey-max-pixels", opt.job.survey_max_pixels,
+                 "Match the survey on an overview of at most this many pixels")
       ->capture_default_str();
   app.add_option("--vertical-gate", opt.job.options.vertical_gate_px,
                  "Drop matches this far from the median vL - vR (px)")

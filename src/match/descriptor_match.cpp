@@ -5,12 +5,13 @@
 #include <opencv2/flann.hpp>
 #include <tuple>
 
+#include "band_match.hpp"
 #include "diastereo/core/error.hpp"
 
 namespace diastereo::match {
 namespace {
 
-using Neighbours = std::vector<std::vector<cv::DMatch>>;
+using detail::Neighbours;
 
 cv::Ptr<cv::DescriptorMatcher> make_matcher(FeatureMethod method, bool flann) {
   const bool binary = method == FeatureMethod::Akaze;
@@ -70,10 +71,16 @@ Matches match_descriptors(const Features& left, const Features& right,
   n = {};
   if (left.size() == 0 || right.size() == 0) return {};
 
-  const Neighbours forward = nearest(left.descriptors, right.descriptors, left.method, options, 2);
+  if (options.row_band_px < 0)
+    throw_usage_error("row band must be >= 0 px, got ", options.row_band_px);
+  const bool band = options.row_band_px > 0;
+  const Neighbours forward =
+      band ? detail::nearest_in_band(left, right, options.row_band_px, 2)
+           : nearest(left.descriptors, right.descriptors, left.method, options, 2);
   Neighbours backward;
   if (options.mutual)
-    backward = nearest(right.descriptors, left.descriptors, left.method, options, 1);
+    backward = band ? detail::nearest_in_band(right, left, options.row_band_px, 1)
+                    : nearest(right.descriptors, left.descriptors, left.method, options, 1);
 
   Matches out;
   for (std::size_t i = 0; i < forward.size(); ++i) {

@@ -165,6 +165,10 @@ void parse_rectification(Section s, Config::Rectification& r, const fs::path& ba
   s.get("quantile", r.quantile);
   s.get("vertical_gate_px", r.vertical_gate_px);
   s.get("min_matches", r.min_matches);
+  s.get("survey_max_pixels", r.survey_max_pixels);
+  require(r.survey_max_pixels >= 1e4, s, "survey_max_pixels", "a number >= 10000");
+  s.get("row_band_px", r.row_band_px);
+  require(r.row_band_px >= 0, s, "row_band_px", "a number >= 0 (0: no band)");
   s.check_no_unknown_keys();
 }
 
@@ -312,7 +316,9 @@ json to_json(const Config& c) {
             {"margin_px", r.margin_px},
             {"quantile", r.quantile},
             {"vertical_gate_px", r.vertical_gate_px},
-            {"min_matches", r.min_matches}}},
+            {"min_matches", r.min_matches},
+            {"survey_max_pixels", r.survey_max_pixels},
+            {"row_band_px", r.row_band_px}}},
           {"matcher",
            {{"method", m.method},
             {"paths", m.paths},

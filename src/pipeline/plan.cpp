@@ -47,15 +47,6 @@ std::string unit_dir(int left, int right, const Tile& t) {
   return buffer;
 }
 
-// FNV-1a, 64 bits: stable across runs, platforms and compilers (std::hash is not).
-std::string fnv1a(const std::string& text) {
-  std::uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
-  char buffer[17];
-  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(h));
-  return buffer;
-}
-
 json unit_json(const Unit& u) {
   return {{"index", u.index},
           {"left", u.left},
@@ -65,6 +56,15 @@ json unit_json(const Unit& u) {
 }
 
 }  // namespace
+
+// FNV-1a, 64 bits: stable across runs, platforms and compilers (std::hash is not).
+std::string stable_hash(const std::string& text) {
+  std::uint64_t h = 1469598103934665603ull;
+  for (unsigned char c : text) h = (h ^ c) * 1099511628211ull;
+  char buffer[17];
+  std::snprintf(buffer, sizeof buffer, "%016llx", static_cast<unsigned long long>(h));
+  return buffer;
+}
 
 std::vector<Tile> tile_region(const Tile& region, int size) {
   std::vector<int> widths, heights;
@@ -132,7 +132,7 @@ std::string unit_fingerprint(const Plan& plan, const Unit& unit) {
                         {"right", img[unit.right]},
                         {"config", c},
                         {"epsg", plan.config.dsm.epsg}};
-  return fnv1a(subject.dump());
+  return stable_hash(subject.dump());
 }
 
 json to_json(const Plan& plan) {

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/pipeline/survey.hpp"
 
 namespace diastereo::pipeline {
 namespace {
@@ -29,7 +30,45 @@ json unit_json(const UnitReport& r) {
           {"dir", r.dir},
           {"status", r.status},
           {"error", r.error.empty() ? json(nullptr) : json(r.error)},
-          {"timings_s", r.timings_s}};
+          {"timings_s", r.timings_s},
+          {"range_source", r.range_source.empty() ? json(nullptr) : json(r.range_source)},
+          {"checks", r.checks}};
+}
+
+// How many units took their range from where, and how many needed the retry: the figures a
+// user looks at first when a DSM is off.
+json range_summary(const std::vector<UnitReport>& units) {
+  json sources = json::object();
+  int retried = 0;
+  for (const UnitReport& r : units) {
+    if (!r.range_source.empty()) sources[r.range_source] = sources.value(r.range_source, 0) + 1;
+    retried += r.checks.contains("retry");
+  }
+  return {{"range_sources", sources}, {"retried", retried}};
+}
+
+// Every pair's survey, before any unit: the units of a pair then share it instead of racing
+// to compute it. Loud when a pair has too few matches.
+json survey_pairs(const Plan& plan, const RunOptions& options, const io::Provenance& provenance,
+                  const Execution& execution) {
+  const bool recompute = options.force || (options.from && *options.from == Stage::Rectify);
+  json out = json::array();
+  for (const auto& [left, right] : plan.pairs) {
+    const rectify::PairSurvey s =
+        pair_survey(plan, left, right, provenance, execution, recompute);
+    if (!s.warning.empty())
+      std::cerr << "warning: pair " << left << "-" << right << ": " << s.warning << '\n';
+    out.push_back({{"pair", {left, right}},
+                   {"file", fs::relative(survey_path(plan, left, right), plan.config.output)},
+                   {"matches_found", s.matches_found},
+                   {"matches_kept", s.matches.size()},
+                   {"overview_factor", s.overview_factor},
+                   {"altitude_range", s.altitude_range},
+                   {"range_source", s.range_source},
+                   {"warning", s.warning.empty() ? json(nullptr) : json(s.warning)},
+                   {"seconds", s.seconds}});
+  }
+  return out;
 }
 
 json stage_totals(const std::vector<UnitReport>& units) {
@@ -105,6 +144,9 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
   io::write_sidecar(config.output / "config.resolved.json", resolved);
 
   RunReport report;
+  const Clock::time_point survey_start = Clock::now();
+  const json surveys = survey_pairs(plan, options, provenance, execution);
+  const double survey_s = std::chrono::duration<double>(Clock::now() - survey_start).count();
   const Clock::time_point units_start = Clock::now();
   report.units = run_units(plan, options, provenance, execution);
   const double units_s = std::chrono::duration<double>(Clock::now() - units_start).count();
@@ -120,11 +162,14 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
   json doc = io::make_sidecar(kRunKind, provenance, {{"config", config.source}}, resolved);
   json units = json::array();
   for (const UnitReport& u : report.units) units.push_back(unit_json(u));
+  doc["surveys"] = surveys;
   doc["units"] = units;
+  doc["tiles"] = range_summary(report.units);
   doc["failed"] = report.failed();
   doc["dsm"] = report.merge.dsm.is_null() ? json(nullptr) : json("dsm.tif");
   doc["merge_error"] = merge_error.empty() ? json(nullptr) : json(merge_error);
-  doc["timings_s"] = {{"units", units_s},
+  doc["timings_s"] = {{"survey", survey_s},
+                      {"units", units_s},
                       {"stages_summed_over_units", stage_totals(report.units)},
                       {"merge", merge_s},
                       {"total", std::chrono::duration<double>(Clock::now() - start).count()}};

@@ -3,8 +3,10 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/raster.hpp"
+#include "diastereo/pipeline/guard.hpp"
 #include "diastereo/pipeline/images.hpp"
 #include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/survey.hpp"
 #include "diastereo/rectify/run.hpp"
 #include "diastereo/stereo/monster_infer.hpp"
 #include "diastereo/stereo/sgm_match.hpp"
@@ -40,19 +42,13 @@ bool stage_needed(Stage stage, const RunOptions& o, const std::vector<fs::path>&
 }
 
 void rectify_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
+                  const rectify::PairSurvey& survey, rectify::TileRange mode,
                   const io::Provenance& provenance, const Execution& execution) {
   const Config& c = plan.config;
-  rectify::RectifyJob job;
-  job.left = c.images[u.left].image;
-  job.right = c.images[u.right].image;
-  job.left_rpc = c.images[u.left].rpc;
-  job.right_rpc = c.images[u.right].rpc;
+  rectify::RectifyJob job = pair_rectify_job(c, u.left, u.right);
   job.out_dir = p.rect.parent_path();
-  job.dem = c.dem;
-  job.matcher = c.rectification.matcher;
-  job.model = c.rectification.model;
-  job.warp = c.matcher.method == "monster" ? "paper" : c.rectification.warp;
-  rectify::RectifyOptions& o = job.options;
+  job.survey = survey;
+  job.tile_range = mode;
   // The tile and its margin, inside the left image: beyond it there is nothing to match, and a
   // network fed with the black surround returns garbage there.
   const int m = c.tiles.margin;
@@ -60,13 +56,8 @@ void rectify_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
   const int x0 = std::max(0, u.tile.x - m), y0 = std::max(0, u.tile.y - m);
   const int x1 = std::min(info.width, u.tile.x + u.tile.w + m);
   const int y1 = std::min(info.height, u.tile.y + u.tile.h + m);
-  o.roi = match::Box{double(x0), double(y0), double(x1 - x0), double(y1 - y0)};
-  if (c.altitude_range) o.h_min = (*c.altitude_range)[0], o.h_max = (*c.altitude_range)[1];
-  o.margin_px = c.rectification.margin_px;
-  o.quantile = c.rectification.quantile;
-  o.vertical_gate_px = c.rectification.vertical_gate_px;
-  o.min_matches = c.rectification.min_matches;
-  o.extend_left = true;  // every tile pixel's match inside the canvas: no strip lost per tile
+  job.options.roi = match::Box{double(x0), double(y0), double(x1 - x0), double(y1 - y0)};
+  job.options.extend_left = true;  // every tile pixel's match inside the canvas: no strip lost
   rectify::run_rectify(job, provenance, execution);
 }
 
@@ -109,6 +100,7 @@ void triangulate_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
   // neighbouring tiles neither overlap nor leave a gap: no seam, no double count.
   job.options.left_roi =
       match::Box{double(u.tile.x), double(u.tile.y), double(u.tile.w - 1), double(u.tile.h - 1)};
+  job.allow_empty = true;  // the tile checks judge an empty tile, and retry it
   job.filter.radius_m = t.filter_radius_m;
   job.filter.min_count = t.filter_min_count;
   triangulate::run_triangulate(job, provenance, execution);
@@ -123,6 +115,8 @@ void write_record(const Plan& plan, const Unit& u, const UnitPaths& p, const Uni
   doc["pair"] = {u.left, u.right};
   doc["tile"] = {u.tile.x, u.tile.y, u.tile.w, u.tile.h};
   doc["timings_s"] = r.timings_s;
+  doc["checks"] = r.checks;
+  doc["range_source"] = r.range_source.empty() ? json(nullptr) : json(r.range_source);
   doc["cloud"] = r.status == "ok" ? json("cloud.json") : json(nullptr);
   io::write_sidecar(p.record, doc);
 }
@@ -160,7 +154,7 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
     throw_usage_error("unit index ", index, " is not in the plan (0 to ", plan.units.size() - 1,
                       ")");
   const Unit& u = plan.units[index];
-  UnitReport report{index, u.dir, "ok", "", 0, json::object()};
+  UnitReport report{index, u.dir, "ok", "", 0, json::object(), json::object(), ""};
   const bool only_merge = options.from && *options.from == Stage::Merge;
   if (!options.force && (!options.from || only_merge) && unit_complete(plan, u)) {
     report.status = "skipped";
@@ -182,15 +176,36 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
     report.timings_s[to_string(s)] = std::chrono::duration<double>(Clock::now() - t0).count();
     ran = true;
   };
-  try {
+  const auto stages = [&](rectify::TileRange mode, const rectify::PairSurvey& survey) {
     const fs::path rect_dir = p.rect.parent_path();
     stage(Stage::Rectify, {rect_dir / "left.tif", rect_dir / "right.tif", p.rect},
-          [&] { rectify_unit(plan, u, p, provenance, execution); });
+          [&] { rectify_unit(plan, u, p, survey, mode, provenance, execution); });
     stage(Stage::Match, {p.disparity, io::sidecar_path_for(p.disparity)},
           [&] { match_unit(plan, p, provenance, execution); });
     stage(Stage::Triangulate,
           {p.heights, io::sidecar_path_for(p.heights), p.cloud, p.cloud_sidecar},
           [&] { triangulate_unit(plan, u, p, provenance, execution); });
+  };
+  try {
+    const rectify::PairSurvey survey = pair_survey(plan, u.left, u.right, provenance, execution);
+    stages(rectify::TileRange::Local, survey);
+    TileCheck check = check_tile(p.dir, u.tile, survey.altitude_range);
+    report.checks["first"] = check.to_json();
+    if (!check.ok()) {
+      // Once more with the pair's whole range, every stage recomputed.
+      effective.force = true;
+      ran = false;
+      stages(rectify::TileRange::Pair, survey);
+      check = check_tile(p.dir, u.tile, survey.altitude_range);
+      report.checks["retry"] = check.to_json();
+      if (!check.ok()) {
+        report.status = "failed";
+        report.error = "the tile fails its checks, also with the pair's whole altitude range: " +
+                       check.summary();
+        report.exit_code = 5;
+      }
+    }
+    report.range_source = rectify::read_rectification(p.rect).rectification.range_source;
   } catch (const Error& e) {
     report.status = "failed";
     report.error = e.what();

@@ -72,7 +72,9 @@ double disparity_at(const PairInputs& pair, const Homography& hl, const Homograp
   return l.x - r.x;
 }
 
-Box default_roi(const PairInputs& pair, double h) {
+}  // namespace
+
+Box overlap_roi(const PairInputs& pair, double h) {
   // The left-image box of what the right image sees at the middle height.
   Bounds b;
   const double w = pair.right_size[0], hh = pair.right_size[1];
@@ -86,6 +88,8 @@ Box default_roi(const PairInputs& pair, double h) {
   }
   return {b.x0, b.y0, b.x1 - b.x0, b.y1 - b.y0};
 }
+
+namespace {
 
 Box clip_to_left_image(const Box& roi, const PairInputs& pair, bool user_given) {
   const double x0 = std::max(roi.x, -0.5), y0 = std::max(roi.y, -0.5);
@@ -134,7 +138,7 @@ Rectification rpc_rectification(const PairInputs& pair, const RectifyOptions& op
     throw_usage_error("altitude range [", r.h_min, ", ", r.h_max, "] must have min < max");
   const double z_avg = 0.5 * (r.h_min + r.h_max);
 
-  Box roi = opt.roi ? *opt.roi : default_roi(pair, z_avg);
+  Box roi = opt.roi ? *opt.roi : overlap_roi(pair, z_avg);
   roi = {roi.x - opt.roi_margin_px, roi.y - opt.roi_margin_px, roi.width + 2 * opt.roi_margin_px,
          roi.height + 2 * opt.roi_margin_px};
   r.roi = clip_to_left_image(roi, pair, opt.roi.has_value());

@@ -7,33 +7,13 @@
 #include <cmath>
 
 #include "diastereo/core/error.hpp"
+#include "internal.hpp"
 
 namespace diastereo::rectify {
 namespace {
 
-// The q-quantile (0 ≤ q ≤ 1) by linear interpolation between order statistics.
-double quantile(std::vector<double> v, double q) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
-  const double pos = std::clamp(q, 0.0, 1.0) * (v.size() - 1);
-  const std::size_t i = static_cast<std::size_t>(pos);
-  const double frac = pos - i;
-  return i + 1 < v.size() ? v[i] + frac * (v[i + 1] - v[i]) : v[i];
-}
-
-ResidualStats residual_stats(const std::vector<double>& v) {
-  ResidualStats s;
-  s.count = static_cast<int>(v.size());
-  if (v.empty()) return s;
-  s.median = quantile(v, 0.5);
-  std::vector<double> dev, mag;
-  for (double x : v) dev.push_back(std::abs(x - s.median)), mag.push_back(std::abs(x));
-  s.mad = quantile(dev, 0.5);
-  s.min = *std::min_element(v.begin(), v.end());
-  s.max = *std::max_element(v.begin(), v.end());
-  s.p99_abs = quantile(mag, 0.99);
-  return s;
-}
+using detail::quantile;
+using detail::residual_stats;
 
 struct Gated {
   std::vector<double> disparity, vertical;
@@ -63,10 +43,15 @@ void apply_altitude_fallback(const PairInputs& pair, const RectifyOptions& opt, 
   r.h_right = Homography::translation(r.translation_t, 0) * r.h_right;
   r.d_min = opt.margin_px;
   r.d_max = hi - r.translation_t;
+  r.range_source = opt.h_min && opt.h_max ? "given" : "rpc";
   r.fallback = cat("only ", usable, " usable matches (fewer than ", opt.min_matches,
                    "): disparity range from the altitude range [", r.h_min, ", ", r.h_max,
                    "] m through the RPCs, no vertical correction");
 }
+
+}  // namespace
+
+namespace detail {
 
 // The canvas grown by ⌈d_max⌉ columns on the left, both images shifted alike (the disparities
 // stay): the right pixel (u − d, v) of every ROI pixel then lies inside the canvas.
@@ -79,7 +64,7 @@ Rectification extended_left(Rectification r) {
   return r;
 }
 
-}  // namespace
+}  // namespace detail
 
 Rectification rectify_pair(const PairInputs& pair, const RectifyOptions& opt,
                            const PreliminaryWarp& warp_preliminary, const RectifiedMatcher& matcher,
@@ -98,10 +83,12 @@ Rectification rectify_pair(const PairInputs& pair, const RectifyOptions& opt,
   r.matches_found = static_cast<int>(matches.size());
   const Gated g = gate_matches(matches, opt.vertical_gate_px);
   r.matches_used = static_cast<int>(g.disparity.size());
+  r.range_source = "matches";
+  r.range_matches = r.matches_used;
   if (r.matches_used < opt.min_matches) {
     apply_altitude_fallback(pair, opt, r, r.matches_used);
     progress.update(1.0);
-    return opt.extend_left ? extended_left(r) : r;
+    return opt.extend_left ? detail::extended_left(r) : r;
   }
   r.before = residual_stats(g.vertical);
   r.translation_t = quantile(g.disparity, opt.quantile) - opt.margin_px;
@@ -121,7 +108,7 @@ Rectification rectify_pair(const PairInputs& pair, const RectifyOptions& opt,
     r.d_max = std::max(r.d_max, alt_hi);
   }
   progress.update(1.0);
-  return opt.extend_left ? extended_left(r) : r;
+  return opt.extend_left ? detail::extended_left(r) : r;
 }
 
 }  // namespace diastereo::rectify

@@ -22,10 +22,12 @@ std::array<int, 2> image_size(const fs::path& path) {
   return {info.width, info.height};
 }
 
+}  // namespace
+
 // Matches on the preliminary rectified pair: the epipolar lines are rows there, so the
 // F-RANSAC of the matcher is a weak check; the vertical gate of the rectification is the strong
 // one.
-RectifiedMatcher make_matcher(const RectifyJob& job, match::MatchStats& stats) {
+RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats& stats) {
   match::PairMatchOptions m;
   if (job.matcher == "disk-lightglue") {
     match::LearnedOptions learned;
@@ -41,12 +43,15 @@ RectifiedMatcher make_matcher(const RectifyJob& job, match::MatchStats& stats) {
     };
   }
   m.features.method = match::feature_method_from_string(job.matcher);
+  m.matching.row_band_px = job.row_band_px;
   return [m, &stats](const ImageF& left, const ImageF& right) {
     match::MatchResult result = match::match_images(left, right, m);
     stats = result.stats;
     return result.matches;
   };
 }
+
+namespace {
 
 void write_rectified(const fs::path& path, const ImageF& image, WarpMode mode,
                      const std::vector<std::string>& creation_options) {
@@ -75,7 +80,65 @@ nlohmann::json params_json(const RectifyJob& job, const RectifyOptions& o) {
           {"matcher", job.matcher},
           {"model", job.model.string()},
           {"warp", job.warp},
-          {"dem", job.dem.string()}};
+          {"row_band_px", job.row_band_px},
+          {"dem", job.dem.string()},
+          {"survey_context_px", job.survey_context_px},
+          {"tile_range", job.tile_range == TileRange::Local ? "local" : "pair"}};
+}
+
+}  // namespace
+
+PairInputs read_pair_inputs(const RectifyJob& job) {
+  return {load_rpc(job.left, job.left_rpc), load_rpc(job.right, job.right_rpc),
+          image_size(job.left), image_size(job.right)};
+}
+
+SurveyOptions survey_options(const RectifyJob& job, const PairInputs& pair) {
+  SurveyOptions s;
+  if (job.options.roi) {
+    const match::Box& roi = *job.options.roi;
+    const double context =
+        job.survey_context_px >= 0 ? job.survey_context_px : std::max(roi.width, roi.height);
+    s.region = grown_region(roi, context, pair);
+  }
+  s.h_min = job.options.h_min;
+  s.h_max = job.options.h_max;
+  s.vertical_gate_px = job.options.vertical_gate_px;
+  s.min_matches = job.options.min_matches;
+  s.quantile = job.options.quantile;
+  s.max_overview_pixels = job.survey_max_pixels;
+  return s;
+}
+
+void resolve_dem_range(RectifyJob& job, const PairInputs& pair) {
+  if (job.dem.empty()) return;
+  const Rectification probe = rpc_rectification(pair, job.options);
+  std::tie(job.options.h_min, job.options.h_max) =
+      dem_altitude_range(job.dem, pair.left_rpc, probe.roi);
+}
+
+PreliminaryWarp make_preliminary_warp(const RectifyJob& job) {
+  return [left = job.left, right = job.right](const Rectification& r) {
+    return std::pair{warp_file(left, r.h_left, r.width, r.height, WarpMode::Float),
+                     warp_file(right, r.h_right, r.width, r.height, WarpMode::Float)};
+  };
+}
+
+namespace {
+
+// The retry of a tile (TileRange::Pair): its own preliminary matching at full resolution gives
+// t and s (rectify_pair), and the widened pair range bounds the disparity range from outside.
+Rectification rematched_tile(const PairInputs& pair, RectifyOptions options,
+                             const PairSurvey& survey, const RectifyJob& job,
+                             const Execution& execution) {
+  const auto [lo, hi] = retry_altitude_range(survey, options, job.range);
+  options.h_min = lo;
+  options.h_max = hi;
+  match::MatchStats stats;
+  Rectification r = rectify_pair(pair, options, make_preliminary_warp(job),
+                                 make_rectified_matcher(job, stats), execution);
+  r.range_source = r.fallback.empty() ? "pair range, own matches" : "pair range";
+  return r;
 }
 
 }  // namespace
@@ -86,21 +149,29 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
   fs::create_directories(job.out_dir, ec);
   if (ec)
     throw_usage_error("cannot create output folder ", job.out_dir.string(), ": ", ec.message());
-  const PairInputs pair{load_rpc(job.left, job.left_rpc), load_rpc(job.right, job.right_rpc),
-                        image_size(job.left), image_size(job.right)};
-  RectifyOptions options = job.options;
-  if (!job.dem.empty()) {
-    const Rectification probe = rpc_rectification(pair, options);
-    std::tie(options.h_min, options.h_max) = dem_altitude_range(job.dem, pair.left_rpc, probe.roi);
-  }
+  const PairInputs pair = read_pair_inputs(job);
+  RectifyJob resolved = job;
+  resolve_dem_range(resolved, pair);
+  RectifyOptions& options = resolved.options;
   const WarpMode mode = parse_warp_mode(job.warp);
-  const PreliminaryWarp preliminary = [&](const Rectification& r) {
-    return std::pair{warp_file(job.left, r.h_left, r.width, r.height, WarpMode::Float),
-                     warp_file(job.right, r.h_right, r.width, r.height, WarpMode::Float)};
-  };
   match::MatchStats stats;
-  const Rectification r =
-      rectify_pair(pair, options, preliminary, make_matcher(job, stats), execution);
+  PairSurvey survey;
+  if (job.survey) {
+    survey = *job.survey;
+  } else {
+    survey = survey_pair(pair, survey_options(resolved, pair), make_preliminary_warp(job),
+                         make_rectified_matcher(job, stats), execution);
+    survey.matcher = job.matcher;
+    survey.match_stats = match::to_json(stats);
+    write_survey(job.out_dir / "survey.json", survey, "", provenance);
+  }
+  if (!options.roi) {  // what the right image sees at the survey's heights
+    const double h = 0.5 * (survey.heights[0] + survey.heights[1]);
+    options.roi = survey.range_source == "matches" ? overlap_roi(pair, h) : survey.region;
+  }
+  const Rectification r = job.tile_range == TileRange::Local
+                              ? rectify_tile(pair, options, survey, job.tile_range, job.range)
+                              : rematched_tile(pair, options, survey, job, execution);
   RectifiedPair result{fs::absolute(job.left),
                        fs::absolute(job.right),
                        job.out_dir / "left.tif",
@@ -109,7 +180,7 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
                        r,
                        mode,
                        job.matcher,
-                       match::to_json(stats)};
+                       survey.match_stats};
   write_rectified(result.left_image, warp_file(job.left, r.h_left, r.width, r.height, mode), mode,
                   job.creation_options);
   write_rectified(result.right_image, warp_file(job.right, r.h_right, r.width, r.height, mode),

@@ -61,6 +61,9 @@ void write_rectification(const fs::path& sidecar_path, const RectifiedPair& p, c
   doc["altitude_range"] = {r.h_min, r.h_max};
   doc["translation"] = {{"t", r.translation_t}, {"s", r.vertical_s}};
   doc["fallback"] = r.fallback.empty() ? json() : json(r.fallback);
+  doc["range"] = {{"source", r.range_source},
+                  {"matches", r.range_matches},
+                  {"context_px", r.range_context_px}};
   doc["matches"] = {{"method", p.matcher},
                     {"found", r.matches_found},
                     {"used", r.matches_used},
@@ -109,6 +112,9 @@ RectifiedPair read_rectification(const fs::path& path) {
   r.translation_t = io::sidecar_field<double>(doc, "/translation/t", path);
   r.vertical_s = io::sidecar_field<double>(doc, "/translation/s", path);
   r.fallback = io::sidecar_field_or<std::string>(doc, "/fallback", path, "");
+  r.range_source = io::sidecar_field_or<std::string>(doc, "/range/source", path, "");
+  r.range_matches = io::sidecar_field_or<int>(doc, "/range/matches", path, 0);
+  r.range_context_px = io::sidecar_field_or<double>(doc, "/range/context_px", path, 0.0);
   r.matches_found = io::sidecar_field<int>(doc, "/matches/found", path);
   r.matches_used = io::sidecar_field<int>(doc, "/matches/used", path);
   p.matcher = io::sidecar_field<std::string>(doc, "/matches/method", path);

@@ -174,7 +174,7 @@ nlohmann::json run_triangulate(const TriangulateJob& job, const io::Provenance& 
   if (filter.radius_m > 0 && filter.gsd_m <= 0) filter.gsd_m = grid_gsd(points);
   const std::int64_t filtered = remove_isolated_points(points, filter, execution);
   const std::int64_t kept = points.counts.points - filtered;
-  if (kept == 0)
+  if (kept == 0 && !job.allow_empty)
     throw_input_error(
         in.disparity_raster.string(), ": no point survived (", points.counts.not_converged,
         " did not converge, ", points.counts.epipolar_rejected, " were farther than ",

@@ -16,6 +16,10 @@
 namespace diastereo::triangulate {
 namespace {
 
+using rpc::HeightSolution;
+using rpc::HeightStart;
+using rpc::solve_height;
+
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 enum class Outcome { None, Trimmed, OutsideRoi, NotConverged, EpipolarRejected, OutsideCrs, Kept };

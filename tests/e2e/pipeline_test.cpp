@@ -14,6 +14,7 @@
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/rpc/read.hpp"
 #include "diastereo/synth/dataset.hpp"
+#include "support/dsm_comparison.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::test {
@@ -26,31 +27,10 @@ std::string q(const fs::path& p) {
   return "'" + p.string() + "'";
 }
 
-struct Comparison {
-  std::size_t both = 0, only_a = 0, only_b = 0, far = 0;
-  double mean = 0, median_abs = 0, p99_abs = 0;
-};
-
 Comparison compare(const ImageF& a, const ImageF& b, double far_m = 1.0) {
   EXPECT_EQ(a.width(), b.width());
   EXPECT_EQ(a.height(), b.height());
-  Comparison c;
-  std::vector<double> abs;
-  for (std::size_t i = 0; i < a.size() && i < b.size(); ++i) {
-    const bool fa = std::isfinite(a.data()[i]), fb = std::isfinite(b.data()[i]);
-    c.only_a += fa && !fb, c.only_b += fb && !fa;
-    if (!fa || !fb) continue;
-    const double d = double(a.data()[i]) - b.data()[i];
-    ++c.both, c.mean += d, c.far += std::abs(d) > far_m;
-    abs.push_back(std::abs(d));
-  }
-  if (c.both) {
-    c.mean /= c.both;
-    std::sort(abs.begin(), abs.end());
-    c.median_abs = abs[abs.size() / 2];
-    c.p99_abs = abs[std::size_t(0.99 * (abs.size() - 1))];
-  }
-  return c;
+  return compare_dsms(a, b, far_m);
 }
 
 class Pipeline : public ::testing::Test {

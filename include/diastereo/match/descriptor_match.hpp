@@ -15,6 +15,9 @@ struct DescriptorMatchOptions {
   // Approximate search: KD-trees (5 trees, 50 checks) for SIFT, LSH (6 tables, 12-bit keys,
   // multi-probe 1) for AKAZE's binary descriptors. Off: exact brute force.
   bool flann = false;
+  // > 0: exact search among the keypoints whose row is within ± this of the query's (a
+  // rectified pair, whose matches lie on the same row up to the pointing error); FLANN unused.
+  double row_band_px = 0;
   std::uint64_t seed = 42;  // FLANN builds randomized trees and hash tables
 };
 

@@ -41,6 +41,8 @@ struct Config {
     std::string warp = "float";
     double margin_px = 50, quantile = 0.005, vertical_gate_px = 2;
     int min_matches = 20;
+    double survey_max_pixels = 1e6;  // the pair survey matches an overview of at most this
+    double row_band_px = 20;         // the classical matcher's ± row band on rectified canvases
   } rectification;
 
   struct Matcher {

@@ -45,6 +45,9 @@ std::vector<std::array<int, 2>> select_pairs(const Config& config);
 // RPCs; tiles the right image does not see are left out.
 Plan make_plan(const Config& config);
 
+// A hash of `text` that is the same on every run, platform and compiler (FNV-1a, 64 bits, hex).
+std::string stable_hash(const std::string& text);
+
 // The unit's fingerprint: what must match for its outputs to be reused (the unit and every
 // config key that changes its result).
 std::string unit_fingerprint(const Plan& plan, const Unit& unit);

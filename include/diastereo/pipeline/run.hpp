@@ -35,6 +35,9 @@ struct UnitReport {
   std::string error;   // when failed
   int exit_code = 0;   // of the error (ARCHITECTURE.md §7)
   nlohmann::json timings_s = nlohmann::json::object();  // per stage run
+  // The tile checks (guard.hpp): "first", and "retry" when the first failed.
+  nlohmann::json checks = nlohmann::json::object();
+  std::string range_source;  // where the tile's altitude range came from (rect.json)
 };
 
 // The unit's folder, and whether its outputs are complete and belong to this plan.

@@ -56,6 +56,12 @@ struct Rectification {
   match::Box roi;               // in the left image
   double translation_t = 0, vertical_s = 0;
   std::string fallback;  // empty, or why the altitude-range fallback ran
+  // Where the altitude range came from: "tile matches" (the survey's matches in and around the
+  // tile), "pair range" (a retry), "given" or "rpc" (too few matches), or "matches" (this
+  // tile's own preliminary matching, rectify_pair); and how many matches and how far around.
+  std::string range_source;
+  int range_matches = 0;
+  double range_context_px = 0;
   int matches_found = 0, matches_used = 0;
   ResidualStats before, after;     // vertical residuals of the used matches before/after s
   double rpc_epipolar_rms_px = 0;  // virtual matches' |vL − vR| RMS after the similarities
@@ -70,6 +76,9 @@ struct PairInputs {
   rpc::RpcModel left_rpc, right_rpc;
   std::array<int, 2> left_size{}, right_size{};  // [width, height] of the source images
 };
+
+// The left-image box of what the right image sees at height h (not clipped to the left image).
+match::Box overlap_roi(const PairInputs& pair, double h);
 
 // The geometric part alone (steps up to the polarity test): no images needed. `t` and `s` are
 // still zero; the disparity range is the altitude range's.

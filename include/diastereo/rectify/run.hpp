@@ -11,9 +11,11 @@
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
+#include "diastereo/match/matcher.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/rectify/rectify.hpp"
 #include "diastereo/rectify/sidecar.hpp"
+#include "diastereo/rectify/survey.hpp"
 
 namespace diastereo::rectify {
 
@@ -25,12 +27,35 @@ struct RectifyJob {
   std::string matcher = "sift";               // sift, akaze or disk-lightglue
   std::filesystem::path model;                // learned matcher model (disk-lightglue)
   std::string warp = "float";                 // float or paper
+  // The classical matcher looks for a keypoint's match only this many rows above and below it
+  // on the rectified canvas (the RPCs' epipolar geometry, up to the pointing error); 0: anywhere.
+  double row_band_px = 20;
   RectifyOptions options;                     // roi, alt range, margins...
   std::vector<std::string> creation_options;
+  // The pair's survey (survey.hpp). Without one, the pair is surveyed here over the ROI grown
+  // by `survey_context_px` (< 0: by the ROI's larger side) and survey.json is written beside
+  // rect.json.
+  std::optional<PairSurvey> survey;
+  double survey_context_px = -1;
+  double survey_max_pixels = 1e6;
+  TileRange tile_range = TileRange::Local;
+  TileRangeOptions range;
 };
+
+// The survey options a job implies (its altitude range, gate, minimum matches, region).
+SurveyOptions survey_options(const RectifyJob& job, const PairInputs& pair);
+// The pair of the job: both RPCs and image sizes.
+PairInputs read_pair_inputs(const RectifyJob& job);
+// The matcher the job names, on a rectified pair in memory; `stats` receives its counts.
+RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats& stats);
+// With a DEM, the job's altitude range becomes the DEM's over its ROI (dem_range.hpp).
+void resolve_dem_range(RectifyJob& job, const PairInputs& pair);
+// The preliminary/overview warp of the job's two images (float, windowed reads).
+PreliminaryWarp make_preliminary_warp(const RectifyJob& job);
 
 // Runs the job; returns the rectified pair written (rect.json = out_dir / "rect.json").
 // Warnings (e.g. the altitude-range fallback) are in pair.rectification.fallback.
+// With a DEM, the altitude range of the job is the DEM's over the ROI (dem_range.hpp).
 RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenance,
                           const Execution& execution = {});
 

@@ -32,6 +32,9 @@ struct TriangulateJob {
   TriangulationOptions options;
   IsolatedPointFilter filter;
   std::vector<std::string> creation_options;
+  // No point surviving is then no error: the outputs are written empty, for a caller that
+  // judges the result itself (the pipeline's tile checks, which retry such a tile).
+  bool allow_empty = false;
 };
 
 // X.tif → X.epipolar.tif; X.tif → cloud.ply in X's folder.

@@ -13,7 +13,7 @@
 #include "diastereo/core/image.hpp"
 #include "diastereo/match/epipolar.hpp"
 #include "diastereo/rpc/model.hpp"
-#include "diastereo/triangulate/height_solver.hpp"
+#include "diastereo/rpc/height_solver.hpp"
 
 namespace diastereo::triangulate {
 
@@ -23,7 +23,7 @@ struct PairGeometry {
 };
 
 struct TriangulationOptions {
-  HeightSolverOptions solver;
+  rpc::HeightSolverOptions solver;
   // Points farther than this from the epipolar curve (right-image pixels) are dropped; s2p
   // computes the distance and never uses it. Infinity keeps every point.
   double max_epipolar_error_px = 1.0;

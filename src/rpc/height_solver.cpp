@@ -1,13 +1,13 @@
-#include "diastereo/triangulate/height_solver.hpp"
+#include "diastereo/rpc/height_solver.hpp"
 
 #include <cmath>
 
-namespace diastereo::triangulate {
+namespace diastereo::rpc {
 namespace {
 
 // d(lon, lat)/dh along the left line of sight: the left image point is fixed, so
 // J_ll · d(lon, lat)/dh + ∂(x, y)/∂h = 0.
-bool line_of_sight_slope(const rpc::ProjectionJacobian& j, double& dlon_dh, double& dlat_dh) {
+bool line_of_sight_slope(const ProjectionJacobian& j, double& dlon_dh, double& dlat_dh) {
   const double det = j.dx_dlon * j.dy_dlat - j.dx_dlat * j.dy_dlon;
   if (!(std::abs(det) > 0) || !std::isfinite(det)) return false;
   dlon_dh = (-j.dx_dh * j.dy_dlat + j.dy_dh * j.dx_dlat) / det;
@@ -17,20 +17,20 @@ bool line_of_sight_slope(const rpc::ProjectionJacobian& j, double& dlon_dh, doub
 
 }  // namespace
 
-HeightSolution solve_height(const rpc::RpcModel& left, const rpc::RpcModel& right, const Point2& p,
+HeightSolution solve_height(const RpcModel& left, const RpcModel& right, const Point2& p,
                             const Point2& q, const HeightStart& start,
                             const HeightSolverOptions& options) {
   HeightSolution out;
-  rpc::LocalizeOptions localize_options;
+  LocalizeOptions localize_options;
   localize_options.start_lon = start.lon;
   localize_options.start_lat = start.lat;
   double h = start.h;
   for (int it = 1; it <= options.max_iterations; ++it) {
-    const rpc::Localization ground = rpc::localize(left, p, h, localize_options);
+    const Localization ground = localize(left, p, h, localize_options);
     if (!ground.converged) return out;
-    rpc::ProjectionJacobian jl, jr;
-    rpc::project(left, {ground.lon, ground.lat, h}, &jl);
-    const Point2 on_curve = rpc::project(right, {ground.lon, ground.lat, h}, &jr);
+    ProjectionJacobian jl, jr;
+    project(left, {ground.lon, ground.lat, h}, &jl);
+    const Point2 on_curve = project(right, {ground.lon, ground.lat, h}, &jr);
     double dlon_dh = 0, dlat_dh = 0;
     if (!line_of_sight_slope(jl, dlon_dh, dlat_dh) || !std::isfinite(on_curve.x)) return out;
     // Image motion in the right view per metre of height along the left line of sight.
@@ -58,4 +58,4 @@ HeightSolution solve_height(const rpc::RpcModel& left, const rpc::RpcModel& righ
   return out;
 }
 
-}  // namespace diastereo::triangulate
+}  // namespace diastereo::rpc

@@ -12,7 +12,7 @@
 #include "diastereo/core/geometry.hpp"
 #include "diastereo/rpc/model.hpp"
 
-namespace diastereo::triangulate {
+namespace diastereo::rpc {
 
 struct HeightSolverOptions {
   double tolerance_m = 1e-5;  // stop when the height update is below this
@@ -38,8 +38,8 @@ struct HeightStart {
 
 // `p` in the left image, `q` in the right image (full-image pixels, ARCHITECTURE.md §3).
 // Never throws: a point whose localization or iteration fails has converged = false and NaN h.
-HeightSolution solve_height(const rpc::RpcModel& left, const rpc::RpcModel& right, const Point2& p,
+HeightSolution solve_height(const RpcModel& left, const RpcModel& right, const Point2& p,
                             const Point2& q, const HeightStart& start,
                             const HeightSolverOptions& options = {});
 
-}  // namespace diastereo::triangulate
+}  // namespace diastereo::rpc

@@ -2,7 +2,7 @@
 // known ground points give back their heights, and a correspondence moved off its epipolar
 // curve reports the distance it was moved.
 
-#include "diastereo/triangulate/height_solver.hpp"
+#include "diastereo/rpc/height_solver.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 #include "diastereo/rpc/read.hpp"
 #include "support/test_support.hpp"
 
-namespace diastereo::triangulate {
+namespace diastereo::rpc {
 namespace {
 
 class HeightSolver : public ::testing::Test {
@@ -88,4 +88,4 @@ TEST_F(HeightSolver, ParallelLinesOfSightHaveNoHeight) {
 }
 
 }  // namespace
-}  // namespace diastereo::triangulate
+}  // namespace diastereo::rpc

@@ -1,0 +1,30 @@
+#pragma once
+// The pair survey of a pipeline run (rectify/survey.hpp): computed once per pair, before its
+// tiles, over the region its tiles cover grown by one tile size, and kept in
+// <output>/pairs/LL_RR/survey.json with a fingerprint, so that reruns and Slurm units reuse it.
+
+#include <filesystem>
+#include <string>
+
+#include "diastereo/core/execution.hpp"
+#include "diastereo/io/sidecar.hpp"
+#include "diastereo/pipeline/plan.hpp"
+#include "diastereo/rectify/run.hpp"
+
+namespace diastereo::pipeline {
+
+// The rectification job of a pair without its tile: images, RPCs, matcher, altitude range and
+// the rectification options of the config.
+rectify::RectifyJob pair_rectify_job(const Config& config, int left, int right);
+
+std::filesystem::path survey_path(const Plan& plan, int left, int right);
+std::string survey_fingerprint(const Plan& plan, int left, int right);
+
+// The pair's survey from survey.json when it is current, else surveyed now and written
+// (atomically: Slurm units of the same pair may race; each writes the same survey).
+// `recompute`: survey even when survey.json is current (diastereo run --force).
+rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
+                                const io::Provenance& provenance, const Execution& execution,
+                                bool recompute = false);
+
+}  // namespace diastereo::pipeline

@@ -1,0 +1,95 @@
+#include "diastereo/pipeline/survey.hpp"
+
+#include <algorithm>
+#include <cstdio>
+
+#include "diastereo/match/matcher.hpp"
+
+namespace diastereo::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+// The bounding box of the pair's tiles in its left image.
+match::Box tiles_box(const Plan& plan, int left, int right) {
+  int x0 = 1 << 30, y0 = x0, x1 = -x0, y1 = -x0;
+  for (const Unit& u : plan.units) {
+    if (u.left != left || u.right != right) continue;
+    x0 = std::min(x0, u.tile.x), y0 = std::min(y0, u.tile.y);
+    x1 = std::max(x1, u.tile.x + u.tile.w), y1 = std::max(y1, u.tile.y + u.tile.h);
+  }
+  return {double(x0), double(y0), double(x1 - x0), double(y1 - y0)};
+}
+
+std::string pair_dir(int left, int right) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "pairs/%02d_%02d", left, right);
+  return buffer;
+}
+
+}  // namespace
+
+rectify::RectifyJob pair_rectify_job(const Config& c, int left, int right) {
+  rectify::RectifyJob job;
+  job.left = c.images[left].image;
+  job.right = c.images[right].image;
+  job.left_rpc = c.images[left].rpc;
+  job.right_rpc = c.images[right].rpc;
+  job.dem = c.dem;
+  job.matcher = c.rectification.matcher;
+  job.model = c.rectification.model;
+  job.warp = c.matcher.method == "monster" ? "paper" : c.rectification.warp;
+  rectify::RectifyOptions& o = job.options;
+  if (c.altitude_range) o.h_min = (*c.altitude_range)[0], o.h_max = (*c.altitude_range)[1];
+  o.margin_px = c.rectification.margin_px;
+  o.quantile = c.rectification.quantile;
+  o.vertical_gate_px = c.rectification.vertical_gate_px;
+  o.min_matches = c.rectification.min_matches;
+  job.survey_max_pixels = c.rectification.survey_max_pixels;
+  job.row_band_px = c.rectification.row_band_px;
+  return job;
+}
+
+fs::path survey_path(const Plan& plan, int left, int right) {
+  return plan.config.output / pair_dir(left, right) / "survey.json";
+}
+
+std::string survey_fingerprint(const Plan& plan, int left, int right) {
+  const json c = to_json(plan.config);
+  const match::Box box = tiles_box(plan, left, right);
+  const json subject = {{"left", c["images"][left]},
+                        {"right", c["images"][right]},
+                        {"rectification", c["rectification"]},
+                        {"altitude_range", c["altitude_range"]},
+                        {"dem", c["dem"]},
+                        {"tile_size", plan.config.tiles.size},
+                        {"region", {box.x, box.y, box.width, box.height}}};
+  return stable_hash(subject.dump());
+}
+
+rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
+                                const io::Provenance& provenance, const Execution& execution,
+                                bool recompute) {
+  const fs::path path = survey_path(plan, left, right);
+  const std::string fingerprint = survey_fingerprint(plan, left, right);
+  if (!recompute)
+    if (auto survey = rectify::read_survey_if_current(path, fingerprint)) return *survey;
+  rectify::RectifyJob job = pair_rectify_job(plan.config, left, right);
+  job.options.roi = tiles_box(plan, left, right);
+  // A quarter tile beyond the ROI: its border tiles see matches on both sides.
+  job.survey_context_px = std::max(plan.config.tiles.margin, plan.config.tiles.size / 4);
+  const rectify::PairInputs pair = rectify::read_pair_inputs(job);
+  rectify::resolve_dem_range(job, pair);
+  match::MatchStats stats;
+  rectify::PairSurvey survey = rectify::survey_pair(
+      pair, rectify::survey_options(job, pair), rectify::make_preliminary_warp(job),
+      rectify::make_rectified_matcher(job, stats), execution);
+  survey.matcher = job.matcher;
+  survey.match_stats = match::to_json(stats);
+  fs::create_directories(path.parent_path());
+  rectify::write_survey(path, survey, fingerprint, provenance);
+  return survey;
+}
+
+}  // namespace diastereo::pipeline

@@ -1,0 +1,205 @@
+// The pair survey: overview matching over the pair's region, each match triangulated, gated on
+// its distance across the epipolar curve, and the pair's altitude range from the heights.
+
+#include "diastereo/rectify/survey.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "diastereo/core/error.hpp"
+#include "diastereo/rpc/height_solver.hpp"
+#include "internal.hpp"
+
+namespace diastereo::rectify {
+namespace {
+
+using detail::quantile;
+using nlohmann::json;
+
+// The overview: the same rectification, its canvas scaled by 1/f.
+Rectification overview_of(const Rectification& r, int f) {
+  Rectification o = r;
+  const Homography s = Homography::scaling(1.0 / f, 1.0 / f);
+  o.h_left = s * r.h_left;
+  o.h_right = s * r.h_right;
+  o.width = std::max(1, static_cast<int>(std::ceil(double(r.width) / f)));
+  o.height = std::max(1, static_cast<int>(std::ceil(double(r.height) / f)));
+  return o;
+}
+
+// The match triangulated; false when the RPCs cannot place it. The residual is measured across
+// the epipolar curve (the height solve leaves nothing along it).
+bool triangulate_match(const PairInputs& pair, SurveyMatch& m) {
+  const rpc::HeightSolution s = rpc::solve_height(pair.left_rpc, pair.right_rpc, m.left, m.right,
+                                                  {pair.left_rpc.alt_offset});
+  if (!s.converged || !std::isfinite(s.h)) return false;
+  const Point2 at = rpc::project(pair.right_rpc, {s.lon, s.lat, s.h});
+  const rpc::Localization up = rpc::localize(pair.left_rpc, m.left, s.h + 10);
+  if (!up.converged) return false;
+  const Point2 ahead = rpc::project(pair.right_rpc, {up.lon, up.lat, s.h + 10});
+  const double tx = ahead.x - at.x, ty = ahead.y - at.y, norm = std::hypot(tx, ty);
+  if (!(norm > 0)) return false;
+  m.h = s.h;
+  m.residual_px = ((m.right.x - at.x) * -ty + (m.right.y - at.y) * tx) / norm;
+  return std::isfinite(m.residual_px);
+}
+
+std::array<double, 2> intersect_given(std::array<double, 2> range, const SurveyOptions& o) {
+  if (!o.h_min || !o.h_max) return range;
+  const double lo = std::max(range[0], *o.h_min), hi = std::min(range[1], *o.h_max);
+  if (hi > lo) return {lo, hi};
+  return {*o.h_min, *o.h_max};  // the matches lie outside it: the user's word stands, the
+                                // tiles' checks will say what that gives
+}
+
+void set_range(PairSurvey& s, const PairInputs& pair, const SurveyOptions& o) {
+  if (s.usable(o.min_matches)) {
+    std::vector<double> h;
+    for (const SurveyMatch& m : s.matches) h.push_back(m.h);
+    s.heights = {quantile(h, o.quantile), quantile(h, 1 - o.quantile)};
+    const double margin = std::max(o.margin_m, o.margin_share * (s.heights[1] - s.heights[0]));
+    s.altitude_range = intersect_given({s.heights[0] - margin, s.heights[1] + margin}, o);
+    s.range_source = "matches";
+    return;
+  }
+  const rpc::RpcModel& l = pair.left_rpc;
+  const bool given = o.h_min && o.h_max;
+  s.altitude_range = given ? std::array{*o.h_min, *o.h_max}
+                           : std::array{l.alt_offset - std::abs(l.alt_scale),
+                                        l.alt_offset + std::abs(l.alt_scale)};
+  s.range_source = given ? "given" : "rpc";
+  s.warning = cat("the pair survey kept only ", s.matches.size(), " usable matches (fewer than ",
+                  o.min_matches, "): every tile takes the ",
+                  given ? "given altitude range [" : "RPC's whole altitude range [",
+                  s.altitude_range[0], ", ", s.altitude_range[1],
+                  "] m, without vertical correction",
+                  given ? "" : "; give \"altitude_range\" or a DEM to narrow it");
+}
+
+}  // namespace
+
+PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& o, const PreliminaryWarp& warp,
+                       const RectifiedMatcher& matcher, const Execution& execution) {
+  if (!(o.max_overview_pixels >= 1e4))
+    throw_usage_error("survey overview must allow at least 10 000 pixels, got ",
+                      o.max_overview_pixels);
+  if (!(o.vertical_gate_px > 0))
+    throw_usage_error("vertical gate must be positive, got ", o.vertical_gate_px);
+  const auto t0 = std::chrono::steady_clock::now();
+  Progress& progress = execution.progress_sink();
+  RectifyOptions geometry;
+  // Without a region, the whole left image: what the right one sees depends on the heights,
+  // which the survey is there to find (the RPC's middle altitude can be kilometres off).
+  geometry.roi = o.region ? *o.region
+                          : match::Box{-0.5, -0.5, double(pair.left_size[0]),
+                                       double(pair.left_size[1])};
+  geometry.h_min = o.h_min;
+  geometry.h_max = o.h_max;
+  const Rectification r = rpc_rectification(pair, geometry);
+  PairSurvey s;
+  s.region = r.roi;
+  const double area = double(r.width) * double(r.height);
+  const int wanted = static_cast<int>(std::ceil(std::sqrt(area / o.max_overview_pixels)));
+  s.overview_factor = std::clamp(wanted, 1, std::max(1, o.max_overview_factor));
+  const Rectification overview = overview_of(r, s.overview_factor);
+  progress.update(0.05, "survey: overview warp");
+  const auto [left, right] = warp(overview);
+  progress.update(0.3, "survey: matching");
+  const match::Matches found = matcher(left, right);
+  progress.update(0.8, "survey: triangulating the matches");
+  s.matches_found = static_cast<int>(found.size());
+  const Homography to_left = overview.h_left.inverse(), to_right = overview.h_right.inverse();
+  std::vector<SurveyMatch> placed;
+  for (const match::Match& m : found) {
+    SurveyMatch sm{to_left.apply(m.left), to_right.apply(m.right)};
+    if (triangulate_match(pair, sm)) placed.push_back(sm);
+  }
+  std::vector<double> residuals;
+  for (const SurveyMatch& m : placed) residuals.push_back(m.residual_px);
+  s.residual_median_px = quantile(residuals, 0.5);
+  // Overview matches are f times less precise: the gate widens with them.
+  const double gate = o.vertical_gate_px * s.overview_factor;
+  for (const SurveyMatch& m : placed)
+    if (std::abs(m.residual_px - s.residual_median_px) <= gate) s.matches.push_back(m);
+  set_range(s, pair, o);
+  s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  progress.update(1.0);
+  return s;
+}
+
+match::Box grown_region(const match::Box& roi, double context_px, const PairInputs& pair) {
+  const double x0 = std::max(-0.5, roi.x - context_px), y0 = std::max(-0.5, roi.y - context_px);
+  const double x1 = std::min(pair.left_size[0] - 0.5, roi.x + roi.width + context_px);
+  const double y1 = std::min(pair.left_size[1] - 0.5, roi.y + roi.height + context_px);
+  if (x1 <= x0 || y1 <= y0) return roi;  // outside the image: rpc_rectification says so
+  return {x0, y0, x1 - x0, y1 - y0};
+}
+
+json to_json(const PairSurvey& s) {
+  json matches = json::array();
+  for (const SurveyMatch& m : s.matches)
+    matches.push_back({m.left.x, m.left.y, m.right.x, m.right.y, m.h, m.residual_px});
+  return {{"region", {s.region.x, s.region.y, s.region.width, s.region.height}},
+          {"overview_factor", s.overview_factor},
+          {"matcher", s.matcher},
+          {"matches_found", s.matches_found},
+          {"matches_kept", s.matches.size()},
+          {"residual_median_px", s.residual_median_px},
+          {"heights", s.heights},
+          {"altitude_range", s.altitude_range},
+          {"range_source", s.range_source},
+          {"warning", s.warning.empty() ? json(nullptr) : json(s.warning)},
+          {"matcher_stats", s.match_stats},
+          {"seconds", s.seconds},
+          {"matches_columns", {"left_x", "left_y", "right_x", "right_y", "h", "residual_px"}},
+          {"matches", matches}};
+}
+
+PairSurvey survey_from_json(const json& doc, const std::filesystem::path& file) {
+  PairSurvey s;
+  const auto region = io::sidecar_field<std::array<double, 4>>(doc, "/region", file);
+  s.region = {region[0], region[1], region[2], region[3]};
+  s.overview_factor = io::sidecar_field<int>(doc, "/overview_factor", file);
+  s.matcher = io::sidecar_field<std::string>(doc, "/matcher", file);
+  s.matches_found = io::sidecar_field<int>(doc, "/matches_found", file);
+  s.residual_median_px = io::sidecar_field<double>(doc, "/residual_median_px", file);
+  s.heights = io::sidecar_field<std::array<double, 2>>(doc, "/heights", file);
+  s.altitude_range = io::sidecar_field<std::array<double, 2>>(doc, "/altitude_range", file);
+  if (!(s.altitude_range[1] > s.altitude_range[0]))
+    throw_input_error(file.string(), ": field altitude_range must have min < max");
+  s.range_source = io::sidecar_field<std::string>(doc, "/range_source", file);
+  s.warning = io::sidecar_field_or<std::string>(doc, "/warning", file, "");
+  s.match_stats = io::sidecar_field_or<json>(doc, "/matcher_stats", file, json::object());
+  s.seconds = io::sidecar_field_or<double>(doc, "/seconds", file, 0.0);
+  const auto rows = io::sidecar_field<std::vector<std::array<double, 6>>>(doc, "/matches", file);
+  for (const auto& m : rows) {
+    for (double v : m)
+      if (!std::isfinite(v)) throw_input_error(file.string(), ": field matches holds a non-number");
+    s.matches.push_back({{m[0], m[1]}, {m[2], m[3]}, m[4], m[5]});
+  }
+  return s;
+}
+
+void write_survey(const std::filesystem::path& path, const PairSurvey& survey,
+                  const std::string& fingerprint, const io::Provenance& provenance) {
+  json doc = io::make_sidecar(kSurveyKind, provenance, json::object(), json::object());
+  doc["fingerprint"] = fingerprint;
+  doc.update(to_json(survey));
+  io::write_sidecar(path, doc);
+}
+
+std::optional<PairSurvey> read_survey_if_current(const std::filesystem::path& path,
+                                                 const std::string& fingerprint) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return std::nullopt;
+  try {
+    const json doc = io::read_sidecar(path, kSurveyKind);
+    if (doc.value("fingerprint", "") != fingerprint) return std::nullopt;
+    return survey_from_json(doc, path);
+  } catch (const Error&) {
+    return std::nullopt;  // damaged: survey again
+  }
+}
+
+}  // namespace diastereo::rectify
