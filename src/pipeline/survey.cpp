@@ -83,7 +83,7 @@ rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
   rectify::resolve_dem_range(job, pair);
   match::MatchStats stats;
   rectify::PairSurvey survey = rectify::survey_pair(
-      pair, rectify::survey_options(job, pair), rectify::make_preliminary_warp(job),
+      pair, rectify::survey_options(job, pair), rectify::make_canvas_warp(job),
       rectify::make_rectified_matcher(job, stats), execution);
   survey.matcher = job.matcher;
   survey.match_stats = match::to_json(stats);

@@ -1,5 +1,6 @@
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/raster.hpp"
@@ -41,6 +42,15 @@ bool stage_needed(Stage stage, const RunOptions& o, const std::vector<fs::path>&
                      [](const fs::path& p) { return !fs::exists(p); });
 }
 
+// The tile checks' test hook (rectify/run.hpp): DIASTEREO_TEST_TILE_SHIFT_PX=N shifts the first
+// attempt of every tile by N px, "N:all" its retry too.
+double test_shift_px(rectify::TileRange mode) {
+  const char* hook = std::getenv("DIASTEREO_TEST_TILE_SHIFT_PX");
+  if (!hook) return 0;
+  const bool all = std::string(hook).find(":all") != std::string::npos;
+  return mode == rectify::TileRange::Local || all ? std::atof(hook) : 0.0;
+}
+
 void rectify_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
                   const rectify::PairSurvey& survey, rectify::TileRange mode,
                   const io::Provenance& provenance, const Execution& execution) {
@@ -49,6 +59,7 @@ void rectify_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
   job.out_dir = p.rect.parent_path();
   job.survey = survey;
   job.tile_range = mode;
+  job.test_disparity_shift_px = test_shift_px(mode);
   // The tile and its margin, inside the left image: beyond it there is nothing to match, and a
   // network fed with the black surround returns garbage there.
   const int m = c.tiles.margin;

@@ -117,6 +117,12 @@ void resolve_dem_range(RectifyJob& job, const PairInputs& pair) {
       dem_altitude_range(job.dem, pair.left_rpc, probe.roi);
 }
 
+CanvasWarp make_canvas_warp(const RectifyJob& job) {
+  return [left = job.left, right = job.right](int image, const Homography& h, int w, int hh) {
+    return warp_file(image == 0 ? left : right, h, w, hh, WarpMode::Float);
+  };
+}
+
 PreliminaryWarp make_preliminary_warp(const RectifyJob& job) {
   return [left = job.left, right = job.right](const Rectification& r) {
     return std::pair{warp_file(left, r.h_left, r.width, r.height, WarpMode::Float),
@@ -159,7 +165,7 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
   if (job.survey) {
     survey = *job.survey;
   } else {
-    survey = survey_pair(pair, survey_options(resolved, pair), make_preliminary_warp(job),
+    survey = survey_pair(pair, survey_options(resolved, pair), make_canvas_warp(job),
                          make_rectified_matcher(job, stats), execution);
     survey.matcher = job.matcher;
     survey.match_stats = match::to_json(stats);
@@ -169,9 +175,13 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
     const double h = 0.5 * (survey.heights[0] + survey.heights[1]);
     options.roi = survey.range_source == "matches" ? overlap_roi(pair, h) : survey.region;
   }
-  const Rectification r = job.tile_range == TileRange::Local
-                              ? rectify_tile(pair, options, survey, job.tile_range, job.range)
-                              : rematched_tile(pair, options, survey, job, execution);
+  Rectification r = job.tile_range == TileRange::Local
+                        ? rectify_tile(pair, options, survey, job.tile_range, job.range)
+                        : rematched_tile(pair, options, survey, job, execution);
+  if (job.test_disparity_shift_px != 0) {
+    r.h_right = Homography::translation(job.test_disparity_shift_px, 0) * r.h_right;
+    r.translation_t += job.test_disparity_shift_px;
+  }
   RectifiedPair result{fs::absolute(job.left),
                        fs::absolute(job.right),
                        job.out_dir / "left.tif",

@@ -45,12 +45,17 @@ bool triangulate_match(const PairInputs& pair, SurveyMatch& m) {
   return std::isfinite(m.residual_px);
 }
 
-std::array<double, 2> intersect_given(std::array<double, 2> range, const SurveyOptions& o) {
+// The matches' range and the given one together (s2p's "wider_sift_exogenous"): the given range
+// is what the user knows the scene spans, the matches see what it may not (a taller roof, a
+// wrong number). When the two do not even meet, a warning says so: one of them is wrong.
+std::array<double, 2> with_given(std::array<double, 2> range, const SurveyOptions& o,
+                                 std::string& warning) {
   if (!o.h_min || !o.h_max) return range;
-  const double lo = std::max(range[0], *o.h_min), hi = std::min(range[1], *o.h_max);
-  if (hi > lo) return {lo, hi};
-  return {*o.h_min, *o.h_max};  // the matches lie outside it: the user's word stands, the
-                                // tiles' checks will say what that gives
+  if (range[1] < *o.h_min || range[0] > *o.h_max)
+    warning = cat("the matches' heights [", range[0], ", ", range[1],
+                  "] m (with margin) lie outside the given altitude range [", *o.h_min, ", ",
+                  *o.h_max, "] m: check altitude_range or the DEM (both are searched)");
+  return {std::min(range[0], *o.h_min), std::max(range[1], *o.h_max)};
 }
 
 void set_range(PairSurvey& s, const PairInputs& pair, const SurveyOptions& o) {
@@ -59,7 +64,8 @@ void set_range(PairSurvey& s, const PairInputs& pair, const SurveyOptions& o) {
     for (const SurveyMatch& m : s.matches) h.push_back(m.h);
     s.heights = {quantile(h, o.quantile), quantile(h, 1 - o.quantile)};
     const double margin = std::max(o.margin_m, o.margin_share * (s.heights[1] - s.heights[0]));
-    s.altitude_range = intersect_given({s.heights[0] - margin, s.heights[1] + margin}, o);
+    s.altitude_range =
+        with_given({s.heights[0] - margin, s.heights[1] + margin}, o, s.warning);
     s.range_source = "matches";
     return;
   }
@@ -79,7 +85,7 @@ void set_range(PairSurvey& s, const PairInputs& pair, const SurveyOptions& o) {
 
 }  // namespace
 
-PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& o, const PreliminaryWarp& warp,
+PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& o, const CanvasWarp& warp,
                        const RectifiedMatcher& matcher, const Execution& execution) {
   if (!(o.max_overview_pixels >= 1e4))
     throw_usage_error("survey overview must allow at least 10 000 pixels, got ",
@@ -102,9 +108,15 @@ PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& o, const Pre
   const double area = double(r.width) * double(r.height);
   const int wanted = static_cast<int>(std::ceil(std::sqrt(area / o.max_overview_pixels)));
   s.overview_factor = std::clamp(wanted, 1, std::max(1, o.max_overview_factor));
-  const Rectification overview = overview_of(r, s.overview_factor);
+  // The right canvas starts d_max columns further left and spans the range's width more.
+  Rectification wide = r;
+  wide.h_right = Homography::translation(std::ceil(r.d_max), 0) * r.h_right;
+  const int extra = static_cast<int>(std::ceil(r.d_max) - std::floor(r.d_min));
+  const Rectification overview = overview_of(wide, s.overview_factor);
+  const int right_width = static_cast<int>(std::ceil(double(r.width + extra) / s.overview_factor));
   progress.update(0.05, "survey: overview warp");
-  const auto [left, right] = warp(overview);
+  const ImageF left = warp(0, overview.h_left, overview.width, overview.height);
+  const ImageF right = warp(1, overview.h_right, right_width, overview.height);
   progress.update(0.3, "survey: matching");
   const match::Matches found = matcher(left, right);
   progress.update(0.8, "survey: triangulating the matches");
@@ -123,6 +135,16 @@ PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& o, const Pre
   for (const SurveyMatch& m : placed)
     if (std::abs(m.residual_px - s.residual_median_px) <= gate) s.matches.push_back(m);
   set_range(s, pair, o);
+  RectifyOptions at_heights = geometry;
+  at_heights.roi = s.region;
+  at_heights.h_min = s.altitude_range[0];
+  at_heights.h_max = s.altitude_range[1];
+  const Rectification canvas = rpc_rectification(pair, at_heights);
+  s.canvas_left = canvas.h_left;
+  s.canvas_right = canvas.h_right;
+  s.canvas_width = canvas.width;
+  s.canvas_height = canvas.height;
+  s.canvas_flipped = canvas.flipped;
   s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   progress.update(1.0);
   return s;
@@ -152,6 +174,11 @@ json to_json(const PairSurvey& s) {
           {"warning", s.warning.empty() ? json(nullptr) : json(s.warning)},
           {"matcher_stats", s.match_stats},
           {"seconds", s.seconds},
+          {"canvas",
+           {{"H_left", s.canvas_left.row_major()},
+            {"H_right", s.canvas_right.row_major()},
+            {"size", {s.canvas_width, s.canvas_height}},
+            {"flipped", s.canvas_flipped}}},
           {"matches_columns", {"left_x", "left_y", "right_x", "right_y", "h", "residual_px"}},
           {"matches", matches}};
 }
@@ -172,6 +199,13 @@ PairSurvey survey_from_json(const json& doc, const std::filesystem::path& file) 
   s.warning = io::sidecar_field_or<std::string>(doc, "/warning", file, "");
   s.match_stats = io::sidecar_field_or<json>(doc, "/matcher_stats", file, json::object());
   s.seconds = io::sidecar_field_or<double>(doc, "/seconds", file, 0.0);
+  const auto hl = io::sidecar_field<std::array<double, 9>>(doc, "/canvas/H_left", file);
+  const auto hr = io::sidecar_field<std::array<double, 9>>(doc, "/canvas/H_right", file);
+  const auto size = io::sidecar_field<std::array<int, 2>>(doc, "/canvas/size", file);
+  s.canvas_left = Homography::from_row_major(hl);
+  s.canvas_right = Homography::from_row_major(hr);
+  s.canvas_width = size[0], s.canvas_height = size[1];
+  s.canvas_flipped = io::sidecar_field<bool>(doc, "/canvas/flipped", file);
   const auto rows = io::sidecar_field<std::vector<std::array<double, 6>>>(doc, "/matches", file);
   for (const auto& m : rows) {
     for (double v : m)

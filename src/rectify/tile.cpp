@@ -48,15 +48,21 @@ Neighbourhood neighbourhood(const PairSurvey& s, const match::Box& roi, double c
   }
 }
 
+std::array<double, 2> with_given(std::array<double, 2> r, const RectifyOptions& opt) {
+  if (!opt.h_min || !opt.h_max) return r;
+  return {std::min(r[0], *opt.h_min), std::max(r[1], *opt.h_max)};
+}
+
+// The neighbourhood's heights with margin, within the pair's range, and the given range with it.
 std::array<double, 2> local_range(const Neighbourhood& n, const PairSurvey& s, double q,
-                                  const TileRangeOptions& o) {
+                                  const RectifyOptions& opt, const TileRangeOptions& o) {
   std::vector<double> h;
   for (const SurveyMatch* m : n.matches) h.push_back(m->h);
   const double lo = quantile(h, q), hi = quantile(h, 1 - q);
   const double margin = std::max(o.margin_m, o.margin_share * (hi - lo));
   const double a = std::max(lo - margin, s.altitude_range[0]);
   const double b = std::min(hi + margin, s.altitude_range[1]);
-  if (b - a >= 1) return {a, b};
+  if (b - a >= 1) return with_given({a, b}, opt);
   return s.altitude_range;  // the tile's matches lie outside the pair's range: trust the pair's
 }
 
@@ -67,9 +73,7 @@ std::array<double, 2> retry_altitude_range(const PairSurvey& s, const RectifyOpt
   if (s.range_source != "matches") return s.altitude_range;
   const double span = s.altitude_range[1] - s.altitude_range[0];
   const double margin = std::max(o.retry_margin_m, o.retry_margin_share * span);
-  double lo = s.altitude_range[0] - margin, hi = s.altitude_range[1] + margin;
-  if (opt.h_min && opt.h_max) lo = std::max(lo, *opt.h_min), hi = std::min(hi, *opt.h_max);
-  return {lo, hi};
+  return with_given({s.altitude_range[0] - margin, s.altitude_range[1] + margin}, opt);
 }
 
 namespace {
@@ -101,6 +105,45 @@ void vertical_correction(Rectification& r, const PairInputs& pair, const Neighbo
   r.after = residual_stats(after);
 }
 
+// The RMS of vL − vR of virtual matches over the tile under r's homographies: the affine error
+// of r's canvas there.
+double canvas_error_px(const PairInputs& pair, const Rectification& r, int grid) {
+  const match::Matches v =
+      match::rpc_virtual_matches(pair.left_rpc, pair.right_rpc, r.roi, r.h_min, r.h_max, grid);
+  double sum = 0;
+  for (const match::Match& m : v) {
+    const double dv = r.h_left.apply(m.left).y - r.h_right.apply(m.right).y;
+    sum += dv * dv;
+  }
+  return v.empty() ? 1e9 : std::sqrt(sum / double(v.size()));
+}
+
+// The tile as an integer window of the pair's canvas, when that canvas is exact enough here:
+// the same resampling grid in every tile, whatever the tiling.
+void use_pair_canvas(Rectification& r, const PairInputs& pair, const PairSurvey& s,
+                     const RectifyOptions& opt, double max_error_px) {
+  if (s.canvas_width <= 0) return;
+  double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+  for (const Point2& c : {Point2{r.roi.x, r.roi.y}, Point2{r.roi.x + r.roi.width, r.roi.y},
+                          Point2{r.roi.x, r.roi.y + r.roi.height},
+                          Point2{r.roi.x + r.roi.width, r.roi.y + r.roi.height}}) {
+    const Point2 p = s.canvas_left.apply(c);
+    x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x), y1 = std::max(y1, p.y);
+  }
+  Rectification w = r;
+  const double ox = std::floor(x0), oy = std::floor(y0);
+  const Homography window = Homography::translation(-ox, -oy);
+  w.h_left = window * s.canvas_left;
+  w.h_right = window * s.canvas_right;
+  w.width = static_cast<int>(std::ceil(x1 - ox));
+  w.height = static_cast<int>(std::ceil(y1 - oy));
+  w.flipped = s.canvas_flipped;
+  const double error = canvas_error_px(pair, w, opt.virtual_grid);
+  if (error > max_error_px) return;
+  w.rpc_epipolar_rms_px = error;
+  r = w;
+}
+
 }  // namespace
 
 Rectification rectify_tile(const PairInputs& pair, const RectifyOptions& opt,
@@ -115,7 +158,7 @@ Rectification rectify_tile(const PairInputs& pair, const RectifyOptions& opt,
   std::array<double, 2> heights = survey.altitude_range;
   std::string source = survey.range_source;
   if (usable && mode == TileRange::Local) {
-    heights = local_range(near, survey, opt.quantile, range);
+    heights = local_range(near, survey, opt.quantile, opt, range);
     source = "tile matches";
   } else if (usable) {
     heights = retry_altitude_range(survey, opt, range);
@@ -125,6 +168,7 @@ Rectification rectify_tile(const PairInputs& pair, const RectifyOptions& opt,
   geometry.h_min = heights[0];
   geometry.h_max = heights[1];
   Rectification r = rpc_rectification(pair, geometry);
+  use_pair_canvas(r, pair, survey, geometry, range.max_canvas_error_px);
   r.range_source = source;
   r.range_matches = static_cast<int>(near.matches.size());
   r.range_context_px = near.context_px;
@@ -132,7 +176,8 @@ Rectification rectify_tile(const PairInputs& pair, const RectifyOptions& opt,
   else r.fallback = survey.warning;
   // 2 px beyond the range's corners: the affine canvas is exact only to the sub-pixel.
   const auto [lo, hi] = altitude_disparity_range(pair, r, heights[0], heights[1]);
-  r.translation_t = lo - 2 - opt.margin_px;
+  // A whole-pixel t: tiles that share the pair's canvas then share its right-image grid too.
+  r.translation_t = std::floor(lo - 2 - opt.margin_px);
   r.h_right = Homography::translation(r.translation_t, r.vertical_s) * r.h_right;
   r.d_min = opt.margin_px;
   r.d_max = hi + 2 - r.translation_t;

@@ -133,7 +133,11 @@ TEST_F(MonsterInfer, TinyBlockMatcherFindsTheSyntheticDisparity) {
   EXPECT_EQ(doc["device"], "cpu");
   EXPECT_EQ(doc["precision"], "fp32");
   EXPECT_EQ(doc["inputs"]["rectification"], "rect/rect.json");
-  EXPECT_EQ(doc["disparity_range"], nlohmann::json::array({35, 140}));
+  // The rectification's range, rounded outwards to whole pixels.
+  const nlohmann::json rect = io::read_sidecar(*rect_, "rectification");
+  EXPECT_EQ(doc["disparity_range"],
+            nlohmann::json::array({std::floor(rect["disparity_range"][0].get<double>()),
+                                   std::ceil(rect["disparity_range"][1].get<double>())}));
   EXPECT_EQ(doc["model"]["sha256"], sha256sum(*model_, scratch_->path()));
   EXPECT_EQ(doc["model"]["iterations"], 32);
   EXPECT_EQ(doc["tiles"].size(), 1u);

@@ -165,7 +165,11 @@ TEST_F(SgmMatch, WritesConfidenceAndSidecar) {
   EXPECT_EQ(doc["params"]["census"], nlohmann::json::array({5, 5}));
   EXPECT_EQ(doc["params"]["p2"], 32.0);
   EXPECT_EQ(doc["confidence"]["file"], "sidecar.conf.tif");
-  EXPECT_EQ(doc["disparity_range"], nlohmann::json::array({35, 140}));
+  // The rectification's range, rounded outwards to whole pixels.
+  const nlohmann::json rect = io::read_sidecar(*rect_, "rectification");
+  EXPECT_EQ(doc["disparity_range"],
+            nlohmann::json::array({std::floor(rect["disparity_range"][0].get<double>()),
+                                   std::ceil(rect["disparity_range"][1].get<double>())}));
   EXPECT_NEAR(doc["valid_fraction"].get<double>(), double(finite) / d.size(), 1e-12);
   EXPECT_GT(doc["timings_s"]["aggregation"].get<double>(), 0.0);
   const io::RasterInfo info = io::raster_info(output("sidecar"));

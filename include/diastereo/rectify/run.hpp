@@ -40,6 +40,10 @@ struct RectifyJob {
   double survey_max_pixels = 1e6;
   TileRange tile_range = TileRange::Local;
   TileRangeOptions range;
+  // A test hook only (the pipeline's DIASTEREO_TEST_TILE_SHIFT_PX): the right image moved by
+  // this many pixels after the rectification, as a wrong translation t would, so that every
+  // true disparity lies that far below the range and the tile checks must act.
+  double test_disparity_shift_px = 0;
 };
 
 // The survey options a job implies (its altitude range, gate, minimum matches, region).
@@ -52,6 +56,8 @@ RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats
 void resolve_dem_range(RectifyJob& job, const PairInputs& pair);
 // The preliminary/overview warp of the job's two images (float, windowed reads).
 PreliminaryWarp make_preliminary_warp(const RectifyJob& job);
+// The same for one image at a time, on canvases of any size (the survey's).
+CanvasWarp make_canvas_warp(const RectifyJob& job);
 
 // Runs the job; returns the rectified pair written (rect.json = out_dir / "rect.json").
 // Warnings (e.g. the altitude-range fallback) are in pair.rectification.fallback.

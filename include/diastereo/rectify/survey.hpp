@@ -25,7 +25,7 @@ inline constexpr const char* kSurveyKind = "survey";
 
 struct SurveyOptions {
   std::optional<match::Box> region;  // left-image region; default what the right image sees
-  std::optional<double> h_min, h_max;  // a given altitude range: bounds every range
+  std::optional<double> h_min, h_max;  // a given altitude range: every range covers it
   // Larger canvases are matched downsampled, by at most max_overview_factor: beyond it the
   // matches would be too coarse for the vertical correction (a 40 000-px image is matched on
   // a 5 000-px overview, not a 1 000-px one).
@@ -57,16 +57,28 @@ struct PairSurvey {
   // "matches" (heights of the matches, with margin), or "given" / "rpc" when too few matches
   // were usable and the given range or the RPC's alt_offset ± alt_scale stands in.
   std::string range_source;
-  std::string warning;  // non-empty when the range is not from matches
+  std::string warning;  // non-empty when the range is not from matches, or contradicts a given one
   nlohmann::json match_stats = nlohmann::json::object();
   double seconds = 0;
+  // The pair's canvas: the RPC rectification of the whole region at the survey's altitude
+  // range. Tiles are windows of it wherever its affine approximation holds, so that every
+  // tile resamples the images on the same grid and tilings agree (docs/design/pair-survey.md).
+  Homography canvas_left, canvas_right;
+  int canvas_width = 0, canvas_height = 0;
+  bool canvas_flipped = false;
   bool usable(int min_matches) const { return int(matches.size()) >= min_matches; }
 };
 
-// Surveys the pair. `warp` makes the rectified overview pair for the matcher (given the
-// overview's rectification: homographies and canvas); matches are mapped back to full images.
+// Warps source image `image` (0 left, 1 right) onto a width × height canvas through `h`.
+using CanvasWarp =
+    std::function<ImageF(int image, const Homography& h, int width, int height)>;
+
+// Surveys the pair. The right overview is wider than the left by the altitude range's
+// disparity span, so that the right image's view of every left pixel lies on it whatever the
+// height (a canvas of the left's size shows other ground when the range is the RPC's ±alt_scale
+// and the scene is far from its middle); matches are mapped back to full images.
 PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& options,
-                       const PreliminaryWarp& warp, const RectifiedMatcher& matcher,
+                       const CanvasWarp& warp, const RectifiedMatcher& matcher,
                        const Execution& execution = {});
 
 // The survey's region grown by `context_px` on every side, clipped to the left image: the
@@ -93,6 +105,9 @@ enum class TileRange {
 };
 
 struct TileRangeOptions {
+  // A tile is a window of the pair's canvas when the canvas's affine error over the tile (the
+  // RMS of its virtual matches' vL − vR) is at most this; else it gets a canvas of its own.
+  double max_canvas_error_px = 0.05;
   double context_px = 0;  // matches within the tile grown by this; 0: the tile's larger side
   double margin_m = 20;  // tile range widened by max(margin_m, margin_share · span)
   double margin_share = 0.25;
@@ -101,14 +116,15 @@ struct TileRangeOptions {
 };
 
 // The range of a tile's retry: the pair's range widened by max(retry_margin_m,
-// retry_margin_share · span), within a given range; the survey's own when it has no matches.
+// retry_margin_share · span), with a given range; the survey's own when it has no matches.
 std::array<double, 2> retry_altitude_range(const PairSurvey& survey, const RectifyOptions& options,
                                            const TileRangeOptions& range = {});
 
 // The tile rectification from the survey: RPC geometry over `options.roi`, then the survey's
 // matches in and around the tile give the vertical correction s, the altitude range and, from
 // it, the disparity range and the translation t. With too few usable matches in the whole pair,
-// the survey's (given or RPC) range, and r.fallback says so. The heights' quantile on each side
+// the survey's (given or RPC) range, and r.fallback says so. A given range (options.h_min/h_max)
+// is always covered. The heights' quantile on each side
 // is options.quantile.
 Rectification rectify_tile(const PairInputs& pair, const RectifyOptions& options,
                            const PairSurvey& survey, TileRange mode,

@@ -1,0 +1,246 @@
+// The pair survey and the tile rectification it feeds, on synthetic pairs whose exact
+// correspondences are known: the survey's matcher returns them, so what is tested is the
+// geometry (triangulated heights, ranges, the vertical correction), not a feature matcher.
+
+#include "diastereo/rectify/survey.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "diastereo/rpc/read.hpp"
+#include "diastereo/synth/dataset.hpp"
+#include "support/synthetic_truth.hpp"
+#include "support/test_support.hpp"
+
+namespace diastereo::rectify {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SyntheticPair {
+  PairInputs inputs;
+  test::Truth truth;
+};
+
+SyntheticPair make_pair(const fs::path& dir, synth::DatasetSpec spec) {
+  spec.scene.size_m = 128;
+  for (synth::ViewSpec& v : spec.views) v.width = v.height = 256, v.supersampling = 1;
+  const nlohmann::json doc = synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}},
+                                                  {"test", "0", "test", "x"}, Execution{});
+  SyntheticPair p;
+  const std::string l = spec.views[0].name, r = spec.views[1].name;
+  p.inputs.left_rpc = rpc::read_rpc(dir / (l + ".tif"));
+  p.inputs.right_rpc = rpc::read_rpc(dir / (r + ".tif"));
+  p.inputs.left_size = p.inputs.right_size = {256, 256};
+  p.truth = test::exact_correspondences(dir, l, r, doc["epsg"].get<int>());
+  return p;
+}
+
+// The survey with the exact correspondences as the matcher's output (in the overview's frame),
+// less those for which `drop` is true.
+template <class Drop>
+PairSurvey survey_with_truth(const SyntheticPair& p, SurveyOptions options, Drop drop) {
+  Homography to_canvas[2];
+  const CanvasWarp warp = [&](int image, const Homography& h, int, int) {
+    to_canvas[image] = h;
+    return ImageF{};
+  };
+  const RectifiedMatcher matcher = [&](const ImageF&, const ImageF&) {
+    match::Matches out;
+    for (const match::Match& m : p.truth.pairs)
+      if (!drop(m)) out.push_back({to_canvas[0].apply(m.left), to_canvas[1].apply(m.right)});
+    return out;
+  };
+  return survey_pair(p.inputs, options, warp, matcher);
+}
+
+PairSurvey survey_with_truth(const SyntheticPair& p, SurveyOptions options = {}) {
+  return survey_with_truth(p, options, [](const match::Match&) { return false; });
+}
+
+double quantile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v[static_cast<std::size_t>(q * double(v.size() - 1))];
+}
+
+bool in_box(const match::Box& b, const Point2& p) {
+  return p.x >= b.x && p.y >= b.y && p.x <= b.x + b.width && p.y <= b.y + b.height;
+}
+
+TEST(Survey, HeightsOfTheMatchesAreTheScenesAndBoundItsRange) {
+  test::ScratchDir dir;
+  const SyntheticPair p = make_pair(dir.path(), synth::preset_spec("synchronic"));
+  const PairSurvey s = survey_with_truth(p);
+  ASSERT_GT(p.truth.pairs.size(), 2000u);
+  EXPECT_EQ(s.range_source, "matches");
+  EXPECT_TRUE(s.warning.empty());
+  EXPECT_EQ(s.overview_factor, 1);
+  // Every exact match is kept and triangulates back to its own height.
+  ASSERT_EQ(s.matches.size(), p.truth.pairs.size());
+  std::vector<double> dh;
+  for (std::size_t i = 0; i < s.matches.size(); ++i) dh.push_back(std::abs(s.matches[i].h - p.truth.heights[i]));
+  EXPECT_LT(quantile(dh, 0.99), 0.01);
+  EXPECT_LT(std::abs(s.residual_median_px), 0.01);  // unbiased RPCs: no pointing error
+  const double lo = quantile(p.truth.heights, 0.005), hi = quantile(p.truth.heights, 0.995);
+  EXPECT_NEAR(s.heights[0], lo, 0.5);
+  EXPECT_NEAR(s.heights[1], hi, 0.5);
+  const double margin = std::max(20.0, 0.2 * (hi - lo));
+  EXPECT_NEAR(s.altitude_range[0], s.heights[0] - margin, 1e-9);
+  EXPECT_NEAR(s.altitude_range[1], s.heights[1] + margin, 1e-9);
+}
+
+TEST(Survey, LargeRegionsAreMatchedOnAnOverview) {
+  test::ScratchDir dir;
+  const SyntheticPair p = make_pair(dir.path(), synth::preset_spec("synchronic"));
+  SurveyOptions o;
+  o.max_overview_pixels = 2e4;  // the 256² canvas then needs a factor of 2
+  const PairSurvey s = survey_with_truth(p, o);
+  EXPECT_EQ(s.overview_factor, 2);
+  ASSERT_EQ(s.matches.size(), p.truth.pairs.size());  // mapped back to full-image pixels
+  EXPECT_NEAR(s.matches[0].left.x, p.truth.pairs[0].left.x, 1e-6);
+  EXPECT_NEAR(s.matches[0].right.y, p.truth.pairs[0].right.y, 1e-6);
+}
+
+TEST(Survey, GivenRangeIsAlwaysCoveredAndTheMatchesWidenIt) {
+  test::ScratchDir dir;
+  const SyntheticPair p = make_pair(dir.path(), synth::preset_spec("synchronic"));
+  const PairSurvey free = survey_with_truth(p);
+  SurveyOptions narrow;
+  narrow.h_min = -5;  // inside the scene's heights: the matches see beyond it
+  narrow.h_max = 10;
+  const PairSurvey a = survey_with_truth(p, narrow);
+  EXPECT_EQ(a.range_source, "matches");
+  EXPECT_DOUBLE_EQ(a.altitude_range[0], free.altitude_range[0]);
+  EXPECT_DOUBLE_EQ(a.altitude_range[1], free.altitude_range[1]);
+  EXPECT_TRUE(a.warning.empty());
+  SurveyOptions wide;
+  wide.h_min = -200;
+  wide.h_max = 300;
+  const PairSurvey b = survey_with_truth(p, wide);
+  EXPECT_DOUBLE_EQ(b.altitude_range[0], -200);
+  EXPECT_DOUBLE_EQ(b.altitude_range[1], 300);
+  SurveyOptions apart;  // meets none of the matches: both are searched, and a warning says so
+  apart.h_min = 500;
+  apart.h_max = 600;
+  const PairSurvey c = survey_with_truth(p, apart);
+  EXPECT_DOUBLE_EQ(c.altitude_range[0], free.altitude_range[0]);
+  EXPECT_DOUBLE_EQ(c.altitude_range[1], 600);
+  EXPECT_NE(c.warning.find("outside the given altitude range"), std::string::npos) << c.warning;
+}
+
+TEST(Survey, TooFewMatchesTakeTheRpcRangeLoudly) {
+  test::ScratchDir dir;
+  const SyntheticPair p = make_pair(dir.path(), synth::preset_spec("synchronic"));
+  const PairSurvey s = survey_with_truth(p, {}, [](const match::Match& m) {
+    return m.left.x > 10 || m.left.y > 10;  // a handful left
+  });
+  EXPECT_LT(s.matches.size(), 20u);
+  EXPECT_EQ(s.range_source, "rpc");
+  EXPECT_NE(s.warning.find("RPC's whole altitude range"), std::string::npos) << s.warning;
+  const rpc::RpcModel& l = p.inputs.left_rpc;
+  EXPECT_DOUBLE_EQ(s.altitude_range[0], l.alt_offset - std::abs(l.alt_scale));
+  // A tile then says it fell back and makes no vertical correction.
+  RectifyOptions t;
+  t.roi = match::Box{64, 64, 128, 128};
+  const Rectification r = rectify_tile(p.inputs, t, s, TileRange::Local);
+  EXPECT_EQ(r.range_source, "rpc");
+  EXPECT_FALSE(r.fallback.empty());
+  EXPECT_EQ(r.vertical_s, 0.0);
+}
+
+// The tile's canvas from the survey: the truth inside the tile lies on rows (the pointing bias
+// removed) and within the disparity range, which is the tile's and not the whole RPC range.
+void expect_tile_holds_its_truth(const SyntheticPair& p, const Rectification& r,
+                                 const match::Box& tile) {
+  std::vector<double> vertical;
+  int inside = 0;
+  for (const match::Match& m : p.truth.pairs) {
+    if (!in_box(tile, m.left)) continue;
+    ++inside;
+    const Point2 a = r.h_left.apply(m.left), b = r.h_right.apply(m.right);
+    vertical.push_back(std::abs(a.y - b.y));
+    ASSERT_GE(a.x - b.x, r.d_min) << m.left.x << "," << m.left.y;
+    ASSERT_LE(a.x - b.x, r.d_max) << m.left.x << "," << m.left.y;
+  }
+  ASSERT_GT(inside, 150);
+  EXPECT_LT(quantile(vertical, 0.5), 0.1);
+  EXPECT_LT(quantile(vertical, 0.99), 0.3);
+}
+
+TEST(SurveyTile, VerticalCorrectionRemovesAPointingBias) {
+  test::ScratchDir dir;
+  synth::DatasetSpec spec = synth::preset_spec("synchronic");
+  spec.views[1].rpc_bias_x_px = 1.5;
+  spec.views[1].rpc_bias_y_px = -3.0;
+  const SyntheticPair p = make_pair(dir.path(), spec);
+  const PairSurvey s = survey_with_truth(p);
+  EXPECT_GT(std::abs(s.residual_median_px), 1.0);  // the survey sees the bias
+  RectifyOptions o;
+  o.roi = match::Box{128, 0, 128, 128};
+  const Rectification r = rectify_tile(p.inputs, o, s, TileRange::Local);
+  EXPECT_EQ(r.range_source, "tile matches");
+  EXPECT_GT(std::abs(r.vertical_s), 1.0);
+  expect_tile_holds_its_truth(p, r, *o.roi);
+  // The range is the tile's heights with margin, inside the pair's.
+  EXPECT_GE(r.h_min, s.altitude_range[0] - 1e-9);
+  EXPECT_LE(r.h_max, s.altitude_range[1] + 1e-9);
+  // A window of the pair's canvas (its affine error here is below the threshold), at a
+  // whole-pixel translation.
+  EXPECT_LT(r.rpc_epipolar_rms_px, 0.05);
+  EXPECT_EQ(r.translation_t, std::floor(r.translation_t));
+}
+
+TEST(SurveyTile, TileWithoutMatchesOfItsOwnTakesItsNeighbours) {
+  test::ScratchDir dir;
+  const SyntheticPair p = make_pair(dir.path(), synth::preset_spec("hard"));
+  const match::Box tile{96, 96, 64, 64};
+  // No survey match within 80 px of the tile: the neighbourhood must grow to find any.
+  const match::Box hole{16, 16, 224, 224};
+  const PairSurvey s =
+      survey_with_truth(p, {}, [&](const match::Match& m) { return in_box(hole, m.left); });
+  ASSERT_GE(s.matches.size(), 20u);
+  RectifyOptions o;
+  o.roi = tile;
+  const Rectification r = rectify_tile(p.inputs, o, s, TileRange::Local);
+  EXPECT_GT(r.range_context_px, 64.0);
+  EXPECT_GE(r.range_matches, 20);
+  expect_tile_holds_its_truth(p, r, tile);
+}
+
+TEST(SurveyTile, RetryRangeWidensThePairsRange) {
+  test::ScratchDir dir;
+  const SyntheticPair p = make_pair(dir.path(), synth::preset_spec("synchronic"));
+  const PairSurvey s = survey_with_truth(p);
+  RectifyOptions o;
+  o.roi = match::Box{0, 0, 128, 128};
+  const auto [lo, hi] = retry_altitude_range(s, o);
+  const double span = s.altitude_range[1] - s.altitude_range[0];
+  EXPECT_NEAR(lo, s.altitude_range[0] - std::max(50.0, 0.5 * span), 1e-9);
+  EXPECT_NEAR(hi, s.altitude_range[1] + std::max(50.0, 0.5 * span), 1e-9);
+  const Rectification r = rectify_tile(p.inputs, o, s, TileRange::Pair);
+  EXPECT_EQ(r.range_source, "pair range");
+  EXPECT_NEAR(r.h_min, lo, 1e-9);
+  expect_tile_holds_its_truth(p, r, *o.roi);
+}
+
+TEST(SurveyFile, RoundTripsAndIsReusedOnlyWithItsFingerprint) {
+  test::ScratchDir dir;
+  const SyntheticPair p = make_pair(dir.path(), synth::preset_spec("synchronic"));
+  const PairSurvey s = survey_with_truth(p);
+  const fs::path file = dir / "survey.json";
+  write_survey(file, s, "abc", {"test", "0", "test", ""});
+  const std::optional<PairSurvey> back = read_survey_if_current(file, "abc");
+  ASSERT_TRUE(back);
+  ASSERT_EQ(back->matches.size(), s.matches.size());
+  EXPECT_DOUBLE_EQ(back->matches[7].h, s.matches[7].h);
+  EXPECT_DOUBLE_EQ(back->altitude_range[1], s.altitude_range[1]);
+  EXPECT_EQ(back->range_source, s.range_source);
+  EXPECT_FALSE(read_survey_if_current(file, "another"));
+  test::write_text(file, "{ damaged");
+  EXPECT_FALSE(read_survey_if_current(file, "abc"));  // surveyed again, not an error
+}
+
+}  // namespace
+}  // namespace diastereo::rectify
