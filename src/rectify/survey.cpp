@@ -45,17 +45,18 @@ bool triangulate_match(const PairInputs& pair, SurveyMatch& m) {
   return std::isfinite(m.residual_px);
 }
 
-// The matches' range and the given one together (s2p's "wider_sift_exogenous"): the given range
-// is what the user knows the scene spans, the matches see what it may not (a taller roof, a
-// wrong number). When the two do not even meet, a warning says so: one of them is wrong.
-std::array<double, 2> with_given(std::array<double, 2> range, const SurveyOptions& o,
-                                 std::string& warning) {
-  if (!o.h_min || !o.h_max) return range;
-  if (range[1] < *o.h_min || range[0] > *o.h_max)
-    warning = cat("the matches' heights [", range[0], ", ", range[1],
-                  "] m (with margin) lie outside the given altitude range [", *o.h_min, ", ",
-                  *o.h_max, "] m: check altitude_range or the DEM (both are searched)");
-  return {std::min(range[0], *o.h_min), std::max(range[1], *o.h_max)};
+// The given range and the matches' together (s2p's "wider_sift_exogenous"): the given range is
+// what the user knows the scene spans, the matches see what it may miss (a taller roof, a wrong
+// number). The matches' own quantiles then need no margin: the given range is the margin.
+// When the two do not even meet, a warning says so: one of them is wrong.
+std::array<double, 2> with_given(const std::array<double, 2>& heights, double margin,
+                                 const SurveyOptions& o, std::string& warning) {
+  if (!o.h_min || !o.h_max) return {heights[0] - margin, heights[1] + margin};
+  if (heights[1] < *o.h_min || heights[0] > *o.h_max)
+    warning = cat("the matches' heights [", heights[0], ", ", heights[1],
+                  "] m lie outside the given altitude range [", *o.h_min, ", ", *o.h_max,
+                  "] m: check altitude_range or the DEM (both are searched)");
+  return {std::min(heights[0], *o.h_min), std::max(heights[1], *o.h_max)};
 }
 
 void set_range(PairSurvey& s, const PairInputs& pair, const SurveyOptions& o) {
@@ -64,8 +65,7 @@ void set_range(PairSurvey& s, const PairInputs& pair, const SurveyOptions& o) {
     for (const SurveyMatch& m : s.matches) h.push_back(m.h);
     s.heights = {quantile(h, o.quantile), quantile(h, 1 - o.quantile)};
     const double margin = std::max(o.margin_m, o.margin_share * (s.heights[1] - s.heights[0]));
-    s.altitude_range =
-        with_given({s.heights[0] - margin, s.heights[1] + margin}, o, s.warning);
+    s.altitude_range = with_given(s.heights, margin, o, s.warning);
     s.range_source = "matches";
     return;
   }

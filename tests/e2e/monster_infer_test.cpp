@@ -107,8 +107,9 @@ std::string sha256sum(const fs::path& file, const fs::path& scratch) {
   return read_text(out).substr(0, 64);
 }
 
-// Measured (GCC 12, x86-64; deterministic): 90.3% valid, bad-1px 29.9%, median |e| 0.48 px,
-// bias within 1 px +0.15 px, spread 0.32 px — the +0.1 px offset and 0.3 px spread every matcher
+// Measured (GCC 12, x86-64; deterministic): 92.3% valid, bad-1px 41.2%, median |e| 0.62 px,
+// bias within 1 px +0.12 px, spread 0.37 px (since the pair survey: another canvas and range,
+// [50, 150] px instead of [35.5, 139.4]; it was 90.3 %, 29.9 %, 0.48 px) — the +0.1 px offset and 0.3 px spread every matcher
 // shows on this rendering (docs/sgm-match.md); the outliers are plain SAD's (no aggregation, no
 // left-right check). A sign flip makes the median error tens of px; a 1-px padding or crop
 // offset moves the median above 0.7 and the bias to about ±0.6.
@@ -125,7 +126,7 @@ TEST_F(MonsterInfer, TinyBlockMatcherFindsTheSyntheticDisparity) {
   EXPECT_GT(a.samples, 40000u);
   EXPECT_GT(a.valid_fraction(), 0.8);
   EXPECT_LT(a.median_abs, 0.7);
-  EXPECT_LT(a.bad1_rate(), 0.4);
+  EXPECT_LT(a.bad1_rate(), 0.45);
   EXPECT_LT(std::abs(a.inlier_bias), 0.3);
 
   const nlohmann::json doc = io::read_sidecar(scratch_->path() / "block.json", "disparity");

@@ -112,8 +112,9 @@ TEST(Survey, GivenRangeIsAlwaysCoveredAndTheMatchesWidenIt) {
   narrow.h_max = 10;
   const PairSurvey a = survey_with_truth(p, narrow);
   EXPECT_EQ(a.range_source, "matches");
-  EXPECT_DOUBLE_EQ(a.altitude_range[0], free.altitude_range[0]);
-  EXPECT_DOUBLE_EQ(a.altitude_range[1], free.altitude_range[1]);
+  // The matches' quantiles (no margin: the given range is the user's margin) where they exceed.
+  EXPECT_NEAR(a.altitude_range[0], free.heights[0], 1e-6);
+  EXPECT_NEAR(a.altitude_range[1], free.heights[1], 1e-6);
   EXPECT_TRUE(a.warning.empty());
   SurveyOptions wide;
   wide.h_min = -200;
@@ -125,7 +126,7 @@ TEST(Survey, GivenRangeIsAlwaysCoveredAndTheMatchesWidenIt) {
   apart.h_min = 500;
   apart.h_max = 600;
   const PairSurvey c = survey_with_truth(p, apart);
-  EXPECT_DOUBLE_EQ(c.altitude_range[0], free.altitude_range[0]);
+  EXPECT_NEAR(c.altitude_range[0], free.heights[0], 1e-6);
   EXPECT_DOUBLE_EQ(c.altitude_range[1], 600);
   EXPECT_NE(c.warning.find("outside the given altitude range"), std::string::npos) << c.warning;
 }

@@ -1,7 +1,7 @@
 #pragma once
 // The small synchronic scene the end-to-end tests share (128 m, two 256×256 views with their xyz
 // rasters), rectified by the real rpc-rectify with the scene's altitude range: disparity range
-// about [35.5, 139.4] px.
+// about [50, 150] px.
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
