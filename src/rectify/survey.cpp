@@ -231,8 +231,8 @@ std::optional<PairSurvey> read_survey_if_current(const std::filesystem::path& pa
     const json doc = io::read_sidecar(path, kSurveyKind);
     if (doc.value("fingerprint", "") != fingerprint) return std::nullopt;
     return survey_from_json(doc, path);
-  } catch (const Error&) {
-    return std::nullopt;  // damaged: survey again
+  } catch (const std::exception&) {
+    return std::nullopt;  // damaged (not JSON, wrong types): survey again
   }
 }
 

@@ -25,7 +25,6 @@ inline SmallSyntheticPair make_small_synthetic_pair(const std::filesystem::path&
   for (synth::ViewSpec& v : spec.views) v.width = v.height = 256, v.supersampling = 2;
   const nlohmann::json doc = synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}},
                                                   {"test", "0", "test", "x"}, Execution{});
-  auto quoted = [](const std::filesystem::path& p) { return "'" + p.string() + "'"; };
   SmallSyntheticPair pair;
   pair.epsg = doc["epsg"].get<int>();
   pair.rect = dir / "rect" / "rect.json";

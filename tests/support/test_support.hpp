@@ -51,6 +51,11 @@ Error error_from(F&& call) {
   return Error(ErrorKind::Runtime, "");
 }
 
+// A path in single quotes, for the command lines of run_tool.
+inline std::string quoted(const std::filesystem::path& p) {
+  return "'" + p.string() + "'";
+}
+
 // Runs build/bin/<tool> with `args` (already shell-quoted by the caller where needed).
 CommandResult run_tool(const std::string& tool, const std::string& args);
 
