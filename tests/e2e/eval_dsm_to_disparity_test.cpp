@@ -81,8 +81,8 @@ bool away_from_edges(const Image<double>& xyz, int x, int y) {
 // % bound.
 TEST_F(DsmToDisparity, AgreesWithTheExactDisparitiesOnVisibleNonEdgePixels) {
   const CommandResult run =
-      run_tool("dsm-to-disparity", quoted(rect()) + " --dsm " + quoted(dir() / "gt_dsm.tif") + " -o " +
-                                       quoted(dir() / "gt_disp.tif") + " --quiet");
+      run_tool("dsm-to-disparity", shell_quoted(rect()) + " --dsm " + shell_quoted(dir() / "gt_dsm.tif") + " -o " +
+                                       shell_quoted(dir() / "gt_disp.tif") + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const ImageF d = io::read_raster(dir() / "gt_disp.tif");
   const rectify::Rectification r = rectify::read_rectification(rect()).rectification;
@@ -139,9 +139,9 @@ TEST_F(DsmToDisparity, WritesTheTrainingLayout) {
   const fs::path root = dir() / "train";
   for (int i = 0; i < 2; ++i) {
     const CommandResult run = run_tool(
-        "dsm-to-disparity", quoted(rect()) + " --dsm " + quoted(dir() / "gt_dsm.tif") + " -o " +
-                                quoted(dir() / "npy_gt.tif") + " --quiet --format npy --npy-root " +
-                                quoted(root) + " --split diachronic --sift-matches 12");
+        "dsm-to-disparity", shell_quoted(rect()) + " --dsm " + shell_quoted(dir() / "gt_dsm.tif") + " -o " +
+                                shell_quoted(dir() / "npy_gt.tif") + " --quiet --format npy --npy-root " +
+                                shell_quoted(root) + " --split diachronic --sift-matches 12");
     ASSERT_EQ(run.exit_code, 0) << run.err;
   }
   const rectify::Rectification r = rectify::read_rectification(rect()).rectification;
@@ -170,12 +170,12 @@ TEST_F(DsmToDisparity, RefusesBadInput) {
   // A DSM without georeferencing and no DFC .txt: exit 3 naming the file.
   const fs::path bare = dir() / "bare.tif";
   io::write_raster(bare, ImageF(8, 8, 1, 1.0f));
-  CommandResult run = run_tool("dsm-to-disparity", quoted(rect()) + " --dsm " + quoted(bare) + " -o " +
-                                                       quoted(dir() / "x.tif") + " --quiet");
+  CommandResult run = run_tool("dsm-to-disparity", shell_quoted(rect()) + " --dsm " + shell_quoted(bare) + " -o " +
+                                                       shell_quoted(dir() / "x.tif") + " --quiet");
   EXPECT_EQ(run.exit_code, 3) << run.err;
   EXPECT_NE(run.err.find("bare.tif"), std::string::npos) << run.err;
   run = run_tool("dsm-to-disparity",
-                 quoted(rect()) + " --dsm " + quoted(dir() / "gt_dsm.tif") + " -o x.tif --upsample 0");
+                 shell_quoted(rect()) + " --dsm " + shell_quoted(dir() / "gt_dsm.tif") + " -o x.tif --upsample 0");
   EXPECT_EQ(run.exit_code, 2) << run.err;
 }
 

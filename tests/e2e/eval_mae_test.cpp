@@ -52,8 +52,8 @@ class EvalTools : public ::testing::Test {
 
   static CommandResult eval(const fs::path& pred, const std::string& report,
                             const std::string& extra = "") {
-    return run_tool("eval-mae", "--pred " + quoted(pred) + " --gt " + quoted(gt()) + " -o " +
-                                    quoted(dir() / "reports" / report) + " --quiet " + extra);
+    return run_tool("eval-mae", "--pred " + shell_quoted(pred) + " --gt " + shell_quoted(gt()) + " -o " +
+                                    shell_quoted(dir() / "reports" / report) + " --quiet " + extra);
   }
   static json report(const std::string& name) {
     return json::parse(read_text(dir() / "reports" / name));
@@ -66,7 +66,7 @@ ScratchDir* EvalTools::scratch_ = nullptr;
 TEST_F(EvalTools, RecoversShiftAndOffsetAndDrawsTheErrors) {
   const CommandResult run = eval(prediction("shifted", 6, -3, 1.75f), "a.json",
                                  "--method sgm --split diachronic --pair p1 --error-map " +
-                                     quoted(dir() / "err.tif") + " --quicklook " + quoted(dir() / "err.png"));
+                                     shell_quoted(dir() / "err.tif") + " --quicklook " + shell_quoted(dir() / "err.png"));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const json r = report("a.json");
   EXPECT_EQ(r["labels"]["aoi"], "JAX_901");
@@ -102,7 +102,7 @@ TEST_F(EvalTools, UndefinedMaeIsAStatusNotAZero) {
   const json r = report("nan.json");
   EXPECT_EQ(r["status"], "no_valid_pixels");
   EXPECT_TRUE(r["mae"]["raw"].is_null());
-  EXPECT_EQ(run_tool("eval-mae", "--gt " + quoted(gt()) + " -o x.json").exit_code, 2);
+  EXPECT_EQ(run_tool("eval-mae", "--gt " + shell_quoted(gt()) + " -o x.json").exit_code, 2);
 }
 
 // Two reports of their own folder through the paper's table.
@@ -115,7 +115,7 @@ TEST_F(EvalTools, TableOfTheReports) {
           .exit_code,
       0);
   const CommandResult run =
-      run_tool("eval-table", quoted(dir() / "reports" / "table") + " --csv " + quoted(dir() / "t.csv"));
+      run_tool("eval-table", shell_quoted(dir() / "reports" / "table") + " --csv " + shell_quoted(dir() / "t.csv"));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("| method |"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("### MAE (m), no_trees_water (mae_filtered)"), std::string::npos);
@@ -123,7 +123,7 @@ TEST_F(EvalTools, TableOfTheReports) {
   EXPECT_NE(run.out.find("excluded"), std::string::npos);
   EXPECT_TRUE(fs::exists(dir() / "t.csv"));
   write_text(dir() / "not_a_report.json", "{}");
-  EXPECT_EQ(run_tool("eval-table", quoted(dir() / "not_a_report.json")).exit_code, 3);
+  EXPECT_EQ(run_tool("eval-table", shell_quoted(dir() / "not_a_report.json")).exit_code, 3);
 }
 
 TEST_F(EvalTools, DisparityMetrics) {
@@ -132,8 +132,8 @@ TEST_F(EvalTools, DisparityMetrics) {
   io::write_raster(dir() / "gt_d.tif", gt_d);
   io::write_raster(dir() / "pred_d.tif", pred);
   const CommandResult run = run_tool(
-      "eval-disparity", "--pred " + quoted(dir() / "pred_d.tif") + " --gt " + quoted(dir() / "gt_d.tif") +
-                            " -o " + quoted(dir() / "dm.json") + " --pairs-csv " + quoted(dir() / "dm.csv"));
+      "eval-disparity", "--pred " + shell_quoted(dir() / "pred_d.tif") + " --gt " + shell_quoted(dir() / "gt_d.tif") +
+                            " -o " + shell_quoted(dir() / "dm.json") + " --pairs-csv " + shell_quoted(dir() / "dm.csv"));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const json m = json::parse(read_text(dir() / "dm.json"));
   EXPECT_DOUBLE_EQ(m["global"]["epe"].get<double>(), 0.5);
@@ -141,7 +141,7 @@ TEST_F(EvalTools, DisparityMetrics) {
   EXPECT_EQ(m["global"]["valid_gt_pixels"], 32 * 16 - 1);
   EXPECT_EQ(read_text(dir() / "dm.csv").substr(0, 31), "file,epe,rmse,good1,good3,good5");
   EXPECT_EQ(
-      run_tool("eval-disparity", "--pred " + quoted(dir() / "pred_d.tif") + " -o x.json").exit_code, 2);
+      run_tool("eval-disparity", "--pred " + shell_quoted(dir() / "pred_d.tif") + " -o x.json").exit_code, 2);
 }
 
 }  // namespace

@@ -81,8 +81,8 @@ class MonsterInfer : public ::testing::Test {
 
   static CommandResult infer(const std::string& name, const std::string& options,
                              const std::string& model = "") {
-    return run_tool("monster-infer", quoted(*rect_) + " --model " + quoted(model.empty() ? *model_ : model) +
-                                         " -o " + quoted(output(name)) + " --device cpu --quiet " +
+    return run_tool("monster-infer", shell_quoted(*rect_) + " --model " + shell_quoted(model.empty() ? *model_ : model) +
+                                         " -o " + shell_quoted(output(name)) + " --device cpu --quiet " +
                                          options);
   }
   static fs::path output(const std::string& name) { return scratch_->path() / (name + ".tif"); }
@@ -99,7 +99,7 @@ std::string* MonsterInfer::model_ = nullptr;
 
 std::string sha256sum(const fs::path& file, const fs::path& scratch) {
   const fs::path out = scratch / "sum.txt";
-  if (std::system(("sha256sum " + quoted(file) + " > " + quoted(out)).c_str()) != 0) return "";
+  if (std::system(("sha256sum " + shell_quoted(file) + " > " + shell_quoted(out)).c_str()) != 0) return "";
   return read_text(out).substr(0, 64);
 }
 
@@ -227,7 +227,7 @@ TEST_F(MonsterInfer, PipelineRunsTheNetwork) {
       {"dsm", {{"like", (dir / "gt_dsm.tif").string()}}},
       {"output", (dir / "pipeline").string()}};
   write_text(dir / "pipeline.json", config.dump());
-  CommandResult run = run_tool("diastereo", "run " + quoted(dir / "pipeline.json") + " --quiet");
+  CommandResult run = run_tool("diastereo", "run " + shell_quoted(dir / "pipeline.json") + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const nlohmann::json log = io::read_sidecar(dir / "pipeline" / "run.json", "run");
   ASSERT_EQ(log["units"].size(), 1u);
@@ -236,9 +236,9 @@ TEST_F(MonsterInfer, PipelineRunsTheNetwork) {
   EXPECT_EQ(disp["model"]["architecture"], "monster");
   const nlohmann::json rect = io::read_sidecar(unit / "rect" / "rect.json", "rectification");
   EXPECT_EQ(rect["warp"], "paper");
-  run = run_tool("eval-mae", "--pred " + quoted(dir / "pipeline" / "dsm.tif") + " --gt " +
-                                 quoted(dir / "gt_dsm.tif") + " -o " +
-                                 quoted(dir / "pipeline" / "report.json") + " --quiet --no-align");
+  run = run_tool("eval-mae", "--pred " + shell_quoted(dir / "pipeline" / "dsm.tif") + " --gt " +
+                                 shell_quoted(dir / "gt_dsm.tif") + " -o " +
+                                 shell_quoted(dir / "pipeline" / "report.json") + " --quiet --no-align");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const nlohmann::json report = io::read_sidecar(dir / "pipeline" / "report.json", "evaluation");
   // Plain 9x9 SAD without any filtering (outliers: MAE ~5 m, and they mislead the NCC

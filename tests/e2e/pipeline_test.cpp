@@ -85,9 +85,9 @@ std::vector<std::uint8_t> seam_cells(const fs::path& scene, int at, int band) {
 }
 
 TEST_F(Pipeline, TilesLeaveNoSeams) {
-  CommandResult run = run_tool("diastereo", "run " + quoted(config("one", 1024)) + " --quiet");
+  CommandResult run = run_tool("diastereo", "run " + shell_quoted(config("one", 1024)) + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  run = run_tool("diastereo", "run " + quoted(config("four", 256)) + " --quiet");
+  run = run_tool("diastereo", "run " + shell_quoted(config("four", 256)) + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_EQ(run_log("one")["units"].size(), 1u);
   EXPECT_EQ(run_log("four")["units"].size(), 4u);
@@ -120,9 +120,9 @@ TEST_F(Pipeline, TilesLeaveNoSeams) {
   EXPECT_LT(lost_rest, 0.1);
   EXPECT_LT(c.median_abs, 0.2);
   // Against the scene's truth, the paper's metric.
-  run = run_tool("eval-mae", "--pred " + quoted(out("four") / "dsm.tif") + " --gt " +
-                                 quoted(scratch_->path() / "scene" / "gt_dsm.tif") + " -o " +
-                                 quoted(out("four") / "report.json") + " --quiet");
+  run = run_tool("eval-mae", "--pred " + shell_quoted(out("four") / "dsm.tif") + " --gt " +
+                                 shell_quoted(scratch_->path() / "scene" / "gt_dsm.tif") + " -o " +
+                                 shell_quoted(out("four") / "report.json") + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const json report = io::read_sidecar(out("four") / "report.json", "evaluation");
   EXPECT_LT(report["variants"]["raw"]["mae"].get<double>(), 1.0);
@@ -130,13 +130,13 @@ TEST_F(Pipeline, TilesLeaveNoSeams) {
 
 TEST_F(Pipeline, RerunReusesCompleteUnitsAndRedoesDamagedOnes) {
   const fs::path cfg = config("rerun", 256);
-  ASSERT_EQ(run_tool("diastereo", "run " + quoted(cfg) + " --quiet").exit_code, 0);
+  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
   const ImageF first = io::read_raster(out("rerun") / "dsm.tif");
-  ASSERT_EQ(run_tool("diastereo", "run " + quoted(cfg) + " --quiet").exit_code, 0);
+  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
   for (const json& u : run_log("rerun")["units"]) EXPECT_EQ(u["status"], "skipped");
   const std::string damaged = run_log("rerun")["units"][2]["dir"];
   fs::remove(out("rerun") / damaged / "cloud.ply");
-  ASSERT_EQ(run_tool("diastereo", "run " + quoted(cfg) + " --quiet").exit_code, 0);
+  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
   const json log = run_log("rerun");
   for (const json& u : log["units"])
     EXPECT_EQ(u["status"], u["dir"] == damaged ? "ok" : "skipped") << u["dir"];
@@ -146,9 +146,9 @@ TEST_F(Pipeline, RerunReusesCompleteUnitsAndRedoesDamagedOnes) {
 }
 
 TEST_F(Pipeline, ConfigChangeRecomputesEveryStage) {
-  ASSERT_EQ(run_tool("diastereo", "run " + quoted(config("change", 256)) + " --quiet").exit_code, 0);
+  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(config("change", 256)) + " --quiet").exit_code, 0);
   const json p2 = {{"matcher", {{"p2", 64}}}};
-  ASSERT_EQ(run_tool("diastereo", "run " + quoted(config("change", 256, p2)) + " --quiet").exit_code, 0);
+  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(config("change", 256, p2)) + " --quiet").exit_code, 0);
   for (const json& u : run_log("change")["units"]) {
     EXPECT_EQ(u["status"], "ok");
     for (const char* stage : {"rectify", "match", "triangulate"})
@@ -158,10 +158,10 @@ TEST_F(Pipeline, ConfigChangeRecomputesEveryStage) {
 
 TEST_F(Pipeline, FailingUnitIsReportedAndTheOthersGoOn) {
   const fs::path cfg = config("failing", 256);
-  ASSERT_EQ(run_tool("diastereo", "run " + quoted(cfg) + " --quiet").exit_code, 0);
+  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
   const std::string broken = run_log("failing")["units"][1]["dir"];
   write_text(out("failing") / broken / "rect" / "rect.json", "{ not json");
-  const CommandResult run = run_tool("diastereo", "run " + quoted(cfg) + " --quiet --from match");
+  const CommandResult run = run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet --from match");
   EXPECT_EQ(run.exit_code, 5) << run.err;
   EXPECT_NE(run.err.find(broken), std::string::npos) << run.err;
   const json log = run_log("failing");
@@ -176,22 +176,22 @@ TEST_F(Pipeline, FailingUnitIsReportedAndTheOthersGoOn) {
 
 TEST_F(Pipeline, PlanRunUnitMergeGiveTheDsmOfRun) {
   const fs::path cfg = config("batch", 256);
-  CommandResult r = run_tool("diastereo", "plan " + quoted(cfg) + " --quiet");
+  CommandResult r = run_tool("diastereo", "plan " + shell_quoted(cfg) + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out, "4\n");
   const fs::path plan = out("batch") / "plan.json";
-  r = run_tool("diastereo", "merge " + quoted(plan) + " --quiet");
+  r = run_tool("diastereo", "merge " + shell_quoted(plan) + " --quiet");
   EXPECT_EQ(r.exit_code, 5) << r.err;  // nothing done yet: says which units are missing
   EXPECT_NE(r.err.find("4 of 4 units are not complete"), std::string::npos) << r.err;
   for (int i = 3; i >= 0; --i)  // any order
     ASSERT_EQ(
-        run_tool("diastereo", "run-unit " + quoted(plan) + " --index " + std::to_string(i) + " --quiet")
+        run_tool("diastereo", "run-unit " + shell_quoted(plan) + " --index " + std::to_string(i) + " --quiet")
             .exit_code,
         0);
-  r = run_tool("diastereo", "run-unit " + quoted(plan) + " --index 4 --quiet");
+  r = run_tool("diastereo", "run-unit " + shell_quoted(plan) + " --index 4 --quiet");
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  ASSERT_EQ(run_tool("diastereo", "merge " + quoted(plan) + " --quiet").exit_code, 0);
-  ASSERT_EQ(run_tool("diastereo", "run " + quoted(config("batch_ref", 256)) + " --quiet").exit_code, 0);
+  ASSERT_EQ(run_tool("diastereo", "merge " + shell_quoted(plan) + " --quiet").exit_code, 0);
+  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(config("batch_ref", 256)) + " --quiet").exit_code, 0);
   const Comparison c = compare(io::read_raster(out("batch") / "dsm.tif"),
                                io::read_raster(out("batch_ref") / "dsm.tif"), 0);
   EXPECT_EQ(c.far, 0u);
@@ -201,7 +201,7 @@ TEST_F(Pipeline, PlanRunUnitMergeGiveTheDsmOfRun) {
 TEST_F(Pipeline, BadConfigIsRefused) {
   const fs::path path = scratch_->path() / "bad.json";
   write_text(path, R"({"images": ["scene/left.tif", "scene/right.tif"], "tile": {"size": 9}})");
-  const CommandResult r = run_tool("diastereo", "run " + quoted(path));
+  const CommandResult r = run_tool("diastereo", "run " + shell_quoted(path));
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.err.find("unknown key /tile"), std::string::npos) << r.err;
 }
@@ -224,15 +224,15 @@ TEST(PipelineDiachronic, ClassicalPathRunsAndIsPoor) {
                     {"dsm", {{"like", "scene/gt_dsm.tif"}}},
                     {"output", "out"}};
   write_text(scratch / "config.json", doc.dump());
-  CommandResult r = run_tool("diastereo", "run " + quoted(scratch / "config.json") + " --quiet");
+  CommandResult r = run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json log = io::read_sidecar(scratch.path() / "out" / "run.json", "run");
   const fs::path unit = scratch.path() / "out" / log["units"][0]["dir"].get<std::string>();
   const json rect = io::read_sidecar(unit / "rect" / "rect.json", "rectification");
   EXPECT_FALSE(rect["fallback"].is_null());
-  r = run_tool("eval-mae", "--pred " + quoted(scratch.path() / "out" / "dsm.tif") + " --gt " +
-                               quoted(scratch.path() / "scene" / "gt_dsm.tif") + " -o " +
-                               quoted(scratch.path() / "out" / "report.json") + " --quiet");
+  r = run_tool("eval-mae", "--pred " + shell_quoted(scratch.path() / "out" / "dsm.tif") + " --gt " +
+                               shell_quoted(scratch.path() / "scene" / "gt_dsm.tif") + " -o " +
+                               shell_quoted(scratch.path() / "out" / "report.json") + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json report = io::read_sidecar(scratch.path() / "out" / "report.json", "evaluation");
   const double mae = report["variants"]["raw"]["mae"].get<double>();
@@ -252,7 +252,7 @@ TEST(PipelinePleiades, AgreesWithS2p) {
                     {"dsm", {{"like", s2p.string()}, {"aggregation", "mean"}}},
                     {"output", "out"}};
   write_text(scratch / "config.json", doc.dump());
-  const CommandResult r = run_tool("diastereo", "run " + quoted(scratch / "config.json") + " --quiet");
+  const CommandResult r = run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const ImageF ours = io::read_raster(scratch.path() / "out" / "dsm.tif");
   const ImageF theirs = io::read_raster(s2p);

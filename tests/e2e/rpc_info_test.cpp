@@ -10,7 +10,7 @@
 namespace diastereo::test {
 namespace {
 
-std::string quoted(const std::filesystem::path& p) {
+std::string shell_quoted(const std::filesystem::path& p) {
   return "'" + p.string() + "'";
 }
 
@@ -51,14 +51,14 @@ TEST(RpcInfoCli, UsageErrorsExitTwo) {
 
 TEST(RpcInfoCli, SummaryOfThePleiadesImage) {
   DIASTEREO_REQUIRE_DATA(image, "pleiades_pair/img_01.tif");
-  const CommandResult r = run_tool("rpc-info", quoted(image) + " --json");
+  const CommandResult r = run_tool("rpc-info", shell_quoted(image) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["image_size"], nlohmann::json({1024, 1024}));
   EXPECT_TRUE(j["rpc"]["row_offset"].is_number()) << j.dump();
   EXPECT_EQ(j["rpc"]["col_num"].size(), 20u);
   // The text summary prints the same numbers.
-  const CommandResult text = run_tool("rpc-info", quoted(image));
+  const CommandResult text = run_tool("rpc-info", shell_quoted(image));
   ASSERT_EQ(text.exit_code, 0) << text.err;
   EXPECT_EQ(text.out.find("null"), std::string::npos) << text.out;
   EXPECT_NE(text.out.find("Offsets:     row "), std::string::npos) << text.out;
@@ -71,14 +71,14 @@ TEST(RpcInfoCli, SummaryOfThePleiadesImage) {
 TEST(RpcInfoCli, ProjectAndLocalizeAreInverse) {
   DIASTEREO_REQUIRE_DATA(image, "pleiades_pair/img_01.tif");
   const CommandResult loc =
-      run_tool("rpc-info", quoted(image) + " --localize 100.25 700.5 120 --json");
+      run_tool("rpc-info", shell_quoted(image) + " --localize 100.25 700.5 120 --json");
   ASSERT_EQ(loc.exit_code, 0) << loc.err;
   const auto g = nlohmann::json::parse(loc.out)["localization"];
   ASSERT_TRUE(g["converged"].get<bool>());
   char args[256];
   std::snprintf(args, sizeof args, " --project %.15f %.15f 120 --json", g["lon"].get<double>(),
                 g["lat"].get<double>());
-  const CommandResult proj = run_tool("rpc-info", quoted(image) + args);
+  const CommandResult proj = run_tool("rpc-info", shell_quoted(image) + args);
   ASSERT_EQ(proj.exit_code, 0) << proj.err;
   const auto p = nlohmann::json::parse(proj.out)["projection"];
   EXPECT_NEAR(p["x"].get<double>(), 100.25, 1e-6);
@@ -87,7 +87,7 @@ TEST(RpcInfoCli, ProjectAndLocalizeAreInverse) {
 
 TEST(RpcInfoCli, FootprintIsAClosedGeoJsonPolygon) {
   DIASTEREO_REQUIRE_DATA(rpc, "rpc/rpc_WV2.xml");
-  const CommandResult r = run_tool("rpc-info", quoted(rpc) + " --footprint 100");
+  const CommandResult r = run_tool("rpc-info", shell_quoted(rpc) + " --footprint 100");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto f = nlohmann::json::parse(r.out);
   EXPECT_EQ(f["geometry"]["type"], "Polygon");
@@ -114,7 +114,7 @@ TEST(RpcInfoCli, MissingFileExitsThree) {
 
 TEST(RpcInfoCli, UnsupportedXmlExitsThree) {
   DIASTEREO_REQUIRE_DATA(rpc, "rpc/rpc_unsupported.xml");
-  const CommandResult r = run_tool("rpc-info", quoted(rpc));
+  const CommandResult r = run_tool("rpc-info", shell_quoted(rpc));
   expect_one_line_error(r, 3, "rpc_unsupported.xml");
   EXPECT_NE(r.err.find("unsupported RPC format"), std::string::npos) << r.err;
 }
@@ -150,7 +150,7 @@ TEST_P(RpcInfoBadInput, ExitsThreeNamingFileAndField) {
   const std::string field = GetParam().field;
   const auto path = dir / "bad_RPC.TXT";
   write_text(path, contents);
-  const CommandResult r = run_tool("rpc-info", quoted(path));
+  const CommandResult r = run_tool("rpc-info", shell_quoted(path));
   expect_one_line_error(r, 3, "bad_RPC.TXT");
   EXPECT_NE(r.err.find(field), std::string::npos) << "field " << field << " not named: " << r.err;
 }
@@ -168,12 +168,12 @@ INSTANTIATE_TEST_SUITE_P(
 TEST(RpcInfoCli, EmptyAndBinaryFilesExitThree) {
   ScratchDir dir;
   write_text(dir / "empty.txt", "");
-  expect_one_line_error(run_tool("rpc-info", quoted(dir / "empty.txt")), 3, "empty.txt");
+  expect_one_line_error(run_tool("rpc-info", shell_quoted(dir / "empty.txt")), 3, "empty.txt");
   std::string bytes(4096, '\0');
   std::mt19937 rng(1);
   for (char& c : bytes) c = static_cast<char>(rng());
   write_text(dir / "noise.bin", bytes);
-  expect_one_line_error(run_tool("rpc-info", quoted(dir / "noise.bin")), 3, "noise.bin");
+  expect_one_line_error(run_tool("rpc-info", shell_quoted(dir / "noise.bin")), 3, "noise.bin");
 }
 
 }  // namespace

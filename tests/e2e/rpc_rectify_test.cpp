@@ -29,8 +29,8 @@ double quantile_abs(std::vector<double> v, double p) {
 // SIFT matches found afresh on the rectified pair: an independent check of its rows.
 nlohmann::json match_rectified(const fs::path& dir) {
   const CommandResult r =
-      run_tool("lightglue-match", quoted(dir / "left.tif") + " " + quoted(dir / "right.tif") + " -o " +
-                                      quoted(dir / "check.json") + " --quiet");
+      run_tool("lightglue-match", shell_quoted(dir / "left.tif") + " " + shell_quoted(dir / "right.tif") + " -o " +
+                                      shell_quoted(dir / "check.json") + " --quiet");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return nlohmann::json::parse(read_text(dir / "check.json"))["matches"];
 }
@@ -40,7 +40,7 @@ TEST(RpcRectifyCli, PleiadesPairRowsAlignAndTheRangeHoldsTheMatches) {
   DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
   ScratchDir dir;
   const CommandResult r =
-      run_tool("rpc-rectify", quoted(left) + " " + quoted(right) + " -o " + quoted(dir.path()) +
+      run_tool("rpc-rectify", shell_quoted(left) + " " + shell_quoted(right) + " -o " + shell_quoted(dir.path()) +
                                   " --roi 150 150 700 700 --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const rectify::RectifiedPair pair = rectify::read_rectification(dir / "rect.json");
@@ -78,8 +78,8 @@ SyntheticRun rectify_synthetic(const fs::path& dir, synth::DatasetSpec spec,
   const std::string l = spec.views[0].name, r = spec.views[1].name;
   SyntheticRun run;
   run.truth = exact_correspondences(dir, l, r, doc["epsg"].get<int>());
-  run.result = run_tool("rpc-rectify", quoted(dir / (l + ".tif")) + " " + quoted(dir / (r + ".tif")) +
-                                           " -o " + quoted(dir / "rect") + " --quiet " + extra);
+  run.result = run_tool("rpc-rectify", shell_quoted(dir / (l + ".tif")) + " " + shell_quoted(dir / (r + ".tif")) +
+                                           " -o " + shell_quoted(dir / "rect") + " --quiet " + extra);
   if (run.result.exit_code == 0) run.pair = rectify::read_rectification(dir / "rect" / "rect.json");
   return run;
 }
@@ -145,16 +145,16 @@ TEST(RpcRectifyCli, DiachronicPairWithoutMatchesFallsBackLoudly) {
 TEST(RpcRectifyCli, BadInputsExitThree) {
   ScratchDir dir;
   const SyntheticRun run = rectify_synthetic(dir.path(), synth::preset_spec("synchronic"));
-  const std::string left = quoted(dir / "left.tif"), right = quoted(dir / "right.tif");
+  const std::string left = shell_quoted(dir / "left.tif"), right = shell_quoted(dir / "right.tif");
   const auto expect_three = [&](const std::string& args, const std::string& says) {
-    const CommandResult r = run_tool("rpc-rectify", args + " -o " + quoted(dir / "bad"));
+    const CommandResult r = run_tool("rpc-rectify", args + " -o " + shell_quoted(dir / "bad"));
     EXPECT_EQ(r.exit_code, 3) << args << ": " << r.err;
     EXPECT_NE(r.err.find(says), std::string::npos) << r.err;
   };
   expect_three(left + " " + left, "same direction");
   expect_three(left + " " + right + " --roi 5000 5000 100 100", "outside the left image");
   io::write_raster(dir / "plain.tif", ImageF(64, 64, 1, 1.0f));
-  expect_three(left + " " + quoted(dir / "plain.tif"), "plain.tif");
+  expect_three(left + " " + shell_quoted(dir / "plain.tif"), "plain.tif");
   EXPECT_FALSE(fs::exists(dir / "bad" / "rect.json"));
 }
 

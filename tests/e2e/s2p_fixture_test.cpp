@@ -65,11 +65,11 @@ TEST(S2pFixture, TriangulatedTileMatchesS2pDsm) {
 
   // s2p: the tile's own pixels (edges included), no epipolar threshold, mean aggregation.
   CommandResult run =
-      run_tool("triangulate", quoted(scratch / "disp.json") + " -o " + quoted(scratch / "height.tif") +
+      run_tool("triangulate", shell_quoted(scratch / "disp.json") + " -o " + shell_quoted(scratch / "height.tif") +
                                   " --keep-all --left-roi 500 150 350 350 --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  run = run_tool("rasterize-dsm", quoted(scratch / "cloud.json") + " -o " + quoted(scratch / "dsm.tif") +
-                                      " --like " + quoted(s2p_dsm) + " --aggregation mean --quiet");
+  run = run_tool("rasterize-dsm", shell_quoted(scratch / "cloud.json") + " -o " + shell_quoted(scratch / "dsm.tif") +
+                                      " --like " + shell_quoted(s2p_dsm) + " --aggregation mean --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
 
   const ImageF ours = io::read_raster(scratch / "dsm.tif");
@@ -93,7 +93,7 @@ TEST(S2pFixture, TriangulatedTileMatchesS2pDsm) {
 
   // The exact solver gives the same DSM (the lattice interpolates exact epipolar curves).
   run =
-      run_tool("triangulate", quoted(scratch / "disp.json") + " -o " + quoted(scratch / "exact/height.tif") +
+      run_tool("triangulate", shell_quoted(scratch / "disp.json") + " -o " + shell_quoted(scratch / "exact/height.tif") +
                                   " --keep-all --left-roi 500 150 350 350 --quiet --exact");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const ImageF lattice_h = io::read_raster(scratch / "height.tif");

@@ -36,7 +36,7 @@ PipelineRun run_config(const fs::path& dir, const std::string& name, const json&
   full["output"] = (dir / name).string();
   write_text(config, full.dump(2));
   PipelineRun r;
-  r.result = run_tool("diastereo", "run " + quoted(config) + " --quiet");
+  r.result = run_tool("diastereo", "run " + shell_quoted(config) + " --quiet");
   const fs::path log = dir / name / "run.json";
   if (fs::exists(log)) r.log = io::read_sidecar(log, "run");
   r.dsm = dir / name / "dsm.tif";
@@ -165,8 +165,8 @@ TEST_P(TilingSynthetic, TilesAreAsGoodAsOneTile) {
     ASSERT_EQ(r.result.exit_code, 0) << preset << " " << name << ": " << r.result.err;
     EXPECT_EQ(fallbacks(dir.path() / name, r.log), 0) << preset << " " << name;
     const CommandResult eval =
-        run_tool("eval-mae", "--pred " + quoted(r.dsm) + " --gt " + quoted(scene / "gt_dsm.tif") + " -o " +
-                                 quoted(dir.path() / (name + ".report.json")) + " --quiet");
+        run_tool("eval-mae", "--pred " + shell_quoted(r.dsm) + " --gt " + shell_quoted(scene / "gt_dsm.tif") + " -o " +
+                                 shell_quoted(dir.path() / (name + ".report.json")) + " --quiet");
     ASSERT_EQ(eval.exit_code, 0) << eval.err;
     mae[tile] = io::read_sidecar(dir.path() / (name + ".report.json"), "evaluation")["variants"]
                                 ["raw"]["mae"]

@@ -29,8 +29,8 @@ inline SmallSyntheticPair make_small_synthetic_pair(const std::filesystem::path&
   pair.epsg = doc["epsg"].get<int>();
   pair.rect = dir / "rect" / "rect.json";
   pair.rectification =
-      run_tool("rpc-rectify", quoted(dir / "left.tif") + " " + quoted(dir / "right.tif") + " -o " +
-                                  quoted(dir / "rect") + " --quiet --alt-range -40 60");
+      run_tool("rpc-rectify", shell_quoted(dir / "left.tif") + " " + shell_quoted(dir / "right.tif") + " -o " +
+                                  shell_quoted(dir / "rect") + " --quiet --alt-range -40 60");
   return pair;
 }
 

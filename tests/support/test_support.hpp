@@ -52,7 +52,7 @@ Error error_from(F&& call) {
 }
 
 // A path in single quotes, for the command lines of run_tool.
-inline std::string quoted(const std::filesystem::path& p) {
+inline std::string shell_quoted(const std::filesystem::path& p) {
   return "'" + p.string() + "'";
 }
 
