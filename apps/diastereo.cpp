@@ -7,6 +7,7 @@
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/core/error.hpp"
 #include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/survey.hpp"
 
 namespace {
 
@@ -88,6 +89,19 @@ int run_unit(const Options& opt, const cli::Context& ctx) {
   return 0;
 }
 
+int survey(const Options& opt, const cli::Context& ctx) {
+  const pipeline::Plan plan = pipeline::read_plan(opt.plan);
+  const nlohmann::json surveys =
+      pipeline::survey_plan(plan, opt.force, provenance(ctx), ctx.execution());
+  if (!ctx.quiet())
+    for (const nlohmann::json& s : surveys)
+      std::cerr << "pair " << s["pair"][0] << "-" << s["pair"][1] << ": " << s["matches_kept"]
+                << " matches, altitude " << s["altitude_range"][0] << " to "
+                << s["altitude_range"][1] << " m (" << s["range_source"].get<std::string>()
+                << "), " << s["file"].get<std::string>() << '\n';
+  return 0;
+}
+
 int merge(const Options& opt, const cli::Context& ctx) {
   const auto progress = ctx.progress("merge");
   const pipeline::Plan plan = pipeline::read_plan(opt.plan);
@@ -114,7 +128,8 @@ int main(int argc, char** argv) {
        "A rerun reuses the complete units (--force recomputes, --from STAGE restarts a stage). "
        "Exit code 5 when some units failed (listed, and the others still done). For batch "
        "systems: `plan` lists the units, `run-unit` runs one (SLURM_ARRAY_TASK_ID when --index "
-       "is not given), `merge` makes the DSM once they are done.",
+       "is not given), `survey` makes the pairs' surveys the units share, `merge` makes the DSM "
+       "once they are done.",
        "diastereo run config.json\n"
        "  diastereo plan config.json -o out/plan.json && diastereo run-unit out/plan.json "
        "--index 0 && diastereo merge out/plan.json"});
@@ -136,6 +151,10 @@ int main(int argc, char** argv) {
   CLI::App* unit_cmd = app.add_subcommand("run-unit", "Run one unit of a plan");
   unit_cmd->add_option("PLAN", opt.plan, "plan.json")->required()->check(CLI::ExistingFile);
   unit_cmd->add_option("--index", opt.index, "Unit index (default: SLURM_ARRAY_TASK_ID)");
+  CLI::App* survey_cmd =
+      app.add_subcommand("survey", "Survey every pair of a plan (before its units run)");
+  survey_cmd->add_option("PLAN", opt.plan, "plan.json")->required()->check(CLI::ExistingFile);
+  survey_cmd->add_flag("--force", opt.force, "Survey again even where survey.json is current");
   CLI::App* merge_cmd = app.add_subcommand("merge", "Rasterize and fuse the units of a plan");
   merge_cmd->add_option("PLAN", opt.plan, "plan.json")->required()->check(CLI::ExistingFile);
   merge_cmd->add_flag("--partial", opt.partial, "Merge the complete units even if some are not");
@@ -148,6 +167,7 @@ int main(int argc, char** argv) {
     if (run_cmd->parsed()) return run(opt, ctx);
     if (plan_cmd->parsed()) return plan(opt, ctx);
     if (unit_cmd->parsed()) return run_unit(opt, ctx);
+    if (survey_cmd->parsed()) return survey(opt, ctx);
     return merge(opt, ctx);
   });
 }

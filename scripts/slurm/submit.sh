@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Submits a diastereo config to Slurm: `diastereo plan`, then one job array over the units
-# (`diastereo run-unit PLAN`, each task picks its unit from SLURM_ARRAY_TASK_ID) and a merge job
+# Submits a diastereo config to Slurm: `diastereo plan`, a survey job, one job array over the
+# units after it (`diastereo run-unit PLAN`, the unit from SLURM_ARRAY_TASK_ID) and a merge job
 # that starts when the whole array succeeded (--dependency=afterok). Prints the job ids.
 #
 #   scripts/slurm/submit.sh CONFIG [--out DIR] [--partition P] [--account A] [--time T]
@@ -113,9 +113,14 @@ submit() {  # submit ROLE SBATCH-ARGS...: prints the job id
   echo "${id%%;*}"  # --parsable prints id[;cluster]
 }
 
+# The pairs' surveys first, once each: the array's units of a pair then share one instead of
+# each making its own (docs/design/pair-survey.md).
+survey_id="$(submit survey --job-name=diastereo-survey --cpus-per-task="$cpus" \
+  ${common[@]+"${common[@]}"} --output="$logs/survey-%j.log" ${extra[@]+"${extra[@]}"} \
+  --wrap="$q_diastereo $threads survey $q_plan")"
 array_id="$(submit array --job-name=diastereo-units --array="$array" --cpus-per-task="$cpus" \
   "${gres[@]}" ${common[@]+"${common[@]}"} --output="$logs/unit-%A_%a.log" \
-  ${extra[@]+"${extra[@]}"} \
+  ${extra[@]+"${extra[@]}"} --dependency="afterok:$survey_id" \
   --wrap="$q_diastereo $threads run-unit $q_plan$unit_flags")"
 merge_id="$(submit merge --job-name=diastereo-merge --dependency="$dependency:$array_id" \
   --cpus-per-task="$cpus" ${common[@]+"${common[@]}"} --output="$logs/merge-%j.log" \
@@ -124,5 +129,6 @@ merge_id="$(submit merge --job-name=diastereo-merge --dependency="$dependency:$a
 
 echo "plan $plan ($units units, matcher $method, ${gpus} GPU(s) per unit)" >&2
 echo "logs $logs" >&2
+echo "survey $survey_id"
 echo "array $array_id"
 echo "merge $merge_id"

@@ -47,30 +47,6 @@ json range_summary(const std::vector<UnitReport>& units) {
   return {{"range_sources", sources}, {"retried", retried}};
 }
 
-// Every pair's survey, before any unit: the units of a pair then share it instead of racing
-// to compute it. Loud when a pair has too few matches.
-json survey_pairs(const Plan& plan, const RunOptions& options, const io::Provenance& provenance,
-                  const Execution& execution) {
-  const bool recompute = options.force || (options.from && *options.from == Stage::Rectify);
-  json out = json::array();
-  for (const auto& [left, right] : plan.pairs) {
-    const rectify::PairSurvey s =
-        pair_survey(plan, left, right, provenance, execution, recompute);
-    if (!s.warning.empty())
-      std::cerr << "warning: pair " << left << "-" << right << ": " << s.warning << '\n';
-    out.push_back({{"pair", {left, right}},
-                   {"file", fs::relative(survey_path(plan, left, right), plan.config.output)},
-                   {"matches_found", s.matches_found},
-                   {"matches_kept", s.matches.size()},
-                   {"overview_factor", s.overview_factor},
-                   {"altitude_range", s.altitude_range},
-                   {"range_source", s.range_source},
-                   {"warning", s.warning.empty() ? json(nullptr) : json(s.warning)},
-                   {"seconds", s.seconds}});
-  }
-  return out;
-}
-
 json stage_totals(const std::vector<UnitReport>& units) {
   json totals = json::object();
   for (const UnitReport& r : units)
@@ -145,7 +121,8 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
 
   RunReport report;
   const Clock::time_point survey_start = Clock::now();
-  const json surveys = survey_pairs(plan, options, provenance, execution);
+  const bool resurvey = options.force || (options.from && *options.from == Stage::Rectify);
+  const json surveys = survey_plan(plan, resurvey, provenance, execution);
   const double survey_s = std::chrono::duration<double>(Clock::now() - survey_start).count();
   const Clock::time_point units_start = Clock::now();
   report.units = run_units(plan, options, provenance, execution);

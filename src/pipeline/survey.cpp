@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <iostream>
 
 #include "diastereo/match/matcher.hpp"
 
@@ -90,6 +91,27 @@ rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
   fs::create_directories(path.parent_path());
   rectify::write_survey(path, survey, fingerprint, provenance);
   return survey;
+}
+
+json survey_plan(const Plan& plan, bool recompute, const io::Provenance& provenance,
+                 const Execution& execution) {
+  json out = json::array();
+  for (const auto& [left, right] : plan.pairs) {
+    const rectify::PairSurvey s =
+        pair_survey(plan, left, right, provenance, execution, recompute);
+    if (!s.warning.empty())
+      std::cerr << "warning: pair " << left << "-" << right << ": " << s.warning << '\n';
+    out.push_back({{"pair", {left, right}},
+                   {"file", fs::relative(survey_path(plan, left, right), plan.config.output)},
+                   {"matches_found", s.matches_found},
+                   {"matches_kept", s.matches.size()},
+                   {"overview_factor", s.overview_factor},
+                   {"altitude_range", s.altitude_range},
+                   {"range_source", s.range_source},
+                   {"warning", s.warning.empty() ? json(nullptr) : json(s.warning)},
+                   {"seconds", s.seconds}});
+  }
+  return out;
 }
 
 }  // namespace diastereo::pipeline

@@ -183,11 +183,18 @@ TEST_F(Pipeline, PlanRunUnitMergeGiveTheDsmOfRun) {
   r = run_tool("diastereo", "merge " + shell_quoted(plan) + " --quiet");
   EXPECT_EQ(r.exit_code, 5) << r.err;  // nothing done yet: says which units are missing
   EXPECT_NE(r.err.find("4 of 4 units are not complete"), std::string::npos) << r.err;
+  // The pairs' survey first, as submit.sh does; the units then reuse it.
+  r = run_tool("diastereo", "survey " + shell_quoted(plan) + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path survey = out("batch") / "pairs" / "00_01" / "survey.json";
+  ASSERT_TRUE(fs::exists(survey));
+  const auto surveyed = fs::last_write_time(survey);
   for (int i = 3; i >= 0; --i)  // any order
     ASSERT_EQ(
         run_tool("diastereo", "run-unit " + shell_quoted(plan) + " --index " + std::to_string(i) + " --quiet")
             .exit_code,
         0);
+  EXPECT_EQ(fs::last_write_time(survey), surveyed);  // reused, not surveyed again
   r = run_tool("diastereo", "run-unit " + shell_quoted(plan) + " --index 4 --quiet");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   ASSERT_EQ(run_tool("diastereo", "merge " + shell_quoted(plan) + " --quiet").exit_code, 0);

@@ -161,8 +161,10 @@ submit_and_wait() {
   ids="$(DIASTEREO_BIN="$bin" "$submit" "$work/config.json" --out "$work/$1")" ||
     fail "submit.sh failed"
   echo "$ids"
+  survey_id="$(sed -n 's/^survey //p' <<<"$ids")"
   array_id="$(sed -n 's/^array //p' <<<"$ids")"
   merge_id="$(sed -n 's/^merge //p' <<<"$ids")"
+  [ -n "$survey_id" ] || fail "submit.sh printed no survey job id"
   [ -n "$array_id" ] || fail "submit.sh printed no array job id"
   [ -n "$merge_id" ] || fail "submit.sh printed no merge job id"
   wait_until "$wait_timeout_s" job_done "$merge_id" || {
@@ -170,6 +172,8 @@ submit_and_wait() {
     fail "jobs still queued or running after ${wait_timeout_s} s"
   }
   local s
+  s="$(job_state "$survey_id")"
+  [ "$s" = COMPLETED ] || fail "survey $survey_id ended $s: $(cat "$work/$1"/slurm/survey-*)"
   s="$(job_state "$array_id")"
   [ "$s" = COMPLETED ] || fail "array $array_id ended $s: $(tail -n 5 "$work/$1"/slurm/unit-*)"
   s="$(job_state "$merge_id")"

@@ -27,4 +27,10 @@ rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
                                 const io::Provenance& provenance, const Execution& execution,
                                 bool recompute = false);
 
+// Every pair's survey (each reused when current unless `recompute`), warnings on stderr; the
+// summary run.json keeps. `diastereo run` calls it before its units, `diastereo survey` before
+// a Slurm array, so that the units of a pair share one survey instead of each making its own.
+nlohmann::json survey_plan(const Plan& plan, bool recompute, const io::Provenance& provenance,
+                           const Execution& execution);
+
 }  // namespace diastereo::pipeline
