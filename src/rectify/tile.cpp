@@ -38,7 +38,7 @@ struct Neighbourhood {
 Neighbourhood neighbourhood(const PairSurvey& s, const match::Box& roi, double context,
                             int min_matches) {
   Neighbourhood n;
-  for (n.context_px = context;; n.context_px *= 2) {
+  for (n.context_px = std::max(context, 16.0);; n.context_px *= 2) {
     const match::Box box = grown(roi, n.context_px);
     n.matches.clear();
     for (const SurveyMatch& m : s.matches)
