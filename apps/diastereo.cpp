@@ -97,8 +97,8 @@ int survey(const Options& opt, const cli::Context& ctx) {
     for (const nlohmann::json& s : surveys)
       std::cerr << "pair " << s["pair"][0] << "-" << s["pair"][1] << ": " << s["matches_kept"]
                 << " matches, altitude " << s["altitude_range"][0] << " to "
-                << s["altitude_range"][1] << " m (" << s["range_source"].get<std::string>()
-                << "), " << s["file"].get<std::string>() << '\n';
+                << s["altitude_range"][1] << " m (" << s["range_source"].get<std::string>() << "), "
+                << s["file"].get<std::string>() << '\n';
   return 0;
 }
 

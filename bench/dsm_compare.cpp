@@ -1,7 +1,8 @@
 // dsm_compare A.tif B.tif [FAR_M]: a DSM A against a reference DSM B on the same grid (e.g. a
 // run with "dsm": {"like": B}). Prints one line: common cells, mean (A − B), MAE, median, p90
 // and p99 of |A − B|, the share of B's cells A covers, A's valid cells against B's, and the
-// share of common cells farther than FAR_M (default 1 m). The statistics are the e2e tests' own (tests/support).
+// share of common cells farther than FAR_M (default 1 m). The statistics are the e2e tests' own
+// (tests/support).
 
 #include <cstdio>
 #include <exception>
@@ -29,8 +30,7 @@ int main(int argc, char** argv) {
         "cells %zu  mean %+.3f  mae %.3f  median %.3f  p90 %.3f  p99 %.3f  covered %.1f%%  "
         "valid %.1f%%  far %.2f%%\n",
         c.both, c.mean, c.mae, c.median_abs, c.p90_abs, c.p99_abs, 100 * c.covered(),
-        100 * c.valid_ratio(),
-        c.both ? 100.0 * double(c.far) / double(c.both) : 0.0);
+        100 * c.valid_ratio(), c.both ? 100.0 * double(c.far) / double(c.both) : 0.0);
     return 0;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

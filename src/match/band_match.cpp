@@ -4,14 +4,14 @@
 // tens of times cheaper than brute force, and the ratio test then compares a match with its
 // epipolar rivals only, so more true matches pass it.
 
+#include "band_match.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <opencv2/core/hal/hal.hpp>
 #include <limits>
 #include <numeric>
-
-#include "band_match.hpp"
+#include <opencv2/core/hal/hal.hpp>
 
 namespace diastereo::match::detail {
 namespace {
@@ -49,10 +49,10 @@ Neighbours nearest_in_band(const Features& query, const Features& train, double 
     std::vector<cv::DMatch> best;
     for (auto it = first; it != last; ++it) {
       const int j = order[std::size_t(it - sorted_y.begin())];
-      const float d = binary ? hamming(query.descriptors.ptr<std::uint8_t>(i),
-                                       train.descriptors.ptr<std::uint8_t>(j), dims)
-                             : l2(query.descriptors.ptr<float>(i), train.descriptors.ptr<float>(j),
-                                  dims);
+      const float d =
+          binary ? hamming(query.descriptors.ptr<std::uint8_t>(i),
+                           train.descriptors.ptr<std::uint8_t>(j), dims)
+                 : l2(query.descriptors.ptr<float>(i), train.descriptors.ptr<float>(j), dims);
       const cv::DMatch m(i, j, d);
       const auto worse = [](const cv::DMatch& a, const cv::DMatch& b) {
         return a.distance < b.distance || (a.distance == b.distance && a.trainIdx < b.trainIdx);

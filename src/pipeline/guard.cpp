@@ -62,14 +62,18 @@ TileCheck check_tile(const fs::path& dir, const Tile& tile, const std::array<dou
       with_disparity > 0 ? counts.value("epipolar_rejected", 0.0) / with_disparity : 0;
   c.residual_mad_px = r.after.mad;
   if (c.at_bounds > o.max_at_bounds)
-    c.failures.push_back(cat(percent(c.at_bounds), " of the points lie on the disparity range's "
-                             "bounds [", r.d_min, ", ", r.d_max, "]: the range misses the scene"));
+    c.failures.push_back(cat(percent(c.at_bounds),
+                             " of the points lie on the disparity range's "
+                             "bounds [",
+                             r.d_min, ", ", r.d_max, "]: the range misses the scene"));
   if (c.outside_range > o.max_outside_range)
-    c.failures.push_back(cat(percent(c.outside_range), " of the heights lie outside the pair's "
-                             "altitude range [", range[0], ", ", range[1], "] m"));
+    c.failures.push_back(cat(percent(c.outside_range),
+                             " of the heights lie outside the pair's "
+                             "altitude range [",
+                             range[0], ", ", range[1], "] m"));
   if (c.epipolar_rejected > o.max_epipolar_rejected)
-    c.failures.push_back(cat(percent(c.epipolar_rejected),
-                             " of the disparities are off their epipolar curves"));
+    c.failures.push_back(
+        cat(percent(c.epipolar_rejected), " of the disparities are off their epipolar curves"));
   if (c.residual_mad_px > o.max_residual_mad_px)
     c.failures.push_back(cat("the matches' vertical residuals spread by ", c.residual_mad_px,
                              " px (MAD) after the correction"));

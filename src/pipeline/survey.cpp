@@ -83,9 +83,9 @@ rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
   const rectify::PairInputs pair = rectify::read_pair_inputs(job);
   rectify::resolve_dem_range(job, pair);
   match::MatchStats stats;
-  rectify::PairSurvey survey = rectify::survey_pair(
-      pair, rectify::survey_options(job, pair), rectify::make_canvas_warp(job),
-      rectify::make_rectified_matcher(job, stats), execution);
+  rectify::PairSurvey survey =
+      rectify::survey_pair(pair, rectify::survey_options(job, pair), rectify::make_canvas_warp(job),
+                           rectify::make_rectified_matcher(job, stats), execution);
   survey.matcher = job.matcher;
   survey.match_stats = match::to_json(stats);
   fs::create_directories(path.parent_path());
@@ -97,8 +97,7 @@ json survey_plan(const Plan& plan, bool recompute, const io::Provenance& provena
                  const Execution& execution) {
   json out = json::array();
   for (const auto& [left, right] : plan.pairs) {
-    const rectify::PairSurvey s =
-        pair_survey(plan, left, right, provenance, execution, recompute);
+    const rectify::PairSurvey s = pair_survey(plan, left, right, provenance, execution, recompute);
     if (!s.warning.empty())
       std::cerr << "warning: pair " << left << "-" << right << ": " << s.warning << '\n';
     out.push_back({{"pair", {left, right}},

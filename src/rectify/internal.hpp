@@ -2,8 +2,8 @@
 // Pieces the rectification's files share (internal to src/rectify).
 
 #include <algorithm>
-#include <cstddef>
 #include <cmath>
+#include <cstddef>
 #include <vector>
 
 #include "diastereo/rectify/rectify.hpp"

@@ -61,9 +61,8 @@ void write_rectification(const fs::path& sidecar_path, const RectifiedPair& p, c
   doc["altitude_range"] = {r.h_min, r.h_max};
   doc["translation"] = {{"t", r.translation_t}, {"s", r.vertical_s}};
   doc["fallback"] = r.fallback.empty() ? json() : json(r.fallback);
-  doc["range"] = {{"source", r.range_source},
-                  {"matches", r.range_matches},
-                  {"context_px", r.range_context_px}};
+  doc["range"] = {
+      {"source", r.range_source}, {"matches", r.range_matches}, {"context_px", r.range_context_px}};
   doc["matches"] = {{"method", p.matcher},
                     {"found", r.matches_found},
                     {"used", r.matches_used},

@@ -31,8 +31,8 @@ Rectification overview_of(const Rectification& r, int f) {
 // The match triangulated; false when the RPCs cannot place it. The residual is measured across
 // the epipolar curve (the height solve leaves nothing along it).
 bool triangulate_match(const PairInputs& pair, SurveyMatch& m) {
-  const rpc::HeightSolution s = rpc::solve_height(pair.left_rpc, pair.right_rpc, m.left, m.right,
-                                                  {pair.left_rpc.alt_offset});
+  const rpc::HeightSolution s =
+      rpc::solve_height(pair.left_rpc, pair.right_rpc, m.left, m.right, {pair.left_rpc.alt_offset});
   if (!s.converged || !std::isfinite(s.h)) return false;
   const Point2 at = rpc::project(pair.right_rpc, {s.lon, s.lat, s.h});
   const rpc::Localization up = rpc::localize(pair.left_rpc, m.left, s.h + 10);
@@ -75,12 +75,11 @@ void set_range(PairSurvey& s, const PairInputs& pair, const SurveyOptions& o) {
                            : std::array{l.alt_offset - std::abs(l.alt_scale),
                                         l.alt_offset + std::abs(l.alt_scale)};
   s.range_source = given ? "given" : "rpc";
-  s.warning = cat("the pair survey kept only ", s.matches.size(), " usable matches (fewer than ",
-                  o.min_matches, "): every tile takes the ",
-                  given ? "given altitude range [" : "RPC's whole altitude range [",
-                  s.altitude_range[0], ", ", s.altitude_range[1],
-                  "] m, without vertical correction",
-                  given ? "" : "; give \"altitude_range\" or a DEM to narrow it");
+  s.warning = cat(
+      "the pair survey kept only ", s.matches.size(), " usable matches (fewer than ", o.min_matches,
+      "): every tile takes the ", given ? "given altitude range [" : "RPC's whole altitude range [",
+      s.altitude_range[0], ", ", s.altitude_range[1], "] m, without vertical correction",
+      given ? "" : "; give \"altitude_range\" or a DEM to narrow it");
 }
 
 }  // namespace
@@ -97,9 +96,9 @@ PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& o, const Can
   RectifyOptions geometry;
   // Without a region, the whole left image: what the right one sees depends on the heights,
   // which the survey is there to find (the RPC's middle altitude can be kilometres off).
-  geometry.roi = o.region ? *o.region
-                          : match::Box{-0.5, -0.5, double(pair.left_size[0]),
-                                       double(pair.left_size[1])};
+  geometry.roi = o.region
+                     ? *o.region
+                     : match::Box{-0.5, -0.5, double(pair.left_size[0]), double(pair.left_size[1])};
   geometry.h_min = o.h_min;
   geometry.h_max = o.h_max;
   const Rectification r = rpc_rectification(pair, geometry);

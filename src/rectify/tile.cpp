@@ -172,8 +172,10 @@ Rectification rectify_tile(const PairInputs& pair, const RectifyOptions& opt,
   r.range_source = source;
   r.range_matches = static_cast<int>(near.matches.size());
   r.range_context_px = near.context_px;
-  if (usable) vertical_correction(r, pair, near, opt.vertical_gate_px * survey.overview_factor);
-  else r.fallback = survey.warning;
+  if (usable)
+    vertical_correction(r, pair, near, opt.vertical_gate_px * survey.overview_factor);
+  else
+    r.fallback = survey.warning;
   // 2 px beyond the range's corners: the affine canvas is exact only to the sub-pixel.
   const auto [lo, hi] = altitude_disparity_range(pair, r, heights[0], heights[1]);
   // A whole-pixel t: tiles that share the pair's canvas then share its right-image grid too.

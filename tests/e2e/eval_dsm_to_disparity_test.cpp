@@ -80,9 +80,9 @@ bool away_from_edges(const Image<double>& xyz, int x, int y) {
 // only shows at the edges: tried, it gives 22.0 % there (and 0.007 px away from them), hence the 20
 // % bound.
 TEST_F(DsmToDisparity, AgreesWithTheExactDisparitiesOnVisibleNonEdgePixels) {
-  const CommandResult run =
-      run_tool("dsm-to-disparity", shell_quoted(rect()) + " --dsm " + shell_quoted(dir() / "gt_dsm.tif") + " -o " +
-                                       shell_quoted(dir() / "gt_disp.tif") + " --quiet");
+  const CommandResult run = run_tool(
+      "dsm-to-disparity", shell_quoted(rect()) + " --dsm " + shell_quoted(dir() / "gt_dsm.tif") +
+                              " -o " + shell_quoted(dir() / "gt_disp.tif") + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const ImageF d = io::read_raster(dir() / "gt_disp.tif");
   const rectify::Rectification r = rectify::read_rectification(rect()).rectification;
@@ -138,10 +138,11 @@ TEST_F(DsmToDisparity, AgreesWithTheExactDisparitiesOnVisibleNonEdgePixels) {
 TEST_F(DsmToDisparity, WritesTheTrainingLayout) {
   const fs::path root = dir() / "train";
   for (int i = 0; i < 2; ++i) {
-    const CommandResult run = run_tool(
-        "dsm-to-disparity", shell_quoted(rect()) + " --dsm " + shell_quoted(dir() / "gt_dsm.tif") + " -o " +
-                                shell_quoted(dir() / "npy_gt.tif") + " --quiet --format npy --npy-root " +
-                                shell_quoted(root) + " --split diachronic --sift-matches 12");
+    const CommandResult run =
+        run_tool("dsm-to-disparity",
+                 shell_quoted(rect()) + " --dsm " + shell_quoted(dir() / "gt_dsm.tif") + " -o " +
+                     shell_quoted(dir() / "npy_gt.tif") + " --quiet --format npy --npy-root " +
+                     shell_quoted(root) + " --split diachronic --sift-matches 12");
     ASSERT_EQ(run.exit_code, 0) << run.err;
   }
   const rectify::Rectification r = rectify::read_rectification(rect()).rectification;
@@ -170,12 +171,14 @@ TEST_F(DsmToDisparity, RefusesBadInput) {
   // A DSM without georeferencing and no DFC .txt: exit 3 naming the file.
   const fs::path bare = dir() / "bare.tif";
   io::write_raster(bare, ImageF(8, 8, 1, 1.0f));
-  CommandResult run = run_tool("dsm-to-disparity", shell_quoted(rect()) + " --dsm " + shell_quoted(bare) + " -o " +
-                                                       shell_quoted(dir() / "x.tif") + " --quiet");
+  CommandResult run =
+      run_tool("dsm-to-disparity", shell_quoted(rect()) + " --dsm " + shell_quoted(bare) + " -o " +
+                                       shell_quoted(dir() / "x.tif") + " --quiet");
   EXPECT_EQ(run.exit_code, 3) << run.err;
   EXPECT_NE(run.err.find("bare.tif"), std::string::npos) << run.err;
-  run = run_tool("dsm-to-disparity",
-                 shell_quoted(rect()) + " --dsm " + shell_quoted(dir() / "gt_dsm.tif") + " -o x.tif --upsample 0");
+  run = run_tool("dsm-to-disparity", shell_quoted(rect()) + " --dsm " +
+                                         shell_quoted(dir() / "gt_dsm.tif") +
+                                         " -o x.tif --upsample 0");
   EXPECT_EQ(run.exit_code, 2) << run.err;
 }
 

@@ -52,8 +52,9 @@ class EvalTools : public ::testing::Test {
 
   static CommandResult eval(const fs::path& pred, const std::string& report,
                             const std::string& extra = "") {
-    return run_tool("eval-mae", "--pred " + shell_quoted(pred) + " --gt " + shell_quoted(gt()) + " -o " +
-                                    shell_quoted(dir() / "reports" / report) + " --quiet " + extra);
+    return run_tool("eval-mae", "--pred " + shell_quoted(pred) + " --gt " + shell_quoted(gt()) +
+                                    " -o " + shell_quoted(dir() / "reports" / report) +
+                                    " --quiet " + extra);
   }
   static json report(const std::string& name) {
     return json::parse(read_text(dir() / "reports" / name));
@@ -64,9 +65,10 @@ class EvalTools : public ::testing::Test {
 ScratchDir* EvalTools::scratch_ = nullptr;
 
 TEST_F(EvalTools, RecoversShiftAndOffsetAndDrawsTheErrors) {
-  const CommandResult run = eval(prediction("shifted", 6, -3, 1.75f), "a.json",
-                                 "--method sgm --split diachronic --pair p1 --error-map " +
-                                     shell_quoted(dir() / "err.tif") + " --quicklook " + shell_quoted(dir() / "err.png"));
+  const CommandResult run =
+      eval(prediction("shifted", 6, -3, 1.75f), "a.json",
+           "--method sgm --split diachronic --pair p1 --error-map " +
+               shell_quoted(dir() / "err.tif") + " --quicklook " + shell_quoted(dir() / "err.png"));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const json r = report("a.json");
   EXPECT_EQ(r["labels"]["aoi"], "JAX_901");
@@ -114,8 +116,8 @@ TEST_F(EvalTools, TableOfTheReports) {
       eval(prediction("c", 0, 0, 0), "table/c.json", "--method sgm --split synchronic --no-align")
           .exit_code,
       0);
-  const CommandResult run =
-      run_tool("eval-table", shell_quoted(dir() / "reports" / "table") + " --csv " + shell_quoted(dir() / "t.csv"));
+  const CommandResult run = run_tool("eval-table", shell_quoted(dir() / "reports" / "table") +
+                                                       " --csv " + shell_quoted(dir() / "t.csv"));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_NE(run.out.find("| method |"), std::string::npos) << run.out;
   EXPECT_NE(run.out.find("### MAE (m), no_trees_water (mae_filtered)"), std::string::npos);
@@ -131,9 +133,11 @@ TEST_F(EvalTools, DisparityMetrics) {
   gt_d(0, 0) = NAN;
   io::write_raster(dir() / "gt_d.tif", gt_d);
   io::write_raster(dir() / "pred_d.tif", pred);
-  const CommandResult run = run_tool(
-      "eval-disparity", "--pred " + shell_quoted(dir() / "pred_d.tif") + " --gt " + shell_quoted(dir() / "gt_d.tif") +
-                            " -o " + shell_quoted(dir() / "dm.json") + " --pairs-csv " + shell_quoted(dir() / "dm.csv"));
+  const CommandResult run =
+      run_tool("eval-disparity", "--pred " + shell_quoted(dir() / "pred_d.tif") + " --gt " +
+                                     shell_quoted(dir() / "gt_d.tif") + " -o " +
+                                     shell_quoted(dir() / "dm.json") + " --pairs-csv " +
+                                     shell_quoted(dir() / "dm.csv"));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const json m = json::parse(read_text(dir() / "dm.json"));
   EXPECT_DOUBLE_EQ(m["global"]["epe"].get<double>(), 0.5);
@@ -141,7 +145,9 @@ TEST_F(EvalTools, DisparityMetrics) {
   EXPECT_EQ(m["global"]["valid_gt_pixels"], 32 * 16 - 1);
   EXPECT_EQ(read_text(dir() / "dm.csv").substr(0, 31), "file,epe,rmse,good1,good3,good5");
   EXPECT_EQ(
-      run_tool("eval-disparity", "--pred " + shell_quoted(dir() / "pred_d.tif") + " -o x.json").exit_code, 2);
+      run_tool("eval-disparity", "--pred " + shell_quoted(dir() / "pred_d.tif") + " -o x.json")
+          .exit_code,
+      2);
 }
 
 }  // namespace

@@ -24,8 +24,9 @@ class MatchCli : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new ScratchDir;
     write_text(*dir_ / "scene.json", kScene);
-    const CommandResult r = run_tool(
-        "synth-scene", "--scene " + shell_quoted(*dir_ / "scene.json") + " --out " + shell_quoted(views()) + " -q");
+    const CommandResult r =
+        run_tool("synth-scene", "--scene " + shell_quoted(*dir_ / "scene.json") + " --out " +
+                                    shell_quoted(views()) + " -q");
     ASSERT_EQ(r.exit_code, 0) << r.err;
     // The same pixels without RPC and without a date.
     io::write_raster(*dir_ / "plain.tif", io::read_raster(views() / "a.tif"));
@@ -51,8 +52,9 @@ void expect_error(const CommandResult& r, int code, const std::string& what) {
 
 TEST_F(MatchCli, MatchesASyntheticPairWithTheRpcFilter) {
   const CommandResult r =
-      run_tool("lightglue-match", shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " -o " + shell_quoted(out("ab.json")) +
-                                      " --rpc-filter --png " + shell_quoted(out("ab.png")));
+      run_tool("lightglue-match", shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " -o " +
+                                      shell_quoted(out("ab.json")) + " --rpc-filter --png " +
+                                      shell_quoted(out("ab.png")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("in the RPC epipolar band"), std::string::npos) << r.err;
   const json doc = json::parse(read_text(out("ab.json")));
@@ -72,8 +74,9 @@ TEST_F(MatchCli, MatchesASyntheticPairWithTheRpcFilter) {
 }
 
 TEST_F(MatchCli, IdenticalImagesMatchWithZeroOffset) {
-  const CommandResult r = run_tool("lightglue-match", shell_quoted(view("a")) + " " + shell_quoted(view("a")) + " -o " +
-                                                          shell_quoted(out("aa.csv")) + " --csv -q");
+  const CommandResult r =
+      run_tool("lightglue-match", shell_quoted(view("a")) + " " + shell_quoted(view("a")) + " -o " +
+                                      shell_quoted(out("aa.csv")) + " --csv -q");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;
   const std::string csv = read_text(out("aa.csv"));
@@ -98,8 +101,8 @@ TEST_F(MatchCli, IdenticalImagesMatchWithZeroOffset) {
 
 TEST_F(MatchCli, RoiKeepsTheLeftPointsInsideIt) {
   const CommandResult r =
-      run_tool("lightglue-match", shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " -o " + shell_quoted(out("roi.json")) +
-                                      " --roi 20 30 150 140 -q");
+      run_tool("lightglue-match", shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " -o " +
+                                      shell_quoted(out("roi.json")) + " --roi 20 30 150 140 -q");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json doc = json::parse(read_text(out("roi.json")));
   EXPECT_EQ(doc["params"]["roi"], json({20, 30, 150, 140}));
@@ -116,9 +119,10 @@ TEST_F(MatchCli, RoiKeepsTheLeftPointsInsideIt) {
 }
 
 TEST_F(MatchCli, MissingFileExitsThree) {
-  expect_error(run_tool("lightglue-match", shell_quoted(out("none.tif")) + " " + shell_quoted(view("b")) + " -o " +
-                                               shell_quoted(out("m.json")) + " -q"),
-               3, "none.tif");
+  expect_error(
+      run_tool("lightglue-match", shell_quoted(out("none.tif")) + " " + shell_quoted(view("b")) +
+                                      " -o " + shell_quoted(out("m.json")) + " -q"),
+      3, "none.tif");
   EXPECT_FALSE(fs::exists(out("m.json")));
 }
 
@@ -129,37 +133,41 @@ TEST_F(MatchCli, BadOptionsExitTwo) {
   expect_error(run_tool("lightglue-match", pair + " -o m.json --roi 1 2 3"), 2, "--roi");
   expect_error(run_tool("lightglue-match", pair + " -o m.json --frobnicate"), 2, "--frobnicate");
   expect_error(run_tool("lightglue-match", pair), 2, "--output");
-  expect_error(run_tool("lightglue-match", pair + " -o " + shell_quoted(out("m.json")) + " --csv"), 2, ".csv");
-  expect_error(
-      run_tool("lightglue-match", pair + " -o " + shell_quoted(out("m.json")) + " --roi 150 150 100 100"), 2,
-      "not inside");
+  expect_error(run_tool("lightglue-match", pair + " -o " + shell_quoted(out("m.json")) + " --csv"),
+               2, ".csv");
+  expect_error(run_tool("lightglue-match",
+                        pair + " -o " + shell_quoted(out("m.json")) + " --roi 150 150 100 100"),
+               2, "not inside");
 }
 
 TEST_F(MatchCli, RpcFilterOnAnImageWithoutRpcExitsThree) {
   const CommandResult r =
-      run_tool("lightglue-match", shell_quoted(out("plain.tif")) + " " + shell_quoted(view("b")) + " -o " +
-                                      shell_quoted(out("m.json")) + " --rpc-filter -q");
+      run_tool("lightglue-match", shell_quoted(out("plain.tif")) + " " + shell_quoted(view("b")) +
+                                      " -o " + shell_quoted(out("m.json")) + " --rpc-filter -q");
   expect_error(r, 3, "plain.tif");
   EXPECT_NE(r.err.find("RPC"), std::string::npos) << r.err;
   // Without the filter the same pair matches fine: the pixels are those of view a.
-  EXPECT_EQ(run_tool("lightglue-match", shell_quoted(out("plain.tif")) + " " + shell_quoted(view("a")) + " -o " +
-                                            shell_quoted(out("plain.json")) + " -q")
-                .exit_code,
-            0);
+  EXPECT_EQ(
+      run_tool("lightglue-match", shell_quoted(out("plain.tif")) + " " + shell_quoted(view("a")) +
+                                      " -o " + shell_quoted(out("plain.json")) + " -q")
+          .exit_code,
+      0);
 }
 
 TEST_F(MatchCli, LearnedMethodSaysWhatItNeeds) {
-  const std::string pair = shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " -o " + shell_quoted(out("m.json")) + " -q";
+  const std::string pair = shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " -o " +
+                           shell_quoted(out("m.json")) + " -q";
   expect_error(run_tool("lightglue-match", pair + " --method disk-lightglue"), 2, "--model");
-  expect_error(
-      run_tool("lightglue-match", pair + " --method disk-lightglue --model " + shell_quoted(out("none.pt"))),
-      3, "none.pt");
+  expect_error(run_tool("lightglue-match",
+                        pair + " --method disk-lightglue --model " + shell_quoted(out("none.pt"))),
+               3, "none.pt");
 }
 
 TEST_F(MatchCli, PairClassifyLabelsByDateAndReportsTheCount) {
   const CommandResult r =
-      run_tool("pair-classify", shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " " + shell_quoted(view("c")) +
-                                    " --screen none -o " + shell_quoted(out("pairs.csv")));
+      run_tool("pair-classify", shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " " +
+                                    shell_quoted(view("c")) + " --screen none -o " +
+                                    shell_quoted(out("pairs.csv")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("3 pairs: 1 synchronic, 2 diachronic"), std::string::npos) << r.err;
   std::istringstream csv(read_text(out("pairs.csv")));
@@ -180,23 +188,26 @@ TEST_F(MatchCli, PairClassifyLabelsByDateAndReportsTheCount) {
 
 TEST_F(MatchCli, PairClassifyTakesDatesFromACsv) {
   write_text(out("dates.csv"), "image,datetime\nplain.tif,2015-03-20T10:00:00Z\n");
-  const CommandResult r = run_tool("pair-classify", shell_quoted(out("plain.tif")) + " " + shell_quoted(view("b")) +
-                                                        " --dates " + shell_quoted(out("dates.csv")) +
-                                                        " --pairs given -q -o " + shell_quoted(out("p2.csv")));
+  const CommandResult r =
+      run_tool("pair-classify", shell_quoted(out("plain.tif")) + " " + shell_quoted(view("b")) +
+                                    " --dates " + shell_quoted(out("dates.csv")) +
+                                    " --pairs given -q -o " + shell_quoted(out("p2.csv")));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string csv = read_text(out("p2.csv"));
   EXPECT_NE(csv.find(",19,"), std::string::npos) << csv;  // 20 March against 1 March
 }
 
 TEST_F(MatchCli, PairClassifyErrors) {
-  expect_error(run_tool("pair-classify",
-                        shell_quoted(out("plain.tif")) + " " + shell_quoted(view("b")) + " -q -o " + shell_quoted(out("p3.csv"))),
-               3, "no acquisition date");
-  expect_error(run_tool("pair-classify", shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " " + shell_quoted(view("c")) +
-                                             " --pairs given -o " + shell_quoted(out("p3.csv"))),
-               2, "odd");
-  expect_error(run_tool("pair-classify", shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " --max-days 400 -o " +
+  expect_error(
+      run_tool("pair-classify", shell_quoted(out("plain.tif")) + " " + shell_quoted(view("b")) +
+                                    " -q -o " + shell_quoted(out("p3.csv"))),
+      3, "no acquisition date");
+  expect_error(run_tool("pair-classify", shell_quoted(view("a")) + " " + shell_quoted(view("b")) +
+                                             " " + shell_quoted(view("c")) + " --pairs given -o " +
                                              shell_quoted(out("p3.csv"))),
+               2, "odd");
+  expect_error(run_tool("pair-classify", shell_quoted(view("a")) + " " + shell_quoted(view("b")) +
+                                             " --max-days 400 -o " + shell_quoted(out("p3.csv"))),
                2, "--max-days");
   EXPECT_FALSE(fs::exists(out("p3.csv")));
 }

@@ -81,8 +81,9 @@ class MonsterInfer : public ::testing::Test {
 
   static CommandResult infer(const std::string& name, const std::string& options,
                              const std::string& model = "") {
-    return run_tool("monster-infer", shell_quoted(*rect_) + " --model " + shell_quoted(model.empty() ? *model_ : model) +
-                                         " -o " + shell_quoted(output(name)) + " --device cpu --quiet " +
+    return run_tool("monster-infer", shell_quoted(*rect_) + " --model " +
+                                         shell_quoted(model.empty() ? *model_ : model) + " -o " +
+                                         shell_quoted(output(name)) + " --device cpu --quiet " +
                                          options);
   }
   static fs::path output(const std::string& name) { return scratch_->path() / (name + ".tif"); }
@@ -99,16 +100,17 @@ std::string* MonsterInfer::model_ = nullptr;
 
 std::string sha256sum(const fs::path& file, const fs::path& scratch) {
   const fs::path out = scratch / "sum.txt";
-  if (std::system(("sha256sum " + shell_quoted(file) + " > " + shell_quoted(out)).c_str()) != 0) return "";
+  if (std::system(("sha256sum " + shell_quoted(file) + " > " + shell_quoted(out)).c_str()) != 0)
+    return "";
   return read_text(out).substr(0, 64);
 }
 
 // Measured (GCC 12, x86-64; deterministic): 92.3% valid, bad-1px 41.2%, median |e| 0.62 px,
 // bias within 1 px +0.12 px, spread 0.37 px (since the pair survey: another canvas and range,
-// [50, 150] px instead of [35.5, 139.4]; it was 90.3 %, 29.9 %, 0.48 px) — the +0.1 px offset and 0.3 px spread every matcher
-// shows on this rendering (docs/sgm-match.md); the outliers are plain SAD's (no aggregation, no
-// left-right check). A sign flip makes the median error tens of px; a 1-px padding or crop
-// offset moves the median above 0.7 and the bias to about ±0.6.
+// [50, 150] px instead of [35.5, 139.4]; it was 90.3 %, 29.9 %, 0.48 px) — the +0.1 px offset and
+// 0.3 px spread every matcher shows on this rendering (docs/sgm-match.md); the outliers are plain
+// SAD's (no aggregation, no left-right check). A sign flip makes the median error tens of px; a
+// 1-px padding or crop offset moves the median above 0.7 and the bias to about ±0.6.
 TEST_F(MonsterInfer, TinyBlockMatcherFindsTheSyntheticDisparity) {
   const CommandResult r = infer("block", "");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -227,7 +229,8 @@ TEST_F(MonsterInfer, PipelineRunsTheNetwork) {
       {"dsm", {{"like", (dir / "gt_dsm.tif").string()}}},
       {"output", (dir / "pipeline").string()}};
   write_text(dir / "pipeline.json", config.dump());
-  CommandResult run = run_tool("diastereo", "run " + shell_quoted(dir / "pipeline.json") + " --quiet");
+  CommandResult run =
+      run_tool("diastereo", "run " + shell_quoted(dir / "pipeline.json") + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const nlohmann::json log = io::read_sidecar(dir / "pipeline" / "run.json", "run");
   ASSERT_EQ(log["units"].size(), 1u);
@@ -238,7 +241,8 @@ TEST_F(MonsterInfer, PipelineRunsTheNetwork) {
   EXPECT_EQ(rect["warp"], "paper");
   run = run_tool("eval-mae", "--pred " + shell_quoted(dir / "pipeline" / "dsm.tif") + " --gt " +
                                  shell_quoted(dir / "gt_dsm.tif") + " -o " +
-                                 shell_quoted(dir / "pipeline" / "report.json") + " --quiet --no-align");
+                                 shell_quoted(dir / "pipeline" / "report.json") +
+                                 " --quiet --no-align");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const nlohmann::json report = io::read_sidecar(dir / "pipeline" / "report.json", "evaluation");
   // Plain 9x9 SAD without any filtering (outliers: MAE ~5 m, and they mislead the NCC

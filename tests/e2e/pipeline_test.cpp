@@ -85,7 +85,8 @@ std::vector<std::uint8_t> seam_cells(const fs::path& scene, int at, int band) {
 }
 
 TEST_F(Pipeline, TilesLeaveNoSeams) {
-  CommandResult run = run_tool("diastereo", "run " + shell_quoted(config("one", 1024)) + " --quiet");
+  CommandResult run =
+      run_tool("diastereo", "run " + shell_quoted(config("one", 1024)) + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   run = run_tool("diastereo", "run " + shell_quoted(config("four", 256)) + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
@@ -146,9 +147,13 @@ TEST_F(Pipeline, RerunReusesCompleteUnitsAndRedoesDamagedOnes) {
 }
 
 TEST_F(Pipeline, ConfigChangeRecomputesEveryStage) {
-  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(config("change", 256)) + " --quiet").exit_code, 0);
+  ASSERT_EQ(
+      run_tool("diastereo", "run " + shell_quoted(config("change", 256)) + " --quiet").exit_code,
+      0);
   const json p2 = {{"matcher", {{"p2", 64}}}};
-  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(config("change", 256, p2)) + " --quiet").exit_code, 0);
+  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(config("change", 256, p2)) + " --quiet")
+                .exit_code,
+            0);
   for (const json& u : run_log("change")["units"]) {
     EXPECT_EQ(u["status"], "ok");
     for (const char* stage : {"rectify", "match", "triangulate"})
@@ -161,7 +166,8 @@ TEST_F(Pipeline, FailingUnitIsReportedAndTheOthersGoOn) {
   ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
   const std::string broken = run_log("failing")["units"][1]["dir"];
   write_text(out("failing") / broken / "rect" / "rect.json", "{ not json");
-  const CommandResult run = run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet --from match");
+  const CommandResult run =
+      run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet --from match");
   EXPECT_EQ(run.exit_code, 5) << run.err;
   EXPECT_NE(run.err.find(broken), std::string::npos) << run.err;
   const json log = run_log("failing");
@@ -190,15 +196,17 @@ TEST_F(Pipeline, PlanRunUnitMergeGiveTheDsmOfRun) {
   ASSERT_TRUE(fs::exists(survey));
   const auto surveyed = fs::last_write_time(survey);
   for (int i = 3; i >= 0; --i)  // any order
-    ASSERT_EQ(
-        run_tool("diastereo", "run-unit " + shell_quoted(plan) + " --index " + std::to_string(i) + " --quiet")
-            .exit_code,
-        0);
+    ASSERT_EQ(run_tool("diastereo", "run-unit " + shell_quoted(plan) + " --index " +
+                                        std::to_string(i) + " --quiet")
+                  .exit_code,
+              0);
   EXPECT_EQ(fs::last_write_time(survey), surveyed);  // reused, not surveyed again
   r = run_tool("diastereo", "run-unit " + shell_quoted(plan) + " --index 4 --quiet");
   EXPECT_EQ(r.exit_code, 2) << r.err;
   ASSERT_EQ(run_tool("diastereo", "merge " + shell_quoted(plan) + " --quiet").exit_code, 0);
-  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(config("batch_ref", 256)) + " --quiet").exit_code, 0);
+  ASSERT_EQ(
+      run_tool("diastereo", "run " + shell_quoted(config("batch_ref", 256)) + " --quiet").exit_code,
+      0);
   const Comparison c = compare(io::read_raster(out("batch") / "dsm.tif"),
                                io::read_raster(out("batch_ref") / "dsm.tif"), 0);
   EXPECT_EQ(c.far, 0u);
@@ -231,7 +239,8 @@ TEST(PipelineDiachronic, ClassicalPathRunsAndIsPoor) {
                     {"dsm", {{"like", "scene/gt_dsm.tif"}}},
                     {"output", "out"}};
   write_text(scratch / "config.json", doc.dump());
-  CommandResult r = run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
+  CommandResult r =
+      run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const json log = io::read_sidecar(scratch.path() / "out" / "run.json", "run");
   const fs::path unit = scratch.path() / "out" / log["units"][0]["dir"].get<std::string>();
@@ -259,7 +268,8 @@ TEST(PipelinePleiades, AgreesWithS2p) {
                     {"dsm", {{"like", s2p.string()}, {"aggregation", "mean"}}},
                     {"output", "out"}};
   write_text(scratch / "config.json", doc.dump());
-  const CommandResult r = run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
+  const CommandResult r =
+      run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const ImageF ours = io::read_raster(scratch.path() / "out" / "dsm.tif");
   const ImageF theirs = io::read_raster(s2p);

@@ -39,10 +39,11 @@ TEST(RasterizeDsmTool, WritesDsmCountQuicklookAndSidecar) {
         points.push_back({double(col), double(row), 10.0 + (col >= 40 ? 8 : 0)});
   points.push_back({5, 5, 50});  // a higher point in the same cell wins (max)
   write_cloud(dir / "cloud.ply", points);
-  const CommandResult run = run_tool(
-      "rasterize-dsm", shell_quoted(dir / "cloud.ply") + " -o " + shell_quoted(dir / "out" / "dsm.tif") + " --count " +
-                           shell_quoted(dir / "out" / "count.tif") + " --quicklook " +
-                           shell_quoted(dir / "out" / "dsm.png") + " --of COG --quiet --fill-holes 4");
+  const CommandResult run =
+      run_tool("rasterize-dsm",
+               shell_quoted(dir / "cloud.ply") + " -o " + shell_quoted(dir / "out" / "dsm.tif") +
+                   " --count " + shell_quoted(dir / "out" / "count.tif") + " --quicklook " +
+                   shell_quoted(dir / "out" / "dsm.png") + " --of COG --quiet --fill-holes 4");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   EXPECT_TRUE(run.err.empty()) << run.err;
   const io::RasterInfo info = io::raster_info(dir / "out" / "dsm.tif", {"IMAGE_STRUCTURE"});
@@ -71,12 +72,12 @@ TEST(RasterizeDsmTool, CommaGroupsArePairsFusedByTheMedian) {
   write_cloud(dir / "a2.ply", {{1, 0, 4}});
   write_cloud(dir / "b.ply", {{0, 0, 3}, {1, 0, 6}});
   write_cloud(dir / "c.ply", {{0, 0, 20}, {1, 0, 5}});
-  const CommandResult run =
-      run_tool("rasterize-dsm", shell_quoted(dir / "a1.ply") + "," + shell_quoted(dir / "a2.ply") + " " +
-                                    shell_quoted(dir / "b.ply") + " " + shell_quoted(dir / "c.ply") + " -o " +
-                                    shell_quoted(dir / "dsm.tif") + " --fuse median --bounds " +
-                                    std::to_string(kX0) + " " + std::to_string(kY0 - 0.5) + " " +
-                                    std::to_string(kX0 + 1) + " " + std::to_string(kY0));
+  const CommandResult run = run_tool(
+      "rasterize-dsm", shell_quoted(dir / "a1.ply") + "," + shell_quoted(dir / "a2.ply") + " " +
+                           shell_quoted(dir / "b.ply") + " " + shell_quoted(dir / "c.ply") +
+                           " -o " + shell_quoted(dir / "dsm.tif") + " --fuse median --bounds " +
+                           std::to_string(kX0) + " " + std::to_string(kY0 - 0.5) + " " +
+                           std::to_string(kX0 + 1) + " " + std::to_string(kY0));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const ImageF dsm = io::read_raster(dir / "dsm.tif");
   ASSERT_EQ(dsm.width(), 2);
@@ -89,26 +90,30 @@ TEST(RasterizeDsmTool, CommaGroupsArePairsFusedByTheMedian) {
 TEST(RasterizeDsmTool, BadInputExitsWith3AndWritesNothing) {
   ScratchDir dir;
   write_cloud(dir / "nocrs.ply", {{0, 0, 1}}, 0);
-  CommandResult run = run_tool("rasterize-dsm", shell_quoted(dir / "nocrs.ply") + " -o " + shell_quoted(dir / "dsm.tif"));
+  CommandResult run = run_tool(
+      "rasterize-dsm", shell_quoted(dir / "nocrs.ply") + " -o " + shell_quoted(dir / "dsm.tif"));
   EXPECT_EQ(run.exit_code, 3) << run.err;
   EXPECT_NE(run.err.find("--crs"), std::string::npos) << run.err;
-  run = run_tool("rasterize-dsm",
-                 shell_quoted(dir / "nocrs.ply") + " -o " + shell_quoted(dir / "dsm.tif") + " --crs EPSG:32740 --quiet");
+  run = run_tool("rasterize-dsm", shell_quoted(dir / "nocrs.ply") + " -o " +
+                                      shell_quoted(dir / "dsm.tif") + " --crs EPSG:32740 --quiet");
   EXPECT_EQ(run.exit_code, 0) << run.err;
   fs::remove(dir / "dsm.tif"), fs::remove(dir / "dsm.json");
 
   write_cloud(dir / "nan.ply", {{std::nan(""), 0, 1}});
-  run = run_tool("rasterize-dsm", shell_quoted(dir / "nan.ply") + " -o " + shell_quoted(dir / "dsm.tif"));
+  run = run_tool("rasterize-dsm",
+                 shell_quoted(dir / "nan.ply") + " -o " + shell_quoted(dir / "dsm.tif"));
   EXPECT_EQ(run.exit_code, 3) << run.err;
   write_cloud(dir / "bad_epsg.ply", {{0, 0, 1}}, 123456);
-  run = run_tool("rasterize-dsm", shell_quoted(dir / "bad_epsg.ply") + " -o " + shell_quoted(dir / "dsm.tif"));
+  run = run_tool("rasterize-dsm",
+                 shell_quoted(dir / "bad_epsg.ply") + " -o " + shell_quoted(dir / "dsm.tif"));
   EXPECT_EQ(run.exit_code, 3) << run.err;
   EXPECT_NE(run.err.find("EPSG:123456"), std::string::npos) << run.err;
   test::write_text(dir / "cut.ply",
                    "ply\nformat binary_little_endian 1.0\nelement vertex 5\n"
                    "property double x\nproperty double y\nproperty double z\n"
                    "end_header\n1234");
-  run = run_tool("rasterize-dsm", shell_quoted(dir / "cut.ply") + " -o " + shell_quoted(dir / "dsm.tif"));
+  run = run_tool("rasterize-dsm",
+                 shell_quoted(dir / "cut.ply") + " -o " + shell_quoted(dir / "dsm.tif"));
   EXPECT_EQ(run.exit_code, 3) << run.err;
   EXPECT_NE(run.err.find("truncated"), std::string::npos) << run.err;
   EXPECT_FALSE(fs::exists(dir / "dsm.tif"));
@@ -118,11 +123,12 @@ TEST(RasterizeDsmTool, BadInputExitsWith3AndWritesNothing) {
 TEST(RasterizeDsmTool, UsageErrorsExitWith2) {
   ScratchDir dir;
   write_cloud(dir / "a.ply", {{0, 0, 1}});
-  const std::string base = shell_quoted(dir / "a.ply") + " -o " + shell_quoted(dir / "dsm.tif") + " ";
-  for (const std::string& options :
-       std::vector<std::string>{std::string("--aggregation average"), "--crs UTM", "--sigma -1",
-                                "--radius -2", "--bounds 1 2 3", "--fuse mean",
-                                "--bounds 0 0 1 1 --like " + shell_quoted(dir / "a.ply"), "--resolution 0"}) {
+  const std::string base =
+      shell_quoted(dir / "a.ply") + " -o " + shell_quoted(dir / "dsm.tif") + " ";
+  for (const std::string& options : std::vector<std::string>{
+           std::string("--aggregation average"), "--crs UTM", "--sigma -1", "--radius -2",
+           "--bounds 1 2 3", "--fuse mean",
+           "--bounds 0 0 1 1 --like " + shell_quoted(dir / "a.ply"), "--resolution 0"}) {
     const CommandResult run = run_tool("rasterize-dsm", base + options);
     EXPECT_EQ(run.exit_code, 2) << options << ": " << run.err;
   }

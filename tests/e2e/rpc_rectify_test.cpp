@@ -28,9 +28,9 @@ double quantile_abs(std::vector<double> v, double p) {
 
 // SIFT matches found afresh on the rectified pair: an independent check of its rows.
 nlohmann::json match_rectified(const fs::path& dir) {
-  const CommandResult r =
-      run_tool("lightglue-match", shell_quoted(dir / "left.tif") + " " + shell_quoted(dir / "right.tif") + " -o " +
-                                      shell_quoted(dir / "check.json") + " --quiet");
+  const CommandResult r = run_tool(
+      "lightglue-match", shell_quoted(dir / "left.tif") + " " + shell_quoted(dir / "right.tif") +
+                             " -o " + shell_quoted(dir / "check.json") + " --quiet");
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return nlohmann::json::parse(read_text(dir / "check.json"))["matches"];
 }
@@ -40,8 +40,8 @@ TEST(RpcRectifyCli, PleiadesPairRowsAlignAndTheRangeHoldsTheMatches) {
   DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
   ScratchDir dir;
   const CommandResult r =
-      run_tool("rpc-rectify", shell_quoted(left) + " " + shell_quoted(right) + " -o " + shell_quoted(dir.path()) +
-                                  " --roi 150 150 700 700 --quiet");
+      run_tool("rpc-rectify", shell_quoted(left) + " " + shell_quoted(right) + " -o " +
+                                  shell_quoted(dir.path()) + " --roi 150 150 700 700 --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const rectify::RectifiedPair pair = rectify::read_rectification(dir / "rect.json");
   EXPECT_TRUE(pair.rectification.fallback.empty());
@@ -78,8 +78,9 @@ SyntheticRun rectify_synthetic(const fs::path& dir, synth::DatasetSpec spec,
   const std::string l = spec.views[0].name, r = spec.views[1].name;
   SyntheticRun run;
   run.truth = exact_correspondences(dir, l, r, doc["epsg"].get<int>());
-  run.result = run_tool("rpc-rectify", shell_quoted(dir / (l + ".tif")) + " " + shell_quoted(dir / (r + ".tif")) +
-                                           " -o " + shell_quoted(dir / "rect") + " --quiet " + extra);
+  run.result = run_tool("rpc-rectify", shell_quoted(dir / (l + ".tif")) + " " +
+                                           shell_quoted(dir / (r + ".tif")) + " -o " +
+                                           shell_quoted(dir / "rect") + " --quiet " + extra);
   if (run.result.exit_code == 0) run.pair = rectify::read_rectification(dir / "rect" / "rect.json");
   return run;
 }

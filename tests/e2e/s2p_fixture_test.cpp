@@ -64,12 +64,13 @@ TEST(S2pFixture, TriangulatedTileMatchesS2pDsm) {
                                      {{"rectification", "rect.json"}}, nlohmann::json::object()));
 
   // s2p: the tile's own pixels (edges included), no epipolar threshold, mean aggregation.
-  CommandResult run =
-      run_tool("triangulate", shell_quoted(scratch / "disp.json") + " -o " + shell_quoted(scratch / "height.tif") +
-                                  " --keep-all --left-roi 500 150 350 350 --quiet");
+  CommandResult run = run_tool("triangulate", shell_quoted(scratch / "disp.json") + " -o " +
+                                                  shell_quoted(scratch / "height.tif") +
+                                                  " --keep-all --left-roi 500 150 350 350 --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  run = run_tool("rasterize-dsm", shell_quoted(scratch / "cloud.json") + " -o " + shell_quoted(scratch / "dsm.tif") +
-                                      " --like " + shell_quoted(s2p_dsm) + " --aggregation mean --quiet");
+  run = run_tool("rasterize-dsm", shell_quoted(scratch / "cloud.json") + " -o " +
+                                      shell_quoted(scratch / "dsm.tif") + " --like " +
+                                      shell_quoted(s2p_dsm) + " --aggregation mean --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
 
   const ImageF ours = io::read_raster(scratch / "dsm.tif");
@@ -92,9 +93,9 @@ TEST(S2pFixture, TriangulatedTileMatchesS2pDsm) {
   EXPECT_LT(p99, 1.0);
 
   // The exact solver gives the same DSM (the lattice interpolates exact epipolar curves).
-  run =
-      run_tool("triangulate", shell_quoted(scratch / "disp.json") + " -o " + shell_quoted(scratch / "exact/height.tif") +
-                                  " --keep-all --left-roi 500 150 350 350 --quiet --exact");
+  run = run_tool("triangulate", shell_quoted(scratch / "disp.json") + " -o " +
+                                    shell_quoted(scratch / "exact/height.tif") +
+                                    " --keep-all --left-roi 500 150 350 350 --quiet --exact");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const ImageF lattice_h = io::read_raster(scratch / "height.tif");
   const ImageF exact_h = io::read_raster(scratch / "exact/height.tif");

@@ -46,7 +46,8 @@ class SgmMatch : public ::testing::Test {
   // Runs sgm-match; the disparity it wrote (empty when it failed).
   static ImageF match(const std::string& name, const std::string& options = "") {
     const CommandResult run =
-        run_tool("sgm-match", shell_quoted(*rect_) + " -o " + shell_quoted(output(name)) + " --quiet " + options);
+        run_tool("sgm-match", shell_quoted(*rect_) + " -o " + shell_quoted(output(name)) +
+                                  " --quiet " + options);
     EXPECT_EQ(run.exit_code, 0) << options << ": " << run.err;
     return run.exit_code == 0 ? io::read_raster(output(name)) : ImageF();
   }
@@ -175,7 +176,8 @@ TEST_F(SgmMatch, WritesConfidenceAndSidecar) {
 
 TEST_F(SgmMatch, RefusesAboveTheMemoryLimitWithExitFour) {
   const CommandResult r =
-      run_tool("sgm-match", shell_quoted(*rect_) + " -o " + shell_quoted(output("big")) + " --memory-limit-mb 8");
+      run_tool("sgm-match", shell_quoted(*rect_) + " -o " + shell_quoted(output("big")) +
+                                " --memory-limit-mb 8");
   EXPECT_EQ(r.exit_code, 4) << r.err;
   EXPECT_NE(r.err.find("error: "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("--memory-limit-mb 8"), std::string::npos) << r.err;
@@ -191,7 +193,8 @@ TEST_F(SgmMatch, BadRectificationSidecarExitsThree) {
   const auto expect_three = [&](const std::string& name, const std::string& text,
                                 const std::string& says) {
     write_text(bad / name, text);
-    const CommandResult r = run_tool("sgm-match", shell_quoted(bad / name) + " -o " + shell_quoted(bad / "d.tif"));
+    const CommandResult r =
+        run_tool("sgm-match", shell_quoted(bad / name) + " -o " + shell_quoted(bad / "d.tif"));
     EXPECT_EQ(r.exit_code, 3) << name << ": " << r.err;
     EXPECT_NE(r.err.find(says), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(bad / "d.tif"));
@@ -209,8 +212,8 @@ TEST_F(SgmMatch, BadRectificationSidecarExitsThree) {
 TEST_F(SgmMatch, UsageErrorsExitTwo) {
   for (const std::string options :
        {"--census 4 4", "--paths 16 --mgm", "--p1 40 --p2 8", "--uniqueness 0"}) {
-    const CommandResult r =
-        run_tool("sgm-match", shell_quoted(*rect_) + " -o " + shell_quoted(output("usage")) + " " + options);
+    const CommandResult r = run_tool(
+        "sgm-match", shell_quoted(*rect_) + " -o " + shell_quoted(output("usage")) + " " + options);
     EXPECT_EQ(r.exit_code, 2) << options << ": " << r.err;
   }
 }

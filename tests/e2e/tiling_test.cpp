@@ -79,10 +79,11 @@ TEST(TilingPleiades, EveryTileSizeAgreesWithS2pAndWithTheOthers) {
     EXPECT_EQ(r.log["surveys"][0]["range_source"], "matches");
     dsms[tile] = io::read_raster(r.dsm);
     const Comparison c = compare_dsms(dsms[tile], reference);
-    std::printf("[ tiles %4d ] %zu units: vs s2p mean %+.3f m, median |d| %.3f, p99 %.3f m, "
-                "valid %.1f %% of s2p's, %d retried\n",
-                tile, r.log["units"].size(), c.mean, c.median_abs, c.p99_abs,
-                100 * c.valid_ratio(), r.log["tiles"]["retried"].get<int>());
+    std::printf(
+        "[ tiles %4d ] %zu units: vs s2p mean %+.3f m, median |d| %.3f, p99 %.3f m, "
+        "valid %.1f %% of s2p's, %d retried\n",
+        tile, r.log["units"].size(), c.mean, c.median_abs, c.p99_abs, 100 * c.valid_ratio(),
+        r.log["tiles"]["retried"].get<int>());
     EXPECT_LT(std::abs(c.mean), 0.05) << name;
     EXPECT_LT(c.p99_abs, 2.0) << name;
     EXPECT_GE(c.valid_ratio(), 0.97) << name;
@@ -132,8 +133,8 @@ TEST_P(TilingRandomRoi, AgreesWithS2pOrFailsLoudly) {
       continue;
     }
     const Comparison c = compare_dsms(io::read_raster(r.dsm), reference);
-    std::printf("[ roi %2d     ] %d %d %d %d: %zu common cells, mean %+.3f m, p99 %.3f m\n", i,
-                x, y, w, h, c.both, c.mean, c.p99_abs);
+    std::printf("[ roi %2d     ] %d %d %d %d: %zu common cells, mean %+.3f m, p99 %.3f m\n", i, x,
+                y, w, h, c.both, c.mean, c.p99_abs);
     if (c.both < 2000) continue;  // the ROI barely meets s2p's 700-px area: nothing to compare
     EXPECT_LT(std::abs(c.mean), 0.1) << name;
     EXPECT_LT(c.p99_abs, 2.5) << name;
@@ -159,18 +160,19 @@ TEST_P(TilingSynthetic, TilesAreAsGoodAsOneTile) {
   for (int tile : {2048, 512, 256}) {
     const std::string name = "tile" + std::to_string(tile);
     const PipelineRun r = run_config(dir.path(), name,
-                             {{"images", images},
-                              {"tiles", {{"size", tile}}},
-                              {"dsm", {{"like", (scene / "gt_dsm.tif").string()}}}});
+                                     {{"images", images},
+                                      {"tiles", {{"size", tile}}},
+                                      {"dsm", {{"like", (scene / "gt_dsm.tif").string()}}}});
     ASSERT_EQ(r.result.exit_code, 0) << preset << " " << name << ": " << r.result.err;
     EXPECT_EQ(fallbacks(dir.path() / name, r.log), 0) << preset << " " << name;
     const CommandResult eval =
-        run_tool("eval-mae", "--pred " + shell_quoted(r.dsm) + " --gt " + shell_quoted(scene / "gt_dsm.tif") + " -o " +
+        run_tool("eval-mae", "--pred " + shell_quoted(r.dsm) + " --gt " +
+                                 shell_quoted(scene / "gt_dsm.tif") + " -o " +
                                  shell_quoted(dir.path() / (name + ".report.json")) + " --quiet");
     ASSERT_EQ(eval.exit_code, 0) << eval.err;
-    mae[tile] = io::read_sidecar(dir.path() / (name + ".report.json"), "evaluation")["variants"]
-                                ["raw"]["mae"]
-                                    .get<double>();
+    mae[tile] = io::read_sidecar(dir.path() / (name + ".report.json"),
+                                 "evaluation")["variants"]["raw"]["mae"]
+                    .get<double>();
     std::printf("[ %-10s ] tiles %4d: %zu units, raw MAE %.3f m\n", preset.c_str(), tile,
                 r.log["units"].size(), mae[tile]);
   }

@@ -100,8 +100,9 @@ class Triangulate : public ::testing::Test {
 };
 
 TEST_F(Triangulate, HeightsAndPointsAreTheSceneOnes) {
-  const CommandResult run = run_tool("triangulate", shell_quoted(io::sidecar_path_for(*disparity_)) + " -o " +
-                                                        shell_quoted(out("height.tif")) + " --quiet");
+  const CommandResult run =
+      run_tool("triangulate", shell_quoted(io::sidecar_path_for(*disparity_)) + " -o " +
+                                  shell_quoted(out("height.tif")) + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const ImageF height = io::read_raster(out("height.tif"));
   std::vector<double> dh;
@@ -146,11 +147,13 @@ TEST_F(Triangulate, HeightsAndPointsAreTheSceneOnes) {
 // The default lattice solver against the exact per-pixel one: the same points, the same heights
 // to well below a millimetre (float32 keeps ~4e-6 m at these heights).
 TEST_F(Triangulate, LatticeAgreesWithExactSolver) {
-  ASSERT_EQ(run_tool("triangulate",
-                     shell_quoted(*disparity_) + " -o " + shell_quoted(out("lattice/height.tif")) + " --quiet --no-cloud")
-                .exit_code,
-            0);
-  ASSERT_EQ(run_tool("triangulate", shell_quoted(*disparity_) + " -o " + shell_quoted(out("exact/height.tif")) +
+  ASSERT_EQ(
+      run_tool("triangulate", shell_quoted(*disparity_) + " -o " +
+                                  shell_quoted(out("lattice/height.tif")) + " --quiet --no-cloud")
+          .exit_code,
+      0);
+  ASSERT_EQ(run_tool("triangulate", shell_quoted(*disparity_) + " -o " +
+                                        shell_quoted(out("exact/height.tif")) +
                                         " --quiet --no-cloud --exact")
                 .exit_code,
             0);
@@ -177,10 +180,10 @@ TEST_F(Triangulate, LatticeAgreesWithExactSolver) {
 }
 
 TEST_F(Triangulate, BorderTrimAndLeftGrid) {
-  const CommandResult run =
-      run_tool("triangulate", shell_quoted(*disparity_) + " -o " + shell_quoted(out("trim/height.tif")) +
-                                  " --quiet --no-cloud --border-trim 32 --left-grid " +
-                                  shell_quoted(out("trim/left.tif")));
+  const CommandResult run = run_tool(
+      "triangulate", shell_quoted(*disparity_) + " -o " + shell_quoted(out("trim/height.tif")) +
+                         " --quiet --no-cloud --border-trim 32 --left-grid " +
+                         shell_quoted(out("trim/left.tif")));
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const ImageF height = io::read_raster(out("trim/height.tif"));
   for (int v = 0; v < height.height(); ++v)
@@ -212,9 +215,9 @@ TEST_F(Triangulate, BorderTrimAndLeftGrid) {
 }
 
 TEST_F(Triangulate, OtherCrsOnRequest) {
-  const CommandResult run =
-      run_tool("triangulate",
-               shell_quoted(*disparity_) + " -o " + shell_quoted(out("geo/height.tif")) + " --quiet --t-srs EPSG:4326");
+  const CommandResult run = run_tool("triangulate", shell_quoted(*disparity_) + " -o " +
+                                                        shell_quoted(out("geo/height.tif")) +
+                                                        " --quiet --t-srs EPSG:4326");
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const io::PlyCloud cloud = io::read_ply(out("geo/cloud.ply"));
   EXPECT_EQ(cloud.epsg, 4326);
@@ -230,7 +233,8 @@ TEST_F(Triangulate, BadInputIsRefused) {
   io::write_sidecar(dir / "small.json",
                     io::make_sidecar("disparity", {"test", "0", "test", ""},
                                      {{"rectification", "../rect/rect.json"}}, {}));
-  CommandResult run = run_tool("triangulate", shell_quoted(dir / "small.json") + " -o " + shell_quoted(dir / "h.tif"));
+  CommandResult run = run_tool(
+      "triangulate", shell_quoted(dir / "small.json") + " -o " + shell_quoted(dir / "h.tif"));
   EXPECT_EQ(run.exit_code, 3) << run.err;
   EXPECT_NE(run.err.find("but its rect.json says"), std::string::npos) << run.err;
   // An all-NaN disparity: an error, and no output that looks like a result.
@@ -240,19 +244,22 @@ TEST_F(Triangulate, BadInputIsRefused) {
   io::write_sidecar(dir / "nan.json",
                     io::make_sidecar("disparity", {"test", "0", "test", ""},
                                      {{"rectification", "../rect/rect.json"}}, {}));
-  run = run_tool("triangulate", shell_quoted(dir / "nan.tif") + " -o " + shell_quoted(dir / "h.tif"));
+  run =
+      run_tool("triangulate", shell_quoted(dir / "nan.tif") + " -o " + shell_quoted(dir / "h.tif"));
   EXPECT_EQ(run.exit_code, 3) << run.err;
   EXPECT_NE(run.err.find("no valid disparity"), std::string::npos) << run.err;
   EXPECT_FALSE(fs::exists(dir / "h.tif"));
   EXPECT_FALSE(fs::exists(dir / "h.json"));
   // Unknown EPSG, and a CRS that is not an EPSG code.
-  run =
-      run_tool("triangulate", shell_quoted(*disparity_) + " -o " + shell_quoted(dir / "h.tif") + " --t-srs EPSG:999999");
+  run = run_tool("triangulate", shell_quoted(*disparity_) + " -o " + shell_quoted(dir / "h.tif") +
+                                    " --t-srs EPSG:999999");
   EXPECT_EQ(run.exit_code, 3) << run.err;
-  run = run_tool("triangulate", shell_quoted(*disparity_) + " -o " + shell_quoted(dir / "h.tif") + " --t-srs utm");
+  run = run_tool("triangulate",
+                 shell_quoted(*disparity_) + " -o " + shell_quoted(dir / "h.tif") + " --t-srs utm");
   EXPECT_EQ(run.exit_code, 2) << run.err;
   // A disparity without sidecar and no --rect.
-  run = run_tool("triangulate", shell_quoted(dir / "orphan.tif") + " -o " + shell_quoted(dir / "h.tif"));
+  run = run_tool("triangulate",
+                 shell_quoted(dir / "orphan.tif") + " -o " + shell_quoted(dir / "h.tif"));
   EXPECT_EQ(run.exit_code, 2) << run.err;  // CLI11: the file does not exist
 }
 

@@ -80,7 +80,8 @@ TEST(Survey, HeightsOfTheMatchesAreTheScenesAndBoundItsRange) {
   // Every exact match is kept and triangulates back to its own height.
   ASSERT_EQ(s.matches.size(), p.truth.pairs.size());
   std::vector<double> dh;
-  for (std::size_t i = 0; i < s.matches.size(); ++i) dh.push_back(std::abs(s.matches[i].h - p.truth.heights[i]));
+  for (std::size_t i = 0; i < s.matches.size(); ++i)
+    dh.push_back(std::abs(s.matches[i].h - p.truth.heights[i]));
   EXPECT_LT(quantile(dh, 0.99), 0.01);
   EXPECT_LT(std::abs(s.residual_median_px), 0.01);  // unbiased RPCs: no pointing error
   const double lo = quantile(p.truth.heights, 0.005), hi = quantile(p.truth.heights, 0.995);

@@ -28,9 +28,9 @@ inline SmallSyntheticPair make_small_synthetic_pair(const std::filesystem::path&
   SmallSyntheticPair pair;
   pair.epsg = doc["epsg"].get<int>();
   pair.rect = dir / "rect" / "rect.json";
-  pair.rectification =
-      run_tool("rpc-rectify", shell_quoted(dir / "left.tif") + " " + shell_quoted(dir / "right.tif") + " -o " +
-                                  shell_quoted(dir / "rect") + " --quiet --alt-range -40 60");
+  pair.rectification = run_tool(
+      "rpc-rectify", shell_quoted(dir / "left.tif") + " " + shell_quoted(dir / "right.tif") +
+                         " -o " + shell_quoted(dir / "rect") + " --quiet --alt-range -40 60");
   return pair;
 }
 

@@ -11,8 +11,8 @@
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
-#include "diastereo/match/matcher.hpp"
 #include "diastereo/io/sidecar.hpp"
+#include "diastereo/match/matcher.hpp"
 #include "diastereo/rectify/rectify.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/rectify/survey.hpp"
@@ -30,7 +30,7 @@ struct RectifyJob {
   // The classical matcher looks for a keypoint's match only this many rows above and below it
   // on the rectified canvas (the RPCs' epipolar geometry, up to the pointing error); 0: anywhere.
   double row_band_px = 20;
-  RectifyOptions options;                     // roi, alt range, margins...
+  RectifyOptions options;  // roi, alt range, margins...
   std::vector<std::string> creation_options;
   // The pair's survey (survey.hpp). Without one, the pair is surveyed here over the ROI grown
   // by `survey_context_px` (< 0: by the ROI's larger side) and survey.json is written beside

@@ -24,17 +24,17 @@ namespace diastereo::rectify {
 inline constexpr const char* kSurveyKind = "survey";
 
 struct SurveyOptions {
-  std::optional<match::Box> region;  // left-image region; default what the right image sees
+  std::optional<match::Box> region;    // left-image region; default what the right image sees
   std::optional<double> h_min, h_max;  // a given altitude range: every range covers it
   // Larger canvases are matched downsampled, by at most max_overview_factor: beyond it the
   // matches would be too coarse for the vertical correction (a 40 000-px image is matched on
   // a 5 000-px overview, not a 1 000-px one).
   double max_overview_pixels = 1e6;
   int max_overview_factor = 8;
-  double vertical_gate_px = 2;         // |residual − median| above this (full-res px): dropped
-  int min_matches = 20;                // fewer usable matches: the given or RPC range, loudly
-  double quantile = 0.005;             // of the heights, each side
-  double margin_m = 20;                // the range widened by max(margin_m, margin_share·span)
+  double vertical_gate_px = 2;  // |residual − median| above this (full-res px): dropped
+  int min_matches = 20;         // fewer usable matches: the given or RPC range, loudly
+  double quantile = 0.005;      // of the heights, each side
+  double margin_m = 20;         // the range widened by max(margin_m, margin_share·span)
   double margin_share = 0.2;
 };
 
@@ -46,8 +46,8 @@ struct SurveyMatch {
 };
 
 struct PairSurvey {
-  match::Box region;                    // the left-image region surveyed
-  int overview_factor = 1;              // the matching canvas was downsampled by this
+  match::Box region;        // the left-image region surveyed
+  int overview_factor = 1;  // the matching canvas was downsampled by this
   std::string matcher;
   int matches_found = 0;                // by the matcher
   std::vector<SurveyMatch> matches;     // those kept (triangulated, within the gate)
@@ -70,16 +70,14 @@ struct PairSurvey {
 };
 
 // Warps source image `image` (0 left, 1 right) onto a width × height canvas through `h`.
-using CanvasWarp =
-    std::function<ImageF(int image, const Homography& h, int width, int height)>;
+using CanvasWarp = std::function<ImageF(int image, const Homography& h, int width, int height)>;
 
 // Surveys the pair. The right overview is wider than the left by the altitude range's
 // disparity span, so that the right image's view of every left pixel lies on it whatever the
 // height (a canvas of the left's size shows other ground when the range is the RPC's ±alt_scale
 // and the scene is far from its middle); matches are mapped back to full images.
-PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& options,
-                       const CanvasWarp& warp, const RectifiedMatcher& matcher,
-                       const Execution& execution = {});
+PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& options, const CanvasWarp& warp,
+                       const RectifiedMatcher& matcher, const Execution& execution = {});
 
 // The survey's region grown by `context_px` on every side, clipped to the left image: the
 // window a lone ROI is surveyed over, so that its range sees beyond its own borders.
@@ -109,7 +107,7 @@ struct TileRangeOptions {
   // RMS of its virtual matches' vL − vR) is at most this; else it gets a canvas of its own.
   double max_canvas_error_px = 0.05;
   double context_px = 0;  // matches within the tile grown by this; 0: the tile's larger side
-  double margin_m = 20;  // tile range widened by max(margin_m, margin_share · span)
+  double margin_m = 20;   // tile range widened by max(margin_m, margin_share · span)
   double margin_share = 0.25;
   double retry_margin_m = 50;  // TileRange::Pair widens the pair range by max(this, share·span)
   double retry_margin_share = 0.5;

@@ -12,8 +12,8 @@
 #include "diastereo/core/homography.hpp"
 #include "diastereo/core/image.hpp"
 #include "diastereo/match/epipolar.hpp"
-#include "diastereo/rpc/model.hpp"
 #include "diastereo/rpc/height_solver.hpp"
+#include "diastereo/rpc/model.hpp"
 
 namespace diastereo::triangulate {
 
