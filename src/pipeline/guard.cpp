@@ -1,6 +1,7 @@
 #include "diastereo/pipeline/guard.hpp"
 
 #include <cmath>
+#include <cstdio>
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/raster.hpp"
@@ -13,8 +14,11 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+// "69.3 %": one decimal, as a person reads it in an error message.
 std::string percent(double share) {
-  return cat(std::lround(1000 * share) / 10.0, " %");
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%.1f %%", 100 * share);
+  return buffer;
 }
 
 }  // namespace

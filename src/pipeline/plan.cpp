@@ -42,9 +42,9 @@ match::CalendarDate date_of(const Config& c, int i) {
 }
 
 std::string unit_dir(int left, int right, const Tile& t) {
-  char buffer[96];
-  std::snprintf(buffer, sizeof buffer, "pairs/%02d_%02d/tile_y%06d_x%06d", left, right, t.y, t.x);
-  return buffer;
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "/tile_y%06d_x%06d", t.y, t.x);
+  return pair_dir(left, right) + buffer;
 }
 
 json unit_json(const Unit& u) {
@@ -56,6 +56,12 @@ json unit_json(const Unit& u) {
 }
 
 }  // namespace
+
+std::string pair_dir(int left, int right) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "pairs/%02d_%02d", left, right);
+  return buffer;
+}
 
 // FNV-1a, 64 bits: stable across runs, platforms and compilers (std::hash is not).
 std::string stable_hash(const std::string& text) {

@@ -1,7 +1,6 @@
 #include "diastereo/pipeline/survey.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <iostream>
 
 #include "diastereo/match/matcher.hpp"
@@ -21,12 +20,6 @@ match::Box tiles_box(const Plan& plan, int left, int right) {
     x1 = std::max(x1, u.tile.x + u.tile.w), y1 = std::max(y1, u.tile.y + u.tile.h);
   }
   return {double(x0), double(y0), double(x1 - x0), double(y1 - y0)};
-}
-
-std::string pair_dir(int left, int right) {
-  char buffer[32];
-  std::snprintf(buffer, sizeof buffer, "pairs/%02d_%02d", left, right);
-  return buffer;
 }
 
 }  // namespace

@@ -196,15 +196,22 @@ fs::path write_synchronic(const fs::path& dir) {
   return dir;
 }
 
+// The guard's test hook set for one run of the pipeline.
+PipelineRun run_with_tile_shift(const fs::path& dir, const std::string& name, const json& doc,
+                                const char* shift) {
+  ::setenv("DIASTEREO_TEST_TILE_SHIFT_PX", shift, 1);
+  PipelineRun r = run_config(dir, name, doc);
+  ::unsetenv("DIASTEREO_TEST_TILE_SHIFT_PX");
+  return r;
+}
+
 // Every tile's right image moved 150 px (the test hook: a wrong translation), so that the true
 // disparities lie below the range: the points pile on its bound, the checks see it, and the
 // retry (own matching, the pair's range) puts it right.
 TEST(TilingGuard, RangeThatMissesTheSceneIsDetectedAndRetried) {
   ScratchDir dir;
   const fs::path scene = write_synchronic(dir.path() / "scene");
-  ::setenv("DIASTEREO_TEST_TILE_SHIFT_PX", "150", 1);
-  const PipelineRun r = run_config(dir.path(), "shifted", synthetic_config(scene));
-  ::unsetenv("DIASTEREO_TEST_TILE_SHIFT_PX");
+  const PipelineRun r = run_with_tile_shift(dir.path(), "shifted", synthetic_config(scene), "150");
   ASSERT_EQ(r.result.exit_code, 0) << r.result.err;
   ASSERT_EQ(r.log["units"].size(), 4u);
   EXPECT_EQ(r.log["tiles"]["retried"], 4);
@@ -227,9 +234,8 @@ TEST(TilingGuard, RangeThatMissesTheSceneIsDetectedAndRetried) {
 TEST(TilingGuard, TileThatFailsTwiceIsReportedAndNotMerged) {
   ScratchDir dir;
   const fs::path scene = write_synchronic(dir.path() / "scene");
-  ::setenv("DIASTEREO_TEST_TILE_SHIFT_PX", "150:all", 1);
-  const PipelineRun r = run_config(dir.path(), "wrong", synthetic_config(scene));
-  ::unsetenv("DIASTEREO_TEST_TILE_SHIFT_PX");
+  const PipelineRun r =
+      run_with_tile_shift(dir.path(), "wrong", synthetic_config(scene), "150:all");
   EXPECT_EQ(r.result.exit_code, 5) << r.result.err;
   EXPECT_NE(r.result.err.find("fails its checks"), std::string::npos) << r.result.err;
   ASSERT_EQ(r.log["failed"].size(), 4u);

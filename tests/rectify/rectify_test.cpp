@@ -13,6 +13,7 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/rpc/read.hpp"
 #include "diastereo/synth/dataset.hpp"
+#include "support/rectify_pair.hpp"
 #include "support/synthetic_truth.hpp"
 #include "support/test_support.hpp"
 
@@ -23,24 +24,10 @@ namespace fs = std::filesystem;
 
 using test::Truth;
 
-struct SyntheticPair {
-  PairInputs inputs;
-  Truth truth;
-};
+using SyntheticPair = test::RectifyPair;
 
-SyntheticPair make_pair(const fs::path& dir, synth::DatasetSpec spec, bool swap = false) {
-  spec.scene.size_m = 128;
-  for (synth::ViewSpec& v : spec.views) v.width = v.height = 256, v.supersampling = 1;
-  const nlohmann::json doc = synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}},
-                                                  {"test", "0", "test", "x"}, Execution{});
-  std::string l = spec.views[0].name, r = spec.views[1].name;
-  if (swap) std::swap(l, r);
-  SyntheticPair p;
-  p.inputs.left_rpc = rpc::read_rpc(dir / (l + ".tif"));
-  p.inputs.right_rpc = rpc::read_rpc(dir / (r + ".tif"));
-  p.inputs.left_size = p.inputs.right_size = {256, 256};
-  p.truth = test::exact_correspondences(dir, l, r, doc["epsg"].get<int>());
-  return p;
+SyntheticPair make_pair(const fs::path& dir, const synth::DatasetSpec& spec, bool swap = false) {
+  return test::make_rectify_pair(dir, spec, swap);
 }
 
 // Runs the whole algorithm with the exact correspondences as the "matcher".

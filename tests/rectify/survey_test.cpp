@@ -11,6 +11,7 @@
 
 #include "diastereo/rpc/read.hpp"
 #include "diastereo/synth/dataset.hpp"
+#include "support/rectify_pair.hpp"
 #include "support/synthetic_truth.hpp"
 #include "support/test_support.hpp"
 
@@ -19,23 +20,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-struct SyntheticPair {
-  PairInputs inputs;
-  test::Truth truth;
-};
+using SyntheticPair = test::RectifyPair;
 
-SyntheticPair make_pair(const fs::path& dir, synth::DatasetSpec spec) {
-  spec.scene.size_m = 128;
-  for (synth::ViewSpec& v : spec.views) v.width = v.height = 256, v.supersampling = 1;
-  const nlohmann::json doc = synth::write_dataset(spec, {dir, true, false, "plain", "SYN", {}},
-                                                  {"test", "0", "test", "x"}, Execution{});
-  SyntheticPair p;
-  const std::string l = spec.views[0].name, r = spec.views[1].name;
-  p.inputs.left_rpc = rpc::read_rpc(dir / (l + ".tif"));
-  p.inputs.right_rpc = rpc::read_rpc(dir / (r + ".tif"));
-  p.inputs.left_size = p.inputs.right_size = {256, 256};
-  p.truth = test::exact_correspondences(dir, l, r, doc["epsg"].get<int>());
-  return p;
+SyntheticPair make_pair(const fs::path& dir, const synth::DatasetSpec& spec, bool swap = false) {
+  return test::make_rectify_pair(dir, spec, swap);
 }
 
 // The survey with the exact correspondences as the matcher's output (in the overview's frame),

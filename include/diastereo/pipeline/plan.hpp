@@ -45,6 +45,10 @@ std::vector<std::array<int, 2>> select_pairs(const Config& config);
 // RPCs; tiles the right image does not see are left out.
 Plan make_plan(const Config& config);
 
+// A pair's folder, relative to the output folder: "pairs/LL_RR" (its units' folders and its
+// survey are inside).
+std::string pair_dir(int left, int right);
+
 // A hash of `text` that is the same on every run, platform and compiler (FNV-1a, 64 bits, hex).
 std::string stable_hash(const std::string& text);
 
