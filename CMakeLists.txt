@@ -18,6 +18,8 @@ option(DIASTEREO_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(DIASTEREO_BUILD_BENCH "Build the benchmarks in bench/ (they print tables, they are not tests)" ON)
 set(DIASTEREO_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
     CACHE PATH "Default folder of the real test data (overridden by DIASTEREO_TEST_DATA at run time)")
+set(DIASTEREO_THIRD_PARTY "${CMAKE_CURRENT_SOURCE_DIR}/../shared/third_party"
+    CACHE PATH "Default folder of the networks' upstream sources for the export tests (overridden by DIASTEREO_MONSTER_REPO, DIASTEREO_LIGHTGLUE_REPO, ... at run time)")
 
 # Modules, lowest first (ARCHITECTURE.md §2): a module links only modules listed before it.
 diastereo_add_module(core DEPS Eigen3::Eigen)

@@ -54,5 +54,27 @@ if(DIASTEREO_WITH_TORCH)
     endfunction()
     diastereo_add_net_tests(match_net)
     diastereo_add_net_tests(stereo_net)
+
+    # The real networks' Python code against the C++ runners (docs/monster.md, "Parity"):
+    # Debian's python3-torch is for the system interpreter, which a pyenv/venv python3 earlier on
+    # PATH would hide, so /usr/bin/python3 comes first.
+    find_program(DIASTEREO_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+    find_program(DIASTEREO_PYTHON NAMES python3)
+    set(_net_test_env
+        "DIASTEREO_BIN_DIR=${PROJECT_BINARY_DIR}/bin"
+        "DIASTEREO_DEFAULT_TEST_DATA=${DIASTEREO_TEST_DATA}"
+        "DIASTEREO_DEFAULT_THIRD_PARTY=${DIASTEREO_THIRD_PARTY}")
+    set(_monster_work "${PROJECT_BINARY_DIR}/tests/monster_parity")
+    add_test(NAME stereo_net.monster_export
+             COMMAND ${DIASTEREO_PYTHON} "${PROJECT_SOURCE_DIR}/tests/stereo_net/monster_parity.py"
+                     export "${_monster_work}")
+    add_test(NAME stereo_net.monster_parity
+             COMMAND ${DIASTEREO_PYTHON} "${PROJECT_SOURCE_DIR}/tests/stereo_net/monster_parity.py"
+                     infer "${_monster_work}")
+    set_tests_properties(stereo_net.monster_export PROPERTIES FIXTURES_SETUP monster_export)
+    set_tests_properties(stereo_net.monster_parity PROPERTIES FIXTURES_REQUIRED monster_export)
+    set_tests_properties(stereo_net.monster_export stereo_net.monster_parity PROPERTIES
+                         LABELS "stereo_net;python" TIMEOUT 900 SKIP_RETURN_CODE 77 PROCESSORS 2
+                         ENVIRONMENT "${_net_test_env}")
   endif()
 endif()

@@ -11,6 +11,9 @@ PACKAGES=(
   libgtest-dev libgmock-dev
   slurm-wlm munge                     # tests/e2e/slurm_test.sh starts a real Slurm
   libtorch-dev libopenblas0-pthread   # LibTorch is 10x slower on Debian's reference BLAS
+  # The export scripts and their parity tests (tests/stereo_net/monster_parity.py, ...): the
+  # real MonSter / DISK / LightGlue Python code imports these.
+  python3-torch python3-torchvision python3-matplotlib python3-numpy
 )
 
 missing=()

@@ -1,0 +1,279 @@
+#!/usr/bin/env python3
+"""The learned stereo path checked against the real MonSter code (ctest stereo_net.monster_*).
+
+  export  WORK   random MonSter-vits weights in the released layout (`module.` prefixes), a real
+                 rectified Pléiades tile (rpc-rectify), and scripts/export_monster.py run on
+                 upstream MonSter from another working folder at two shapes; checks the trace
+                 against eager PyTorch (<= 1e-3 px) and the script's errors on bad input.
+  infer   WORK   monster-infer (C++) on that tile against the paper's whole inference in Python
+                 on the same tile, with the paper's vendored MonSter: image reading and
+                 normalisation, MonSter's own InputPadder, the forward and the unpadding
+                 (<= 1e-3 px on every pixel monster-infer keeps).
+
+MonSter's sources are read from DIASTEREO_MONSTER_REPO / DIASTEREO_MONSTER_PAPER_REPO (default
+MonSter and MonSter-paper in CMake's DIASTEREO_THIRD_PARTY, ../shared/third_party); absent sources skip (exit 77) with a message.
+None of MonSter's code is copied here: it is imported from those folders.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+SKIP = 77
+ROOT = Path(__file__).resolve().parents[2]
+ENCODER, ITERS, MAX_DISP = "vits", 8, 192
+# Rectified to about 330 x 140 px, padded by InputPadder to 352 x 160. Wider than high so that a
+# good share of the pixels keeps its match inside the image at the ~190 px a random MonSter
+# answers (monster-infer masks the others).
+ROI = ["400", "300", "110", "320"]  # the rectification turns it by about 90°
+TOLERANCE_PX = 1e-3
+
+
+def fail(message: str) -> None:
+    print(f"FAIL: {message}", file=sys.stderr)
+    sys.exit(1)
+
+
+def skip(message: str) -> None:
+    print(f"SKIPPED: {message}", file=sys.stderr)
+    sys.exit(SKIP)
+
+
+def third_party(variable: str, folder: str) -> Path:
+    default = Path(os.environ.get("DIASTEREO_DEFAULT_THIRD_PARTY",
+                                  ROOT.parent / "shared" / "third_party")) / folder
+    path = Path(os.environ.get(variable, default))
+    if not (path / "core" / "monster.py").is_file():
+        skip(f"no MonSter sources at {path} (set {variable}); the real-architecture tests need "
+             "them")
+    return path
+
+
+def test_data() -> Path:
+    default = os.environ.get("DIASTEREO_DEFAULT_TEST_DATA", ROOT.parent / "shared" / "data")
+    path = Path(os.environ.get("DIASTEREO_TEST_DATA", default))
+    if not (path / "pleiades_pair" / "img_01.tif").is_file():
+        skip(f"no Pléiades pair under {path} (set DIASTEREO_TEST_DATA)")
+    return path
+
+
+def import_torch():
+    try:
+        import torch
+    except ImportError:
+        fail(f"{sys.executable} cannot import torch: run scripts/setup.sh (python3-torch, "
+             "python3-torchvision, python3-matplotlib)")
+    torch.set_num_threads(max(1, min(2, os.cpu_count() or 1)))
+    return torch
+
+
+def export_module(repo: Path):
+    """scripts/export_monster.py as a module: the test builds models exactly as it does."""
+    sys.path.insert(0, str(ROOT / "scripts"))
+    import export_monster
+    return export_monster, export_monster.import_monster(repo)
+
+
+def run(command, cwd=None, expect=0):
+    result = subprocess.run([str(c) for c in command], cwd=cwd, capture_output=True, text=True)
+    if result.returncode != expect:
+        fail(f"{' '.join(map(str, command))} exited {result.returncode} (expected {expect}):\n"
+             f"{result.stderr[-3000:]}")
+    return result
+
+
+def read_float_raster(path: Path, bands_last=True):
+    """A GeoTIFF through gdal_translate to raw float32 (no GDAL Python binding in Debian's
+    python3 here)."""
+    import numpy as np
+    with tempfile.TemporaryDirectory() as scratch:
+        raw = Path(scratch) / "image.raw"
+        run(["gdal_translate", "-q", "-ot", "Float32", "-of", "ENVI", "-co", "INTERLEAVE=BSQ",
+             path, raw])
+        header = (Path(scratch) / "image.hdr").read_text()
+        fields = dict(line.split("=", 1) for line in header.splitlines() if "=" in line)
+        width, height = int(fields["samples "]), int(fields["lines   "])
+        bands = int(fields["bands   "])
+        byte_order = int(fields.get("byte order ", "0"))
+        values = np.fromfile(raw, dtype=">f4" if byte_order else "<f4").astype(np.float32)
+    values = values.reshape(bands, height, width)
+    return values.transpose(1, 2, 0) if bands_last else values
+
+
+# ----------------------------------------------------------------------------------------------
+# export
+
+
+def random_checkpoint(export_monster, monster_module, path: Path) -> None:
+    """Random weights in the released layout: upstream saves a DataParallel state dict, so every
+    key starts with `module.`. BatchNorm statistics are randomised too, so that no layer is an
+    identity the test could not see through."""
+    torch = import_torch()
+    torch.manual_seed(0)
+    model = export_monster.construct(monster_module, ENCODER, MAX_DISP, None)
+    state = model.state_dict()
+    for name, value in state.items():
+        if name.endswith("running_mean"):
+            value.normal_(0, 0.1)
+        elif name.endswith("running_var"):
+            value.uniform_(0.5, 1.5)
+    torch.save({f"module.{k}": v for k, v in state.items()}, path)
+
+
+def rectified_tile(work: Path) -> Path:
+    data = test_data() / "pleiades_pair"
+    out = work / "rect"
+    run([Path(os.environ["DIASTEREO_BIN_DIR"]) / "rpc-rectify", data / "img_01.tif",
+         data / "img_02.tif", "-o", out, "--roi", *ROI, "-q"])
+    return out / "rect.json"
+
+
+def padded_shape(width: int, height: int) -> tuple[int, int]:
+    up = lambda v: (v + 31) // 32 * 32  # noqa: E731
+    return up(height), up(width)
+
+
+def check_errors(work: Path, repo: Path, checkpoint: Path) -> None:
+    script = ROOT / "scripts" / "export_monster.py"
+    base = [sys.executable, script, "--monster-repo", repo, "--iters", str(ITERS),
+            "--out", work / "never.pt"]
+    cases = [
+        (["--checkpoint", checkpoint, "--encoder", "vitl", "--shapes", "64x64"],
+         "holds a vits MonSter, not --encoder vitl"),
+        (["--checkpoint", checkpoint, "--encoder", ENCODER, "--shapes", "100x64"],
+         "multiples of 32"),
+        (["--checkpoint", work / "partial.pth", "--encoder", ENCODER, "--shapes", "64x64"],
+         "missing keys [REMP."),
+        (["--checkpoint", work / "rect" / "rect.json", "--encoder", ENCODER, "--shapes", "64x64"],
+         "not a PyTorch checkpoint"),
+    ]
+    torch = import_torch()
+    state = torch.load(checkpoint)
+    torch.save({k: v for k, v in state.items() if not k.startswith("module.REMP.")},
+               work / "partial.pth")
+    for extra, expected in cases:
+        result = run(base + extra, cwd=work, expect=3)
+        lines = result.stderr.strip().splitlines()
+        if not lines or not lines[-1].startswith("error: ") or expected not in lines[-1]:
+            fail(f"export_monster.py {extra}: expected one 'error: ...{expected}...' line, got:\n"
+                 f"{result.stderr[-2000:]}")
+    if (work / "never.pt").exists() or (work / "never.pt.partial").exists():
+        fail("a refused export left a file behind")
+
+
+def export(work: Path) -> None:
+    repo = third_party("DIASTEREO_MONSTER_REPO", "MonSter")
+    work.mkdir(parents=True, exist_ok=True)
+    rect_json = rectified_tile(work)
+    width, height = json.loads(rect_json.read_text())["size"]
+    shape = padded_shape(width, height)
+    other = (128, 128)  # a second, smaller shape: a two-method archive
+    export_monster, monster_module = export_module(repo)
+    checkpoint = work / "monster_vits_random.pth"
+    random_checkpoint(export_monster, monster_module, checkpoint)
+    model = work / "monster.pt"
+    elsewhere = Path(tempfile.mkdtemp(prefix="export_cwd_"))  # no ./pretrained here
+    run([sys.executable, ROOT / "scripts" / "export_monster.py", "--monster-repo", repo,
+         "--checkpoint", checkpoint, "--encoder", ENCODER, "--iters", str(ITERS),
+         "--shapes", f"{other[0]}x{other[1]}", f"{shape[0]}x{shape[1]}", "--out", model],
+        cwd=elsewhere)
+    torch = import_torch()
+    extra = {"diastereo.json": ""}
+    archive = torch.jit.load(str(model), _extra_files=extra)
+    meta = json.loads(extra["diastereo.json"])
+    methods = [s["method"] for s in meta["input_shapes"]]
+    for method in methods:
+        if not hasattr(archive, method):
+            fail(f"{model} lacks the method {method} its metadata names")
+    parity = meta["trace_vs_eager_px"]
+    print(f"trace vs eager, max |Δ| px: {parity}")
+    if sorted(parity) != sorted(methods) or max(parity.values()) > TOLERANCE_PX:
+        fail(f"trace vs eager {parity} (bar {TOLERANCE_PX} px)")
+    if meta["monster_constructor"] != "upstream" or meta["encoder"] != ENCODER:
+        fail(f"metadata {meta}")
+    check_errors(work, repo, checkpoint)
+    print(f"exported {model}: {methods}")
+
+
+# ----------------------------------------------------------------------------------------------
+# infer
+
+
+def paper_image(path: Path):
+    """The paper's _read_image_any and normalisation: float32, NaN -> 0, one band copied to 3,
+    /255 when the maximum is exactly 255 else min-max over all channels, then x 255."""
+    import numpy as np
+    image = read_float_raster(path)
+    image = np.nan_to_num(image, nan=0.0)
+    if image.shape[2] == 1:
+        image = np.repeat(image, 3, axis=2)
+    image = image[..., :3].astype(np.float64)
+    peak = image.max()
+    image = image / 255.0 if peak == 255 else (image - image.min()) / (peak - image.min() + 1e-12)
+    return (image * 255.0).astype(np.float32)
+
+
+def reference_disparity(work: Path, rect: dict, folder: Path):
+    paper = third_party("DIASTEREO_MONSTER_PAPER_REPO", "MonSter-paper")
+    torch = import_torch()
+    export_monster, monster_module = export_module(paper)
+    from core.utils.utils import InputPadder  # MonSter's own, from the vendored copy
+
+    model = export_monster.build(monster_module, ENCODER, MAX_DISP,
+                                 work / "monster_vits_random.pth", None, torch.device("cpu"))
+    tensors = []
+    for key in ("left", "right"):
+        image = paper_image(folder / rect["outputs"][key])
+        tensors.append(torch.from_numpy(image).permute(2, 0, 1)[None].contiguous())
+    padder = InputPadder(tensors[0].shape, divis_by=32)
+    left, right = padder.pad(*tensors)
+    with torch.no_grad():
+        disparity = model(left, right, iters=ITERS, test_mode=True)
+    return padder.unpad(disparity)[0, 0].numpy()
+
+
+def infer(work: Path) -> None:
+    import numpy as np
+    rect_json, model = work / "rect" / "rect.json", work / "monster.pt"
+    if not model.is_file():
+        fail(f"{model} missing: the stereo_net.monster_export test makes it")
+    out = work / "disp.tif"
+    run([Path(os.environ["DIASTEREO_BIN_DIR"]) / "monster-infer", rect_json, "--model", model,
+         "-o", out, "--device", "cpu", "--quiet", "--threads", "2"])
+    sidecar = json.loads(out.with_suffix(".json").read_text())
+    ours = read_float_raster(out)[..., 0]
+    rect = json.loads(rect_json.read_text())
+    expected = reference_disparity(work, rect, rect_json.parent)
+    kept = np.isfinite(ours)
+    if ours.shape != expected.shape or kept.mean() < 0.3:
+        fail(f"shape {ours.shape} vs {expected.shape}, {kept.mean():.1%} kept")
+    # monster-infer keeps a pixel iff its match x - d lies in the right image (no NaN there):
+    # the same rule applied to the reference, away from the rounding boundary.
+    columns = np.arange(ours.shape[1])[None, :] - expected
+    inside = (columns >= -0.5) & (np.rint(columns) < ours.shape[1])
+    clear = np.abs(columns + 0.5) > 1e-2
+    if np.any((inside != kept) & clear):
+        fail(f"{int(np.sum((inside != kept) & clear))} pixels masked unlike the reference's "
+             "matches")
+    worst = float(np.abs(ours[kept] - expected[kept]).max())
+    spread = float(expected.max() - expected.min())
+    print(f"monster-infer vs the paper's inference in Python: max |Δ| = {worst:.2e} px over "
+          f"{kept.sum()} pixels (reference spans {spread:.2f} px; "
+          f"tile input {sidecar['tiles'][0]['input']})")
+    if spread < 0.01:
+        fail("the reference disparity is constant: the comparison would see nothing")
+    if worst > TOLERANCE_PX:
+        fail(f"max |Δ| {worst} px > {TOLERANCE_PX}")
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3 or sys.argv[1] not in ("export", "infer"):
+        sys.exit(__doc__)
+    if "DIASTEREO_BIN_DIR" not in os.environ:
+        sys.exit("DIASTEREO_BIN_DIR must name the folder of the built executables")
+    {"export": export, "infer": infer}[sys.argv[1]](Path(sys.argv[2]))
