@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
                  "Required diastereo.json architecture (empty: any)")
       ->capture_default_str();
   app.add_flag("--strict-range", job.strict_range,
-               "Refuse, instead of warning, a disparity range partly outside [0, max_disp]");
+               "Refuse a disparity range outside [0, max_disp] instead of shifting the right image into it");
   tool.add_creation_options(job.creation_options);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

@@ -35,28 +35,52 @@ ErrorKind error_kind(diastereo::net::NetErrorKind kind) {
   }
 }
 
-// MONSTER.md §2.4: the network only outputs d ≥ 0 and reaches about max_disp. A range entirely
-// outside is refused; one partly outside is a warning (or refused with strict_range).
-std::vector<std::string> check_range(const rectify::Rectification& r, int max_disp,
-                                     const MonsterInferJob& job) {
+// How rect.json's disparity range is brought into the network's reach [0, max_disp]
+// (docs/monster-infer.md, "The network's reach"). MonSter cannot output negative disparities and
+// its cost volume ends at max_disp, so a range outside is never fed to it: a range no wider than
+// the reach is moved into it by a whole-pixel shift of the right image (the rectification's
+// translation t, changed after the fact, and undone on the output); a wider one is refused.
+struct RangeFit {
+  int shift = 0;  // px the right image moves right; the network sees d − shift
+  int reach = 0;  // the largest disparity asked of the network, rounded up
+  std::vector<std::string> notes;
+};
+
+RangeFit fit_range(const rectify::Rectification& r, int max_disp, int width,
+                   const MonsterInferJob& job) {
   const std::string where = job.rectification.string();
-  if (r.d_max <= 0 || r.d_min >= max_disp)
-    throw_input_error(where, ": the disparity range [", r.d_min, ", ", r.d_max,
-                      "] lies outside what the network outputs ([0, ", max_disp,
-                      "] px: MonSter cannot output negative disparities); rectify the pair so "
-                      "that disparities are positive and below max_disp");
-  std::vector<std::string> warnings;
-  if (r.d_min < 0)
-    warnings.push_back(cat("rect.json's range starts at ", r.d_min,
-                           " px, but the network cannot output negative disparities: those "
-                           "pixels will be wrong"));
-  if (r.d_max > max_disp)
-    warnings.push_back(cat("rect.json's range reaches ", r.d_max,
-                           " px, beyond the network's max_disp (", max_disp,
-                           " px): the farthest pixels may be wrong"));
-  if (job.strict_range && !warnings.empty())
-    throw_input_error(where, ": ", warnings.front(), " (refused: --strict-range)");
-  return warnings;
+  const double span = r.d_max - r.d_min;
+  if (!std::isfinite(span) || span < 0)
+    throw_input_error(where, ": disparity_range [", r.d_min, ", ", r.d_max, "] is not a range");
+  if (span > max_disp)
+    throw_input_error(
+        where, ": the disparity range [", r.d_min, ", ", r.d_max, "] spans ", span,
+        " px, more than the network's reach [0, ", max_disp,
+        "] (diastereo.json max_disp): MonSter would answer the farthest pixels wrongly. "
+        "Narrow the altitude range (rpc-rectify --alt-range, or the pipeline's "
+        "rectification.altitude_range), use smaller tiles (tiles.size), or export with a larger "
+        "--max-disp");
+  RangeFit fit;
+  if (r.d_min < 0 || r.d_max > max_disp) {
+    if (job.strict_range)
+      throw_input_error(where, ": the disparity range [", r.d_min, ", ", r.d_max,
+                        "] is not inside the network's reach [0, ", max_disp,
+                        "] (refused: --strict-range; without it the right image is shifted)");
+    // Centred in the reach: the most room on both sides for heights the range missed.
+    fit.shift = static_cast<int>(std::lround((r.d_min + r.d_max - max_disp) / 2));
+    fit.notes.push_back(cat("rect.json's range [", r.d_min, ", ", r.d_max,
+                            "] is outside the network's reach [0, ", max_disp,
+                            "]: the right image is shifted by ", fit.shift,
+                            " px so that the network sees [", r.d_min - fit.shift, ", ",
+                            r.d_max - fit.shift, "]"));
+  }
+  fit.reach = static_cast<int>(std::ceil(std::max(0.0, r.d_max - fit.shift)));
+  if (r.d_min - fit.shift >= width)
+    throw_input_error(where, ": every disparity of [", r.d_min, ", ", r.d_max,
+                      "] is wider than the ", width,
+                      "-px image the network sees: no pixel can find its match; rectify a "
+                      "larger region or widen the canvas (rpc-rectify --extend-left)");
+  return fit;
 }
 
 ImageF read_pair_image(const fs::path& path, const rectify::Rectification& r, const char* what) {
@@ -104,8 +128,11 @@ net::ModelRequest model_request(const MonsterInferJob& job) {
   return r;
 }
 
-net::RunOptions run_options(const MonsterInferJob& job, const Execution& execution) {
+net::RunOptions run_options(const MonsterInferJob& job, const Execution& execution,
+                            const RangeFit& fit) {
   net::RunOptions o;
+  o.right_shift = fit.shift;
+  o.tiles.reach = fit.reach;
   o.normalization = net::parse_normalization(job.normalize);
   if (job.tile) o.tiles.tile = net::InputShape{(*job.tile)[0], (*job.tile)[1], ""};
   o.tiles.overlap = job.overlap;
@@ -184,7 +211,9 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
   const rectify::Rectification& r = pair.rectification;
   try {
     const net::StereoModel model(job.model.string(), model_request(job));
-    const std::vector<std::string> warnings = check_range(r, model.metadata().max_disp, job);
+    const int seen_width =
+        job.centre_crop > 0 ? std::min(r.width, job.centre_crop) : r.width;
+    const RangeFit fit = fit_range(r, model.metadata().max_disp, seen_width, job);
     auto step = Clock::now();
     const std::string sha256 = sha256_file(job.model);
     const double hash_seconds = seconds_since(step);
@@ -196,7 +225,7 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
                         " bands, the left image ", left.bands());
     const double read_seconds = seconds_since(step);
     const net::StereoResult result =
-        model.run(to_planar(left), to_planar(right), run_options(job, execution));
+        model.run(to_planar(left), to_planar(right), run_options(job, execution, fit));
     ImageF disparity(r.width, r.height);
     disparity.values() = result.disparity;
     const std::size_t valid = mask_unmatched(disparity, left, right);
@@ -223,6 +252,8 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
     doc["disparity_range"] = {static_cast<int>(std::floor(r.d_min)),
                               static_cast<int>(std::ceil(r.d_max))};
     doc["network_range"] = {0, model.metadata().max_disp};
+    doc["range_shift_px"] = fit.shift;
+    doc["tile_reach_px"] = fit.reach;
     doc["model"] = model_json(job, sidecar_path, model, sha256);
     doc["crop"] = {{"offset", {result.crop.x, result.crop.y}},
                    {"size", {result.crop.width, result.crop.height}},
@@ -233,7 +264,7 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
     doc["forward_calls"] = result.calls;
     const auto pixels = static_cast<double>(disparity.band_size());
     doc["valid_fraction"] = pixels > 0 ? valid / pixels : 0.0;
-    doc["warnings"] = warnings;
+    doc["warnings"] = fit.notes;
     doc["timings_s"] = {{"load", model.load_seconds()},
                         {"sha256", hash_seconds},
                         {"read", read_seconds},

@@ -6,6 +6,7 @@
 #include <torch/cuda.h>
 #include <torch/script.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -68,6 +69,21 @@ void check_pair(const PlanarImage& left, const PlanarImage& right) {
                     right.channels, " differ; a rectified pair has one size");
 }
 
+// The image moved right by `shift` px (left by −shift), the uncovered columns repeating its
+// edge column: the network then sees disparities smaller by `shift` (RunOptions::right_shift).
+PlanarImage shifted_right(PlanarImage image, int shift) {
+  if (shift == 0 || image.width == 0) return image;
+  const PlanarImage source = image;
+  for (int c = 0; c < image.channels; ++c)
+    for (int y = 0; y < image.height; ++y)
+      for (int x = 0; x < image.width; ++x) {
+        const int from = std::clamp(x - shift, 0, image.width - 1);
+        image.data[(static_cast<std::size_t>(c) * image.height + y) * image.width + x] =
+            source.at(c, from, y);
+      }
+  return image;
+}
+
 PlanarImage crop(const PlanarImage& image, const Window& w) {
   if (w.x == 0 && w.y == 0 && w.width == image.width && w.height == image.height) return image;
   PlanarImage out{w.width, w.height, image.channels, {}};
@@ -81,16 +97,17 @@ PlanarImage crop(const PlanarImage& image, const Window& w) {
 // Accumulates weighted tile disparities (in double, so equal values blend to exactly that value).
 class Blender {
  public:
-  Blender(int width, int height, int overlap)
+  Blender(int width, int height, int overlap, int reach)
       : width_(width),
         height_(height),
         overlap_(overlap),
+        reach_(reach),
         sum_(static_cast<std::size_t>(width) * height, 0.0),
         weight_(sum_.size(), 0.0) {}
 
   // `disparity`: the padded network output of `tile` (shape.height × shape.width).
   void add(const Tile& tile, const float* disparity) {
-    const std::vector<float> weights = tile_weights(tile, width_, height_, overlap_);
+    const std::vector<float> weights = tile_weights(tile, width_, height_, overlap_, reach_);
     const Window& w = tile.window;
     for (int y = 0; y < w.height; ++y) {
       const float* row =
@@ -106,19 +123,19 @@ class Blender {
     }
   }
 
-  // The blend written into `out` (full image of `full_width`) at `origin`; NaN where no tile
-  // gave a finite value.
-  void write(std::vector<float>& out, int full_width, const Window& origin) const {
+  // The blend plus `offset` written into `out` (full image of `full_width`) at `origin`; NaN
+  // where no tile gave a finite value.
+  void write(std::vector<float>& out, int full_width, const Window& origin, double offset) const {
     for (int y = 0; y < height_; ++y)
       for (int x = 0; x < width_; ++x) {
         const std::size_t i = static_cast<std::size_t>(y) * width_ + x;
         out[static_cast<std::size_t>(origin.y + y) * full_width + origin.x + x] =
-            weight_[i] > 0 ? static_cast<float>(sum_[i] / weight_[i]) : NAN;
+            weight_[i] > 0 ? static_cast<float>(sum_[i] / weight_[i] + offset) : NAN;
       }
   }
 
  private:
-  int width_, height_, overlap_;
+  int width_, height_, overlap_, reach_;
   std::vector<double> sum_, weight_;
 };
 
@@ -255,19 +272,20 @@ StereoResult StereoModel::run(const PlanarImage& left, const PlanarImage& right,
   // Statistics of the whole image first (MONSTER.md §2.2), then the crop and the tiles.
   const PlanarImage left_full =
       prepare_image(left, m.metadata, options.normalization, &result.left_stats);
-  const PlanarImage right_full =
-      prepare_image(right, m.metadata, options.normalization, &result.right_stats);
+  const PlanarImage right_full = shifted_right(
+      prepare_image(right, m.metadata, options.normalization, &result.right_stats),
+      options.right_shift);
   result.crop = centre_crop(left.width, left.height, options.centre_crop);
   const PlanarImage l = crop(left_full, result.crop), r = crop(right_full, result.crop);
   const std::vector<Tile> tiles = plan_tiles(m.metadata, l.width, l.height, options.tiles);
   result.prepare_seconds = seconds_since(start);
 
-  Blender blender(l.width, l.height, options.tiles.overlap);
+  Blender blender(l.width, l.height, options.tiles.overlap, options.tiles.reach);
   m.run_tiles(l, r, tiles, blender, result, options.progress);
 
   start = Clock::now();
   result.disparity.assign(static_cast<std::size_t>(left.width) * left.height, NAN);
-  blender.write(result.disparity, left.width, result.crop);
+  blender.write(result.disparity, left.width, result.crop, options.right_shift);
   result.blend_seconds = seconds_since(start);
   return result;
 }

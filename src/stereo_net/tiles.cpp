@@ -77,15 +77,23 @@ std::vector<Tile> plan_tiles(const StereoMetadata& metadata, int width, int heig
                              const TileRequest& request) {
   const std::optional<InputShape> size = tile_shape(metadata, request);
   const bool tiled = size && (width > size->width || height > size->height);
-  if (request.overlap < 0 || (tiled && request.overlap >= std::min(size->width, size->height)))
+  if (request.overlap < 0 || request.reach < 0 ||
+      (tiled && request.overlap >= std::min(size->width, size->height)))
     throw_net_error(NetErrorKind::Usage, "tile overlap ", request.overlap,
                     " must be at least 0 and smaller than the tile ", size->width, "x",
                     size->height);
   const int tile_w = size ? std::min(size->width, width) : width;
   const int tile_h = size ? std::min(size->height, height) : height;
+  const int overlap_x = request.overlap + request.reach;
+  if (size && width > size->width && overlap_x >= tile_w)
+    throw_net_error(NetErrorKind::Input, "disparities up to ", request.reach,
+                    " px need tiles that share ", request.reach, " + ", request.overlap,
+                    " px along x, but the tiles are ", tile_w,
+                    " px wide: export a wider shape (export_monster.py --shapes), or narrow "
+                    "the disparity range");
   std::vector<Tile> tiles;
   for (const int y : window_starts(height, tile_h, request.overlap)) {
-    for (const int x : window_starts(width, tile_w, request.overlap)) {
+    for (const int x : window_starts(width, tile_w, overlap_x)) {
       Tile t;
       t.window = {x, y, tile_w, tile_h};
       t.shape = input_for(metadata, t.window);
@@ -97,15 +105,15 @@ std::vector<Tile> plan_tiles(const StereoMetadata& metadata, int width, int heig
   return tiles;
 }
 
-std::vector<float> tile_weights(const Tile& tile, int width, int height, int overlap) {
+std::vector<float> tile_weights(const Tile& tile, int width, int height, int overlap,
+                                int reach) {
   const Window& w = tile.window;
   const bool inner_left = w.x > 0, inner_right = w.x + w.width < width;
   const bool inner_top = w.y > 0, inner_bottom = w.y + w.height < height;
-  const int half_skip = overlap / 2, half_ramp = overlap - overlap / 2;
   std::vector<float> wx(w.width, 1.f), wy(w.height, 1.f);
   for (int i = 0; i < w.width; ++i) {
-    if (inner_left) wx[i] = std::min(wx[i], ramp(i, half_skip, half_ramp));
-    if (inner_right) wx[i] = std::min(wx[i], ramp(w.width - 1 - i, 0, half_ramp));
+    if (inner_left) wx[i] = std::min(wx[i], ramp(i, reach, overlap));
+    if (inner_right) wx[i] = std::min(wx[i], ramp(w.width - 1 - i, 0, overlap));
   }
   for (int j = 0; j < w.height; ++j) {
     if (inner_top) wy[j] = std::min(wy[j], ramp(j, 0, overlap));

@@ -201,21 +201,45 @@ TEST_F(MonsterInfer, MetadataMismatchExitsThree) {
   EXPECT_FALSE(fs::exists(dir / "bad2.json"));
 }
 
-// A range the network cannot output at all is refused; one partly outside is a warning.
-TEST_F(MonsterInfer, DisparityRangeIsChecked) {
+// The network's reach is a hard limit (docs/monster-infer.md): rect.json's [50, 157.9] px against
+// a max_disp of 120 fits after a 44-px shift of the right image, which the output undoes (the
+// block matcher then answers as without it); --strict-range refuses the shift; against 60 px
+// the range cannot fit and is refused before any forward.
+TEST_F(MonsterInfer, DisparityRangeIsBroughtIntoTheNetworksReachOrRefused) {
   const fs::path dir = scratch_->path();
-  const std::string small = save_model(dir / "small.pt", metadata(R"(, "max_disp": 100)"));
-  const CommandResult warn = infer("warn", "", small);
-  EXPECT_EQ(warn.exit_code, 0) << warn.err;
-  const nlohmann::json doc = io::read_sidecar(dir / "warn.json", "disparity");
+  ASSERT_EQ(infer("reference", "").exit_code, 0);
+  const std::string small = save_model(dir / "small.pt", metadata(R"(, "max_disp": 120)"));
+  const CommandResult shifted = infer("shifted", "", small);
+  ASSERT_EQ(shifted.exit_code, 0) << shifted.err;
+  const nlohmann::json doc = io::read_sidecar(dir / "shifted.json", "disparity");
+  EXPECT_EQ(doc["range_shift_px"], 44);  // round((50 + 157.9 − 120) / 2): centred in the reach
+  EXPECT_EQ(doc["tile_reach_px"], 114);
   ASSERT_EQ(doc["warnings"].size(), 1u);
-  EXPECT_NE(doc["warnings"][0].get<std::string>().find("max_disp"), std::string::npos);
+  EXPECT_NE(doc["warnings"][0].get<std::string>().find("shifted by 44 px"), std::string::npos);
+  const ImageF a = io::read_raster(output("reference")), b = io::read_raster(output("shifted"));
+  std::size_t both = 0, same = 0;
+  for (int y = 0; y < a.height(); ++y)
+    for (int x = 0; x < a.width(); ++x)
+      if (std::isfinite(a(x, y)) && std::isfinite(b(x, y))) {
+        ++both;
+        same += std::abs(a(x, y) - b(x, y)) < 1e-3;
+      }
+  EXPECT_GT(both, static_cast<std::size_t>(0.5 * a.band_size()));
+  // 92 % measured: the toy searches a fixed [0, 160) of what it sees, so with the shift its
+  // candidates move by 44 px and ambiguous pixels pick other outliers; a wrong shift or a shift
+  // not undone would leave almost no pixel equal.
+  EXPECT_GT(same, 0.9 * both);
+
   const CommandResult strict = infer("strict", "--strict-range", small);
   EXPECT_EQ(strict.exit_code, 3) << strict.err;
-  const std::string tiny = save_model(dir / "tiny.pt", metadata(R"(, "max_disp": 30)"));
+  const std::string tiny = save_model(dir / "tiny.pt", metadata(R"(, "max_disp": 60)"));
   const CommandResult refused = infer("refused", "", tiny);
   EXPECT_EQ(refused.exit_code, 3) << refused.err;
-  EXPECT_NE(refused.err.find("positive"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("more than the network's reach [0, 60]"), std::string::npos)
+      << refused.err;
+  EXPECT_NE(refused.err.find("--alt-range"), std::string::npos) << refused.err;
+  EXPECT_FALSE(fs::exists(output("refused")));
+  EXPECT_FALSE(fs::exists(output("strict")));
 }
 
 // The driver with "matcher": {"method": "monster"}: the network stage runs in every unit

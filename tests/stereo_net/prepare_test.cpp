@@ -110,7 +110,8 @@ TEST(StereoTiles, ImagesThatFitUseTheSmallestShapeAndLargerOnesOverlappingTiles)
   EXPECT_EQ(one[0].pad_left, 14);
   EXPECT_EQ(one[0].pad_top, 8);
 
-  const std::vector<Tile> tiles = plan_tiles(m, 300, 90, {std::nullopt, 32});
+  // overlap 16 and disparities up to 16 px: neighbours share at least 32 px along x.
+  const std::vector<Tile> tiles = plan_tiles(m, 300, 90, {std::nullopt, 16, 16});
   ASSERT_EQ(tiles.size(), 3u);  // ⌈(300 − 32)/(128 − 32)⌉
   for (std::size_t i = 0; i < tiles.size(); ++i) {
     EXPECT_EQ(tiles[i].window.width, 128);
@@ -122,10 +123,10 @@ TEST(StereoTiles, ImagesThatFitUseTheSmallestShapeAndLargerOnesOverlappingTiles)
   }
   EXPECT_EQ(tiles.back().window.x + 128, 300);
 
-  // Every pixel gets some weight; the inner left side of a tile starts with 16 px of zero.
+  // Every pixel gets some weight; the inner left side of a tile starts with `reach` px of zero.
   std::vector<double> total(300 * 90, 0.0);
   for (const Tile& t : tiles) {
-    const std::vector<float> w = tile_weights(t, 300, 90, 32);
+    const std::vector<float> w = tile_weights(t, 300, 90, 16, 16);
     for (int y = 0; y < 90; ++y)
       for (int x = 0; x < 128; ++x) total[y * 300 + t.window.x + x] += w[y * 128 + x];
     if (t.window.x > 0) {
@@ -147,6 +148,37 @@ TEST(StereoTiles, RefusesATileThatIsNotAnExportedShape) {
     EXPECT_NE(std::string(e.what()).find("64x64"), std::string::npos) << e.what();
   }
   EXPECT_THROW(plan_tiles(m, 200, 200, {std::nullopt, 64}), NetError);  // overlap ≥ tile
+}
+
+// Disparities up to `reach` px: tiles along x share reach + overlap px, and a range that the
+// exported width cannot hold that way is bad input (exit 3), not a usage error.
+TEST(StereoTiles, TheDisparityReachWidensTheOverlapAlongXOnly) {
+  StereoMetadata m = monster();
+  m.shapes = {{128, 128, "forward"}};
+  const std::vector<Tile> tiles = plan_tiles(m, 400, 400, {std::nullopt, 16, 80});
+  int columns = 0, rows = 0;
+  for (const Tile& t : tiles) {
+    columns += t.window.y == 0;
+    rows += t.window.x == 0;
+  }
+  EXPECT_EQ(columns, 10);  // 1 + ⌈(400 − 128)/(128 − 96)⌉: 96 px shared along x
+  EXPECT_EQ(rows, 4);      // 1 + ⌈(400 − 128)/(128 − 16)⌉: only the overlap along y
+  for (std::size_t i = 1; i < tiles.size(); ++i) {
+    const Window &t = tiles[i - 1].window, &u = tiles[i].window;
+    if (u.y == t.y) {  // neighbours in a row
+      EXPECT_GE(t.x + t.width - u.x, 96);
+    }
+  }
+  const std::vector<float> w = tile_weights(tiles[1], 400, 400, 16, 80);
+  EXPECT_EQ(w[79], 0.f);  // row 0 of the second column: its match may lie left of the tile
+  EXPECT_GT(w[80], 0.f);
+  try {
+    plan_tiles(m, 400, 400, {std::nullopt, 16, 120});
+    FAIL() << "tiles sharing 136 px of 128 were planned";
+  } catch (const NetError& e) {
+    EXPECT_EQ(e.kind(), NetErrorKind::Input);
+    EXPECT_NE(std::string(e.what()).find("export a wider shape"), std::string::npos) << e.what();
+  }
 }
 
 TEST(StereoTiles, CentreCropAsThePaper) {

@@ -22,21 +22,26 @@ struct Tile {
 struct TileRequest {
   std::optional<InputShape> tile;  // the tile size asked for (must be an exported shape)
   int overlap = 64;                // px between neighbouring tiles (at least)
+  // The largest disparity asked of the network (px). A left pixel's match lies up to `reach` px
+  // to its left, so along x neighbours share reach + overlap px and a tile's first `reach` px
+  // after an inner left side get no weight: their match may lie in the left neighbour only.
+  int reach = 0;
 };
 
 // The windows covering a width×height image. NetError(Usage) for a tile that is not one of the
 // export's shapes (nor a multiple of size_multiple for a dynamic export), or an overlap that is
-// negative or not smaller than the tile.
+// negative or not smaller than the tile; NetError(Input) when tiles along x cannot share
+// reach + overlap px (the disparities do not fit the exported shapes).
 std::vector<Tile> plan_tiles(const StereoMetadata& metadata, int width, int height,
                              const TileRequest& request);
 
 // The blending weight of each pixel of `tile` (window-sized, row-major). On a side that touches
 // the image border the weight stays 1. On an inner side along y it ramps linearly over
-// `overlap` px. Along x it follows the stereo geometry: a left pixel's match lies to its left,
-// so the pixels near a tile's inner left side may have their match outside the tile — the first
-// ⌊overlap/2⌋ there get weight 0 and the next ⌈overlap/2⌉ ramp up, while the right side ramps
-// down over its last ⌈overlap/2⌉, where the left neighbour has full weight.
-std::vector<float> tile_weights(const Tile& tile, int width, int height, int overlap);
+// `overlap` px. Along x it follows the stereo geometry: a left pixel's match lies up to `reach`
+// px to its left, so after a tile's inner left side the first `reach` px get weight 0 and the
+// next `overlap` ramp up, while the inner right side ramps down over its last `overlap` px.
+std::vector<float> tile_weights(const Tile& tile, int width, int height, int overlap,
+                                int reach);
 
 // MONSTER.md §2.2: a side longer than `size` is cut to `size`, centred (offset ⌊(W − size)/2⌋).
 Window centre_crop(int width, int height, int size);
