@@ -41,6 +41,27 @@ int report_failures(const std::vector<int>& failed, const pipeline::Plan* plan) 
   return kPartialSuccess;
 }
 
+// A run whose every unit failed for one reason (a network that cannot reach the pair's
+// disparities, say) is that reason's error, with its exit code; otherwise partial success (5),
+// with the first failures' messages so the cause is on the terminal and not only in unit.json.
+int run_failures(const pipeline::RunReport& report) {
+  const std::vector<int> failed = report.failed();
+  if (failed.empty()) return 0;
+  std::size_t shown = 0;
+  int code = -1;
+  bool one_code = true;
+  for (const pipeline::UnitReport& u : report.units) {
+    if (u.status != "failed") continue;
+    if (shown++ < 3)
+      std::cerr << "error: unit " << u.index << " (" << u.dir << "): " << u.error << '\n';
+    one_code = one_code && (code < 0 || code == u.exit_code);
+    code = u.exit_code;
+  }
+  const int partial = report_failures(failed, nullptr);
+  const bool all_failed = failed.size() == report.units.size();
+  return all_failed && one_code && code > 0 ? code : partial;
+}
+
 int run(const Options& opt, const cli::Context& ctx) {
   const auto progress = ctx.progress("diastereo");
   pipeline::Config config = pipeline::read_config(opt.config);
@@ -54,7 +75,7 @@ int run(const Options& opt, const cli::Context& ctx) {
               << (report.merge.dsm.is_null() ? std::string("not written")
                                              : (config.output / "dsm.tif").string())
               << '\n';
-  return report_failures(report.failed(), nullptr);
+  return run_failures(report);
 }
 
 int plan(const Options& opt, const cli::Context& ctx) {

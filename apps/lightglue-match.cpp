@@ -7,6 +7,7 @@
 
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/match/draw.hpp"
 #include "diastereo/match/learned.hpp"
@@ -34,6 +35,8 @@ struct Options {
   int max_keypoints = 0;
   bool csv = false;
   std::string png;
+  std::string features;          // disk-lightglue: keypoints and descriptors as JSON
+  float match_threshold = 0.1f;  // disk-lightglue: LightGlue's filter_threshold
   std::string device = "auto";
 };
 
@@ -45,7 +48,23 @@ match::MatchResult match_learned(const match::MatchImage& left, const match::Mat
   learned.model = opt.model;
   learned.device = opt.device;
   if (opt.max_keypoints > 0) learned.max_keypoints = opt.max_keypoints;
-  return match::learned_candidates(left, right, learned);
+  learned.threshold = opt.match_threshold;
+  if (opt.features.empty()) return match::learned_candidates(left, right, learned);
+  std::array<match::LearnedFeatures, 2> features;
+  match::MatchResult result = match::learned_candidates(left, right, learned, &features);
+  const auto side = [](const match::LearnedFeatures& f) {
+    json descriptors = json::array();
+    for (std::size_t i = 0; i < f.scores.size(); ++i)
+      descriptors.push_back(std::vector<float>(f.descriptors.begin() + i * f.dim,
+                                               f.descriptors.begin() + (i + 1) * f.dim));
+    return json{{"keypoints", f.keypoints}, {"scores", f.scores}, {"descriptors", descriptors}};
+  };
+  io::write_file_atomically(opt.features,
+                            json{{"convention", "full-image pixels, integers at pixel centres"},
+                                 {"left", side(features[0])},
+                                 {"right", side(features[1])}}
+                                .dump());
+  return result;
 }
 
 std::optional<Window> roi_of(const Options& opt) {
@@ -227,5 +246,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--csv", opt.csv, "Write CSV (the output name must end in .csv)");
   app.add_option("--png", opt.png, "Also draw the matches side by side into this PNG");
+  app.add_option("--match-threshold", opt.match_threshold,
+                 "disk-lightglue: keep matches whose LightGlue score exceeds this (LightGlue's "
+                 "filter_threshold)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--features", opt.features,
+                 "disk-lightglue: also write both images' keypoints, scores and descriptors "
+                 "to this JSON file");
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

@@ -73,7 +73,11 @@ if(DIASTEREO_WITH_TORCH)
                      infer "${_monster_work}")
     set_tests_properties(stereo_net.monster_export PROPERTIES FIXTURES_SETUP monster_export)
     set_tests_properties(stereo_net.monster_parity PROPERTIES FIXTURES_REQUIRED monster_export)
-    set_tests_properties(stereo_net.monster_export stereo_net.monster_parity PROPERTIES
+    add_test(NAME match_net.lightglue_parity
+             COMMAND ${DIASTEREO_PYTHON} "${PROJECT_SOURCE_DIR}/tests/match_net/lightglue_parity.py"
+                     "${PROJECT_BINARY_DIR}/tests/lightglue_parity")
+    set_tests_properties(stereo_net.monster_export stereo_net.monster_parity
+                         match_net.lightglue_parity PROPERTIES
                          LABELS "stereo_net;python" TIMEOUT 900 SKIP_RETURN_CODE 77 PROCESSORS 2
                          ENVIRONMENT "${_net_test_env}")
   endif()

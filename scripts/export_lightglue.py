@@ -45,6 +45,8 @@ from pathlib import Path
 
 import torch
 
+from export_support import stand_in_for_missing_modules
+
 # Any image size that is a multiple of the DISK U-Net's stride; the check size differs from the
 # trace size so that a size frozen into the trace is caught before the file is written.
 TRACE_SIZE = (480, 640)  # (h, w)
@@ -61,6 +63,8 @@ def parse_args() -> argparse.Namespace:
                    help="LightGlue checkpoint for DISK features (disk_lightglue.pth)")
     p.add_argument("--lightglue-repo", type=Path,
                    help="clone of cvg/LightGlue (default: the installed 'lightglue' package)")
+    p.add_argument("--kornia-repo", type=Path,
+                   help="clone of kornia (v0.7.0 for PyTorch 1.13; default: the installed one)")
     p.add_argument("--out-dir", type=Path, default=Path("."))
     p.add_argument("--device", choices=["cpu", "cuda"], default="cpu",
                    help="device to trace on, and the only one the exports run on")
@@ -77,9 +81,11 @@ def parse_args() -> argparse.Namespace:
 # Importing LightGlue without letting it download anything.
 
 
-def import_lightglue(repo: Path | None):
-    if repo is not None:
-        sys.path.insert(0, str(repo.resolve()))
+def import_lightglue(repo: Path | None, kornia_repo: Path | None = None):
+    for path in (kornia_repo, repo):
+        if path is not None:
+            sys.path.insert(0, str(path.expanduser().resolve()))
+    stand_in_for_missing_modules()
     # LightGlue decorates a function with torch.amp.custom_fwd(device_type=...), which exists from
     # PyTorch 2.4 on; on older versions give it the torch.cuda.amp one it would otherwise use.
     if hasattr(torch, "amp") and not hasattr(torch.amp, "custom_fwd"):
@@ -243,7 +249,7 @@ def export(args) -> None:
     device = torch.device(args.device)
     if device.type == "cuda" and not torch.cuda.is_available():
         sys.exit("error: --device cuda, but PyTorch sees no CUDA device")
-    lightglue = import_lightglue(args.lightglue_repo)
+    lightglue = import_lightglue(args.lightglue_repo, args.kornia_repo)
     disk = DiskExport(make_disk(lightglue, args.disk_weights, device))
     matcher = LightGlueExport(make_lightglue(lightglue, args.lightglue_weights, device))
     trace_pair, check_pair = texture_pair(TRACE_SIZE, device, 1), texture_pair(CHECK_SIZE, device, 2)

@@ -56,11 +56,12 @@ import os
 import sys
 import tempfile
 import textwrap
-import types
 from pathlib import Path
 
 import torch
 import torch.nn.functional as F
+
+from export_support import stand_in_for_missing_modules
 
 ENCODERS = {  # Monster.__init__'s mono_model_configs, and the ViT width that identifies each
     "vits": {"features": 64, "out_channels": [48, 96, 192, 384], "embed_dim": 384},
@@ -121,33 +122,6 @@ def sha256(path: Path) -> str:
 
 # ----------------------------------------------------------------------------------------------
 # Importing MonSter, with the in-memory patches listed in the module docstring.
-
-
-def stand_in_for_missing_modules() -> None:
-    """opt_einsum and cv2 are imported by MonSter's modules but not needed to run the network."""
-    try:
-        import opt_einsum  # noqa: F401
-    except ImportError:
-        stub = types.ModuleType("opt_einsum")
-        stub.contract = torch.einsum  # MonSter calls contract(equation, *operands) only
-        sys.modules["opt_einsum"] = stub
-    try:
-        import cv2  # noqa: F401
-    except ImportError:
-        stub = types.ModuleType("cv2")
-
-        def attribute(name):
-            if name.isupper():  # constants used as default arguments (cv2.INTER_CUBIC)
-                return name
-            if name.startswith("__"):
-                raise AttributeError(name)
-
-            def unavailable(*_args, **_kwargs):
-                raise RuntimeError(f"cv2.{name}: OpenCV's Python module is not installed "
-                                   "(MonSter's forward does not need it)")
-            return unavailable
-        stub.__getattr__ = attribute
-        sys.modules["cv2"] = stub
 
 
 def import_monster(repo: Path):

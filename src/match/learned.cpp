@@ -50,6 +50,17 @@ std::vector<float> to_mask(const MatchImage& image) {
   return mask;
 }
 
+LearnedFeatures full_image_features(const net::Keypoints& k, const MatchImage& image) {
+  LearnedFeatures f;
+  for (std::size_t i = 0; i < k.size(); ++i)
+    f.keypoints.push_back(
+        {k.xy[2 * i] + double(image.origin.x), k.xy[2 * i + 1] + double(image.origin.y)});
+  f.scores = k.scores;
+  f.descriptors = k.descriptors;
+  f.dim = k.dim;
+  return f;
+}
+
 }  // namespace
 
 bool learned_matching_available() {
@@ -57,7 +68,8 @@ bool learned_matching_available() {
 }
 
 MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
-                               const LearnedOptions& options) {
+                               const LearnedOptions& options,
+                               std::array<LearnedFeatures, 2>* features) {
   if (options.model.empty()) throw_usage_error("learned matching needs a model file (--model)");
   if (!std::filesystem::exists(options.model))
     throw_input_error(options.model, ": model file not found");
@@ -68,6 +80,7 @@ MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
     const net::Keypoints a = extractor.run(to_buffer(left.pixels), mask_left);
     const net::Keypoints b = extractor.run(to_buffer(right.pixels), mask_right);
     const net::Matches m = matcher.match(a, b, options.threshold);
+    if (features) *features = {full_image_features(a, left), full_image_features(b, right)};
     MatchResult result;
     result.stats.method = "disk-lightglue";
     result.stats.keypoints_left = a.scores.size();
@@ -94,8 +107,8 @@ bool learned_matching_available() {
   return false;
 }
 
-MatchResult learned_candidates(const MatchImage&, const MatchImage&,
-                               const LearnedOptions& options) {
+MatchResult learned_candidates(const MatchImage&, const MatchImage&, const LearnedOptions& options,
+                               std::array<LearnedFeatures, 2>*) {
   if (options.model.empty()) throw_usage_error("learned matching needs a model file (--model)");
   throw_usage_error(
       "this build has no learned matcher: rebuild with LibTorch (DIASTEREO_WITH_TORCH=ON)");

@@ -68,11 +68,10 @@ RangeFit fit_range(const rectify::Rectification& r, int max_disp, int width,
                         "] (refused: --strict-range; without it the right image is shifted)");
     // Centred in the reach: the most room on both sides for heights the range missed.
     fit.shift = static_cast<int>(std::lround((r.d_min + r.d_max - max_disp) / 2));
-    fit.notes.push_back(cat("rect.json's range [", r.d_min, ", ", r.d_max,
-                            "] is outside the network's reach [0, ", max_disp,
-                            "]: the right image is shifted by ", fit.shift,
-                            " px so that the network sees [", r.d_min - fit.shift, ", ",
-                            r.d_max - fit.shift, "]"));
+    fit.notes.push_back(
+        cat("rect.json's range [", r.d_min, ", ", r.d_max, "] is outside the network's reach [0, ",
+            max_disp, "]: the right image is shifted by ", fit.shift,
+            " px so that the network sees [", r.d_min - fit.shift, ", ", r.d_max - fit.shift, "]"));
   }
   fit.reach = static_cast<int>(std::ceil(std::max(0.0, r.d_max - fit.shift)));
   if (r.d_min - fit.shift >= width)
@@ -211,8 +210,7 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
   const rectify::Rectification& r = pair.rectification;
   try {
     const net::StereoModel model(job.model.string(), model_request(job));
-    const int seen_width =
-        job.centre_crop > 0 ? std::min(r.width, job.centre_crop) : r.width;
+    const int seen_width = job.centre_crop > 0 ? std::min(r.width, job.centre_crop) : r.width;
     const RangeFit fit = fit_range(r, model.metadata().max_disp, seen_width, job);
     auto step = Clock::now();
     const std::string sha256 = sha256_file(job.model);

@@ -272,9 +272,9 @@ StereoResult StereoModel::run(const PlanarImage& left, const PlanarImage& right,
   // Statistics of the whole image first (MONSTER.md §2.2), then the crop and the tiles.
   const PlanarImage left_full =
       prepare_image(left, m.metadata, options.normalization, &result.left_stats);
-  const PlanarImage right_full = shifted_right(
-      prepare_image(right, m.metadata, options.normalization, &result.right_stats),
-      options.right_shift);
+  const PlanarImage right_full =
+      shifted_right(prepare_image(right, m.metadata, options.normalization, &result.right_stats),
+                    options.right_shift);
   result.crop = centre_crop(left.width, left.height, options.centre_crop);
   const PlanarImage l = crop(left_full, result.crop), r = crop(right_full, result.crop);
   const std::vector<Tile> tiles = plan_tiles(m.metadata, l.width, l.height, options.tiles);

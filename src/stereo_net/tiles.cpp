@@ -105,8 +105,7 @@ std::vector<Tile> plan_tiles(const StereoMetadata& metadata, int width, int heig
   return tiles;
 }
 
-std::vector<float> tile_weights(const Tile& tile, int width, int height, int overlap,
-                                int reach) {
+std::vector<float> tile_weights(const Tile& tile, int width, int height, int overlap, int reach) {
   const Window& w = tile.window;
   const bool inner_left = w.x > 0, inner_right = w.x + w.width < width;
   const bool inner_top = w.y > 0, inner_bottom = w.y + w.height < height;

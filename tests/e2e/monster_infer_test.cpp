@@ -275,6 +275,24 @@ TEST_F(MonsterInfer, PipelineRunsTheNetwork) {
   EXPECT_LT(report["variants"]["raw"]["median_abs"].get<double>(), 1.0);
 }
 
+// The pipeline refuses too, before any forward: every unit fails for the same reason, so the
+// run exits 3 and prints it, not only "partial success".
+TEST_F(MonsterInfer, PipelineRefusesARangeBeyondTheNetworksReach) {
+  const fs::path dir = scratch_->path();
+  const std::string tiny = save_model(dir / "tiny_pipeline.pt", metadata(R"(, "max_disp": 30)"));
+  const nlohmann::json config = {
+      {"images", {(dir / "left.tif").string(), (dir / "right.tif").string()}},
+      {"altitude_range", {-40, 60}},
+      {"matcher", {{"method", "monster"}, {"model", tiny}, {"device", "cpu"}}},
+      {"output", (dir / "refused_pipeline").string()}};
+  write_text(dir / "refused_pipeline.json", config.dump());
+  const CommandResult run =
+      run_tool("diastereo", "run " + shell_quoted(dir / "refused_pipeline.json") + " --quiet");
+  EXPECT_EQ(run.exit_code, 3) << run.err;
+  EXPECT_NE(run.err.find("more than the network's reach [0, 30]"), std::string::npos) << run.err;
+  EXPECT_FALSE(fs::exists(dir / "refused_pipeline" / "dsm.tif"));
+}
+
 }  // namespace
 }  // namespace diastereo::test
 

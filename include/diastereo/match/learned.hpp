@@ -3,7 +3,9 @@
 // network runner is its own LibTorch library (match/net); this turns its output into
 // candidate matches in full-image coordinates, to be filtered like SIFT's.
 
+#include <array>
 #include <string>
+#include <vector>
 
 #include "diastereo/match/matcher.hpp"
 
@@ -17,13 +19,24 @@ struct LearnedOptions {
   float threshold = 0.1f;  // LightGlue's match filter
 };
 
+// What the keypoint network gave for one image, in full-image pixels (for inspection and for
+// the parity tests against the Python modules: lightglue-match --features).
+struct LearnedFeatures {
+  std::vector<std::array<double, 2>> keypoints;
+  std::vector<float> scores;
+  std::vector<float> descriptors;  // keypoints.size() × dim, row-major
+  int dim = 0;
+};
+
 // True when this build has LibTorch (DIASTEREO_WITH_TORCH).
 bool learned_matching_available();
 
 // Candidate matches (before the RPC band and F-RANSAC) with stats.keypoints_* filled in.
 // Error(Usage) without a model or in a build without LibTorch, Error(Input) for a missing or
 // unsuitable model, Error(Resource) when the device is not there.
+// With `features`, also the keypoints of both images (left, right).
 MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
-                               const LearnedOptions& options);
+                               const LearnedOptions& options,
+                               std::array<LearnedFeatures, 2>* features = nullptr);
 
 }  // namespace diastereo::match

@@ -38,7 +38,7 @@ struct ModelRequest {
 struct RunOptions {
   Normalization normalization;
   TileRequest tiles;
-  int centre_crop = 0;                   // >0: centre-crop both images to this (paper: 1024)
+  int centre_crop = 0;  // >0: centre-crop both images to this (paper: 1024)
   // The prepared right image is moved right by this many px before the network, which then sees
   // disparities smaller by as much, and it is added back to the output: the whole-pixel
   // translation that brings a rectified range into the network's reach [0, max_disp].

@@ -40,8 +40,7 @@ std::vector<Tile> plan_tiles(const StereoMetadata& metadata, int width, int heig
 // `overlap` px. Along x it follows the stereo geometry: a left pixel's match lies up to `reach`
 // px to its left, so after a tile's inner left side the first `reach` px get weight 0 and the
 // next `overlap` ramp up, while the inner right side ramps down over its last `overlap` px.
-std::vector<float> tile_weights(const Tile& tile, int width, int height, int overlap,
-                                int reach);
+std::vector<float> tile_weights(const Tile& tile, int width, int height, int overlap, int reach);
 
 // MONSTER.md §2.2: a side longer than `size` is cut to `size`, centred (offset ⌊(W − size)/2⌋).
 Window centre_crop(int width, int height, int size);
