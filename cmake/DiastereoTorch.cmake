@@ -63,7 +63,8 @@ if(DIASTEREO_WITH_TORCH)
     set(_net_test_env
         "DIASTEREO_BIN_DIR=${PROJECT_BINARY_DIR}/bin"
         "DIASTEREO_DEFAULT_TEST_DATA=${DIASTEREO_TEST_DATA}"
-        "DIASTEREO_DEFAULT_THIRD_PARTY=${DIASTEREO_THIRD_PARTY}")
+        "DIASTEREO_DEFAULT_THIRD_PARTY=${DIASTEREO_THIRD_PARTY}"
+        "PYTHONDONTWRITEBYTECODE=1")
     set(_monster_work "${PROJECT_BINARY_DIR}/tests/monster_parity")
     add_test(NAME stereo_net.monster_export
              COMMAND ${DIASTEREO_PYTHON} "${PROJECT_SOURCE_DIR}/tests/stereo_net/monster_parity.py"

@@ -109,13 +109,13 @@ def read_float_raster(path: Path, bands_last=True):
 # export
 
 
-def random_checkpoint(export_monster, monster_module, path: Path) -> None:
+def random_checkpoint(export_monster, monster_module, path: Path, encoder: str = ENCODER) -> None:
     """Random weights in the released layout: upstream saves a DataParallel state dict, so every
     key starts with `module.`. BatchNorm statistics are randomised too, so that no layer is an
     identity the test could not see through."""
     torch = import_torch()
     torch.manual_seed(0)
-    model = export_monster.construct(monster_module, ENCODER, MAX_DISP, None)
+    model = export_monster.construct(monster_module, encoder, MAX_DISP, None)
     state = model.state_dict()
     for name, value in state.items():
         if name.endswith("running_mean"):
@@ -218,27 +218,48 @@ def paper_image(path: Path):
     return (image * 255.0).astype(np.float32)
 
 
-def reference_disparity(work: Path, rect: dict, folder: Path):
+def reference_disparity(rect_json: Path, checkpoint: Path, encoder: str = ENCODER,
+                        iters: int = ITERS, device: str = "cpu"):
+    """The paper's inference of the rectified pair of `rect_json`, with the vendored MonSter."""
     paper = third_party("DIASTEREO_MONSTER_PAPER_REPO", "MonSter-paper")
     torch = import_torch()
     export_monster, monster_module = export_module(paper)
     from core.utils.utils import InputPadder  # MonSter's own, from the vendored copy
 
-    model = export_monster.build(monster_module, ENCODER, MAX_DISP,
-                                 work / "monster_vits_random.pth", None, torch.device("cpu"))
+    model = export_monster.build(monster_module, encoder, MAX_DISP, checkpoint, None,
+                                 torch.device(device))
+    rect = json.loads(rect_json.read_text())
     tensors = []
     for key in ("left", "right"):
-        image = paper_image(folder / rect["outputs"][key])
-        tensors.append(torch.from_numpy(image).permute(2, 0, 1)[None].contiguous())
+        image = paper_image(rect_json.parent / rect["outputs"][key])
+        tensors.append(torch.from_numpy(image).permute(2, 0, 1)[None].contiguous().to(device))
     padder = InputPadder(tensors[0].shape, divis_by=32)
     left, right = padder.pad(*tensors)
     with torch.no_grad():
-        disparity = model(left, right, iters=ITERS, test_mode=True)
-    return padder.unpad(disparity)[0, 0].numpy()
+        disparity = model(left, right, iters=iters, test_mode=True)
+    return padder.unpad(disparity)[0, 0].cpu().numpy()
+
+
+def compare_with_reference(ours, expected) -> tuple[float, int]:
+    """Max |Δ| over the pixels monster-infer keeps, after checking that it keeps exactly those
+    whose match x − d lies in the image (the same rule applied to the reference, away from the
+    rounding boundary)."""
+    import numpy as np
+    kept = np.isfinite(ours)
+    if ours.shape != expected.shape or kept.mean() < 0.3:
+        fail(f"shape {ours.shape} vs {expected.shape}, {kept.mean():.1%} kept")
+    columns = np.arange(ours.shape[1])[None, :] - expected
+    inside = (columns >= -0.5) & (np.rint(columns) < ours.shape[1])
+    clear = np.abs(columns + 0.5) > 1e-2
+    if np.any((inside != kept) & clear):
+        fail(f"{int(np.sum((inside != kept) & clear))} pixels masked unlike the reference's "
+             "matches")
+    if float(expected.max() - expected.min()) < 0.01:
+        fail("the reference disparity is constant: the comparison would see nothing")
+    return float(np.abs(ours[kept] - expected[kept]).max()), int(kept.sum())
 
 
 def infer(work: Path) -> None:
-    import numpy as np
     rect_json, model = work / "rect" / "rect.json", work / "monster.pt"
     if not model.is_file():
         fail(f"{model} missing: the stereo_net.monster_export test makes it")
@@ -247,26 +268,11 @@ def infer(work: Path) -> None:
          "-o", out, "--device", "cpu", "--quiet", "--threads", "2"])
     sidecar = json.loads(out.with_suffix(".json").read_text())
     ours = read_float_raster(out)[..., 0]
-    rect = json.loads(rect_json.read_text())
-    expected = reference_disparity(work, rect, rect_json.parent)
-    kept = np.isfinite(ours)
-    if ours.shape != expected.shape or kept.mean() < 0.3:
-        fail(f"shape {ours.shape} vs {expected.shape}, {kept.mean():.1%} kept")
-    # monster-infer keeps a pixel iff its match x - d lies in the right image (no NaN there):
-    # the same rule applied to the reference, away from the rounding boundary.
-    columns = np.arange(ours.shape[1])[None, :] - expected
-    inside = (columns >= -0.5) & (np.rint(columns) < ours.shape[1])
-    clear = np.abs(columns + 0.5) > 1e-2
-    if np.any((inside != kept) & clear):
-        fail(f"{int(np.sum((inside != kept) & clear))} pixels masked unlike the reference's "
-             "matches")
-    worst = float(np.abs(ours[kept] - expected[kept]).max())
-    spread = float(expected.max() - expected.min())
+    expected = reference_disparity(rect_json, work / "monster_vits_random.pth")
+    worst, kept = compare_with_reference(ours, expected)
     print(f"monster-infer vs the paper's inference in Python: max |Δ| = {worst:.2e} px over "
-          f"{kept.sum()} pixels (reference spans {spread:.2f} px; "
+          f"{kept} pixels (reference spans {float(expected.max() - expected.min()):.2f} px; "
           f"tile input {sidecar['tiles'][0]['input']})")
-    if spread < 0.01:
-        fail("the reference disparity is constant: the comparison would see nothing")
     if worst > TOLERANCE_PX:
         fail(f"max |Δ| {worst} px > {TOLERANCE_PX}")
 
