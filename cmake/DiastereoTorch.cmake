@@ -1,17 +1,29 @@
-# The learned keypoint/matching backend (ARCHITECTURE.md §2, §5): its own library, which depends
-# on LibTorch and the standard library only (nlohmann_json is used header-only and privately, so
-# it adds no link dependency). Included by the top-level CMakeLists.txt after the tests folder;
+# The LibTorch layer (ARCHITECTURE.md §2, §5): diastereo_net, and on it the two network runners
+# diastereo_match_net (DISK + LightGlue) and diastereo_stereo_net (MonSter). They depend on
+# LibTorch and the standard library only (nlohmann_json is used header-only and privately, so it
+# adds no link dependency). Included by the top-level CMakeLists.txt after the tests folder;
 # nothing here exists when DIASTEREO_WITH_TORCH is OFF.
 if(DIASTEREO_WITH_TORCH)
+  # diastereo_net: what both runners share (src/net, include/diastereo/net): the error type,
+  # the LibTorch plumbing (device choice, one-line errors, archive extra files) and the reading
+  # of diastereo.json.
+  file(GLOB _net_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/net/*.cpp")
+  add_library(diastereo_net STATIC ${_net_sources})
+  target_include_directories(diastereo_net PUBLIC "${PROJECT_SOURCE_DIR}/include")
+  # LibTorch headers warn under -Wall -Wextra; they are not our code.
+  target_include_directories(diastereo_net SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
+  target_link_libraries(diastereo_net PUBLIC ${TORCH_LIBRARIES}
+                        PRIVATE nlohmann_json::nlohmann_json)
+  target_compile_options(diastereo_net PRIVATE ${DIASTEREO_WARNINGS})
+  target_compile_definitions(diastereo_net PUBLIC DIASTEREO_WITH_TORCH=1)
+  set_target_properties(diastereo_net PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+  # The learned keypoint/matching runner (DISK + LightGlue, docs/learned-matching.md).
   file(GLOB _match_net_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/match_net/*.cpp")
   add_library(diastereo_match_net STATIC ${_match_net_sources})
-  target_include_directories(diastereo_match_net PUBLIC "${PROJECT_SOURCE_DIR}/include")
-  # LibTorch headers warn under -Wall -Wextra; they are not our code.
-  target_include_directories(diastereo_match_net SYSTEM PUBLIC ${TORCH_INCLUDE_DIRS})
-  target_link_libraries(diastereo_match_net PUBLIC ${TORCH_LIBRARIES}
+  target_link_libraries(diastereo_match_net PUBLIC diastereo_net
                         PRIVATE nlohmann_json::nlohmann_json)
   target_compile_options(diastereo_match_net PRIVATE ${DIASTEREO_WARNINGS})
-  target_compile_definitions(diastereo_match_net PUBLIC DIASTEREO_WITH_TORCH=1)
   # AOTInductor packages (.pt2) have a C++ loader from LibTorch 2.6 on; older builds refuse them
   # with a message (docs/learned-matching.md).
   if(Torch_VERSION VERSION_GREATER_EQUAL 2.6)
@@ -21,11 +33,10 @@ if(DIASTEREO_WITH_TORCH)
   # The match library calls the runner for --method disk-lightglue (src/match/learned.cpp).
   target_link_libraries(diastereo_match PUBLIC diastereo_match_net)
 
-  # The stereo network runner (MonSter, docs/monster-infer.md): same rules; it reuses the
-  # learned matcher's NetError, device choice and archive reading (match/net/torch_support.hpp).
+  # The stereo network runner (MonSter, docs/monster-infer.md), on the same diastereo_net.
   file(GLOB _stereo_net_sources CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/src/stereo_net/*.cpp")
   add_library(diastereo_stereo_net STATIC ${_stereo_net_sources})
-  target_link_libraries(diastereo_stereo_net PUBLIC diastereo_match_net
+  target_link_libraries(diastereo_stereo_net PUBLIC diastereo_net
                         PRIVATE nlohmann_json::nlohmann_json)
   target_compile_options(diastereo_stereo_net PRIVATE ${DIASTEREO_WARNINGS})
   if(Torch_VERSION VERSION_GREATER_EQUAL 2.6)

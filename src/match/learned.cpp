@@ -9,8 +9,8 @@
 #include "diastereo/match/features.hpp"
 
 #if defined(DIASTEREO_WITH_TORCH)
-#include "diastereo/match/net/error.hpp"
-#include "diastereo/match/net/models.hpp"
+#include "diastereo/match_net/models.hpp"
+#include "diastereo/net/error.hpp"
 #endif
 
 namespace diastereo::match {
@@ -29,10 +29,10 @@ ErrorKind error_kind(net::NetErrorKind kind) {
 
 // The network sees one band replicated to its channel count by the runner, in the image's
 // own range (the stretch is robust, as for SIFT; ARCHITECTURE.md §5 metadata says the rest).
-net::ImageBuffer to_buffer(const ImageF& image) {
+match_net::ImageBuffer to_buffer(const ImageF& image) {
   const ImageF band = matching_band(image);
   const ImageU8 bytes = io::stretch_to_u8(band);
-  net::ImageBuffer buffer;
+  match_net::ImageBuffer buffer;
   buffer.width = band.width(), buffer.height = band.height(), buffer.channels = 1;
   buffer.data.assign(bytes.values().begin(), bytes.values().end());
   buffer.range = {0.f, 255.f};
@@ -50,7 +50,7 @@ std::vector<float> to_mask(const MatchImage& image) {
   return mask;
 }
 
-LearnedFeatures full_image_features(const net::Keypoints& k, const MatchImage& image) {
+LearnedFeatures full_image_features(const match_net::Keypoints& k, const MatchImage& image) {
   LearnedFeatures f;
   for (std::size_t i = 0; i < k.size(); ++i)
     f.keypoints.push_back(
@@ -74,12 +74,13 @@ MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
   if (!std::filesystem::exists(options.model))
     throw_input_error(options.model, ": model file not found");
   try {
-    const net::KeypointModel extractor(options.model, options.device, {options.max_keypoints, ""});
-    const net::MatcherModel matcher(options.model, options.device);
+    const match_net::KeypointModel extractor(options.model, options.device,
+                                             {options.max_keypoints, ""});
+    const match_net::MatcherModel matcher(options.model, options.device);
     const std::vector<float> mask_left = to_mask(left), mask_right = to_mask(right);
-    const net::Keypoints a = extractor.run(to_buffer(left.pixels), mask_left);
-    const net::Keypoints b = extractor.run(to_buffer(right.pixels), mask_right);
-    const net::Matches m = matcher.match(a, b, options.threshold);
+    const match_net::Keypoints a = extractor.run(to_buffer(left.pixels), mask_left);
+    const match_net::Keypoints b = extractor.run(to_buffer(right.pixels), mask_right);
+    const match_net::Matches m = matcher.match(a, b, options.threshold);
     if (features) *features = {full_image_features(a, left), full_image_features(b, right)};
     MatchResult result;
     result.stats.method = "disk-lightglue";

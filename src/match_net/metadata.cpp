@@ -1,6 +1,6 @@
 // diastereo.json: parsing, validation, and reading it from a model file without loading the
 // network (the archive is a zip; its extra files are plain records).
-#include "diastereo/match/net/metadata.hpp"
+#include "diastereo/match_net/metadata.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -8,69 +8,19 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "diastereo/match/net/error.hpp"
-#include "diastereo/match/net/torch_support.hpp"
+#include "diastereo/net/error.hpp"
+#include "diastereo/net/metadata.hpp"
 
-namespace diastereo::net {
+namespace diastereo::match_net {
+
+using net::NetErrorKind;
+using net::throw_net_error;
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// Reads one field with its type checked (nlohmann would turn 3.7 into 3 silently).
-class FieldReader {
- public:
-  FieldReader(const json& doc, const std::string& source) : doc_(doc), source_(source) {}
-
-  bool has(const char* key) const { return doc_.contains(key) && !doc_.at(key).is_null(); }
-
-  int integer(const char* key, int fallback) const {
-    if (!has(key)) return fallback;
-    const json& v = doc_.at(key);
-    if (!v.is_number_integer()) fail(key, "must be an integer");
-    return v.get<int>();
-  }
-
-  float number(const char* key, float fallback) const {
-    if (!has(key)) return fallback;
-    const json& v = doc_.at(key);
-    if (!v.is_number() || !std::isfinite(v.get<double>())) fail(key, "must be a finite number");
-    return v.get<float>();
-  }
-
-  std::string text(const char* key, const std::string& fallback) const {
-    if (!has(key)) return fallback;
-    const json& v = doc_.at(key);
-    if (!v.is_string()) fail(key, "must be a string");
-    return v.get<std::string>();
-  }
-
-  std::string required_text(const char* key) const {
-    if (!has(key)) fail(key, "is required");
-    const std::string value = text(key, "");
-    if (value.empty()) fail(key, "must not be empty");
-    return value;
-  }
-
-  template <class T>
-  std::optional<std::array<T, 2>> pair(const char* key) const {
-    if (!has(key)) return std::nullopt;
-    const json& v = doc_.at(key);
-    const bool ok = v.is_array() && v.size() == 2 &&
-                    (std::is_integral_v<T> ? v[0].is_number_integer() && v[1].is_number_integer()
-                                           : v[0].is_number() && v[1].is_number());
-    if (!ok) fail(key, std::is_integral_v<T> ? "must be two integers" : "must be two numbers");
-    return std::array<T, 2>{v[0].get<T>(), v[1].get<T>()};
-  }
-
-  [[noreturn]] void fail(const char* key, const std::string& what) const {
-    throw_net_error(NetErrorKind::Input, source_, ": diastereo.json field \"", key, "\" ", what);
-  }
-
- private:
-  const json& doc_;
-  const std::string& source_;
-};
+using FieldReader = net::MetadataFields;
 
 ModelRole parse_role(const FieldReader& reader, const std::string& output) {
   if (output == "keypoints") return ModelRole::Keypoints;
@@ -137,41 +87,10 @@ void read_outputs(const FieldReader& reader, ModelMetadata& m) {
   if (m.filter_threshold < 0) reader.fail("filter_threshold", "must not be negative");
 }
 
-std::string read_text_file(const fs::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (!in) throw_net_error(NetErrorKind::Input, "cannot read ", path.string());
-  return text.str();
-}
-
-bool is_package(const std::string& path) {
-  return fs::path(path).extension() == ".pt2";
-}
-
-// The AOTInductor package X.pt2 keeps its metadata beside it as X.json, like any sidecar.
-ModelMetadata read_package_metadata(const std::string& path) {
-  const fs::path sidecar = fs::path(path).replace_extension(".json");
-  if (!fs::is_regular_file(sidecar)) {
-    throw_net_error(NetErrorKind::Input, path, ": an AOTInductor package needs its metadata in ",
-                    sidecar.string(), " (the diastereo.json fields)");
-  }
-  return parse_metadata(read_text_file(sidecar), sidecar.string());
-}
-
 }  // namespace
 
 ModelMetadata parse_metadata(const std::string& json_text, const std::string& source) {
-  json doc;
-  try {
-    doc = json::parse(json_text);
-  } catch (const json::exception& error) {
-    throw_net_error(NetErrorKind::Input, source, ": diastereo.json is not valid JSON (",
-                    error.what(), ")");
-  }
-  if (!doc.is_object()) {
-    throw_net_error(NetErrorKind::Input, source, ": diastereo.json must be a JSON object");
-  }
+  const json doc = net::parse_metadata_document(json_text, source);
   const FieldReader reader(doc, source);
   ModelMetadata metadata;
   read_identity(reader, metadata);
@@ -181,20 +100,9 @@ ModelMetadata parse_metadata(const std::string& json_text, const std::string& so
 }
 
 ModelMetadata read_metadata(const std::string& model_path) {
-  if (!fs::exists(model_path)) {
-    throw_net_error(NetErrorKind::Input, "model file not found: ", model_path);
-  }
-  if (!fs::is_regular_file(model_path)) {
-    throw_net_error(NetErrorKind::Input, "model path is not a file: ", model_path);
-  }
-  if (is_package(model_path)) return read_package_metadata(model_path);
-  const std::string text = read_archive_extra(model_path, "diastereo.json");
-  if (text.empty()) {
-    throw_net_error(NetErrorKind::Input, model_path,
-                    " has no diastereo.json extra file, so nothing says what the model expects; "
-                    "export it with scripts/export_lightglue.py (docs/learned-matching.md)");
-  }
-  return parse_metadata(text, model_path);
+  const net::MetadataText m = net::read_metadata_text(
+      model_path, "export it with scripts/export_lightglue.py (docs/learned-matching.md)");
+  return parse_metadata(m.text, m.source);
 }
 
 bool aoti_available() {
@@ -205,4 +113,4 @@ bool aoti_available() {
 #endif
 }
 
-}  // namespace diastereo::net
+}  // namespace diastereo::match_net

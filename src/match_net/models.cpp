@@ -1,7 +1,7 @@
 // The LibTorch side of the learned matcher: device choice, loading a TorchScript archive (or an
 // AOTInductor package), the preprocessing a keypoint model's metadata prescribes, and checking
 // what the networks return against the contract of docs/learned-matching.md.
-#include "diastereo/match/net/models.hpp"
+#include "diastereo/match_net/models.hpp"
 
 #include <torch/cuda.h>
 #include <torch/script.h>
@@ -16,10 +16,17 @@
 #include <filesystem>
 #include <optional>
 
-#include "diastereo/match/net/error.hpp"
-#include "diastereo/match/net/torch_support.hpp"
+#include "diastereo/net/error.hpp"
+#include "diastereo/net/torch_support.hpp"
 
-namespace diastereo::net {
+namespace diastereo::match_net {
+
+using net::guarded;
+using net::message_of;
+using net::NetError;
+using net::NetErrorKind;
+using net::resolve_device;
+using net::throw_net_error;
 namespace {
 
 torch::Device device_for(const std::string& text, const ModelMetadata& metadata,
@@ -523,4 +530,4 @@ std::string MatcherModel::device() const {
   return impl_->device.str();
 }
 
-}  // namespace diastereo::net
+}  // namespace diastereo::match_net

@@ -1,13 +1,16 @@
 // Input geometry of keypoint models: the long-side resize rule, padding, the way back to full
 // resolution and the choice of keypoints. Pure arithmetic, no LibTorch.
-#include "diastereo/match/net/preprocess.hpp"
+#include "diastereo/match_net/preprocess.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "diastereo/match/net/error.hpp"
+#include "diastereo/net/error.hpp"
 
-namespace diastereo::net {
+namespace diastereo::match_net {
+
+using net::NetErrorKind;
+using net::throw_net_error;
 namespace {
 
 // kornia.geometry.transform._side_to_image_size(side="long") in double precision, as Python
@@ -117,4 +120,4 @@ std::vector<std::size_t> select_keypoints(const InputPlan& plan, std::span<const
   return kept;
 }
 
-}  // namespace diastereo::net
+}  // namespace diastereo::match_net

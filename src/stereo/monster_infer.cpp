@@ -7,10 +7,10 @@
 #include <cmath>
 
 #include "diastereo/io/raster.hpp"
-#include "diastereo/match/net/error.hpp"
+#include "diastereo/net/error.hpp"
 #include "diastereo/rectify/sidecar.hpp"
-#include "diastereo/stereo/net/model.hpp"
 #include "diastereo/stereo/sgm_match.hpp"
+#include "diastereo/stereo_net/model.hpp"
 #include "sha256.hpp"
 #endif
 
@@ -90,7 +90,7 @@ ImageF read_pair_image(const fs::path& path, const rectify::Rectification& r, co
   return io::read_raster(path);
 }
 
-net::PlanarImage to_planar(const ImageF& image) {
+stereo_net::PlanarImage to_planar(const ImageF& image) {
   return {image.width(), image.height(), image.bands(), image.values()};
 }
 
@@ -117,23 +117,23 @@ std::size_t mask_unmatched(ImageF& d, const ImageF& left, const ImageF& right) {
   return valid;
 }
 
-net::ModelRequest model_request(const MonsterInferJob& job) {
-  net::ModelRequest r;
+stereo_net::ModelRequest model_request(const MonsterInferJob& job) {
+  stereo_net::ModelRequest r;
   r.device = job.device;
-  r.precision = net::parse_precision(job.precision);
+  r.precision = stereo_net::parse_precision(job.precision);
   r.architecture = job.architecture;
   r.iterations = job.iterations;
   r.batch = job.batch;
   return r;
 }
 
-net::RunOptions run_options(const MonsterInferJob& job, const Execution& execution,
-                            const RangeFit& fit) {
-  net::RunOptions o;
+stereo_net::RunOptions run_options(const MonsterInferJob& job, const Execution& execution,
+                                   const RangeFit& fit) {
+  stereo_net::RunOptions o;
   o.right_shift = fit.shift;
   o.tiles.reach = fit.reach;
-  o.normalization = net::parse_normalization(job.normalize);
-  if (job.tile) o.tiles.tile = net::InputShape{(*job.tile)[0], (*job.tile)[1], ""};
+  o.normalization = stereo_net::parse_normalization(job.normalize);
+  if (job.tile) o.tiles.tile = stereo_net::InputShape{(*job.tile)[0], (*job.tile)[1], ""};
   o.tiles.overlap = job.overlap;
   o.centre_crop = job.centre_crop;
   Progress* progress = &execution.progress_sink();
@@ -141,16 +141,16 @@ net::RunOptions run_options(const MonsterInferJob& job, const Execution& executi
   return o;
 }
 
-nlohmann::json shapes_json(const net::StereoMetadata& m) {
+nlohmann::json shapes_json(const stereo_net::StereoMetadata& m) {
   nlohmann::json shapes = nlohmann::json::array();
-  for (const net::InputShape& s : m.shapes)
+  for (const stereo_net::InputShape& s : m.shapes)
     shapes.push_back({{"width", s.width}, {"height", s.height}, {"method", s.method}});
   return shapes;
 }
 
-nlohmann::json tiles_json(const net::StereoResult& result) {
+nlohmann::json tiles_json(const stereo_net::StereoResult& result) {
   nlohmann::json tiles = nlohmann::json::array();
-  for (const net::TileTiming& t : result.tiles)
+  for (const stereo_net::TileTiming& t : result.tiles)
     tiles.push_back(
         {{"window", {t.tile.window.x, t.tile.window.y, t.tile.window.width, t.tile.window.height}},
          {"input", {t.tile.shape.width, t.tile.shape.height}},
@@ -160,14 +160,14 @@ nlohmann::json tiles_json(const net::StereoResult& result) {
   return tiles;
 }
 
-nlohmann::json stats_json(const net::NormalizationStats& s) {
+nlohmann::json stats_json(const stereo_net::NormalizationStats& s) {
   return {{"rule", s.rule}, {"low", s.low}, {"high", s.high}};
 }
 
-nlohmann::json params_json(const MonsterInferJob& job, const net::StereoModel& model) {
+nlohmann::json params_json(const MonsterInferJob& job, const stereo_net::StereoModel& model) {
   nlohmann::json p = {{"device_requested", job.device},
                       {"device", model.device()},
-                      {"precision", net::to_string(model.precision())},
+                      {"precision", stereo_net::to_string(model.precision())},
                       {"normalize", job.normalize},
                       {"overlap", job.overlap},
                       {"centre_crop", job.centre_crop},
@@ -178,8 +178,8 @@ nlohmann::json params_json(const MonsterInferJob& job, const net::StereoModel& m
 }
 
 nlohmann::json model_json(const MonsterInferJob& job, const fs::path& sidecar,
-                          const net::StereoModel& model, const std::string& sha256) {
-  const net::StereoMetadata& m = model.metadata();
+                          const stereo_net::StereoModel& model, const std::string& sha256) {
+  const stereo_net::StereoMetadata& m = model.metadata();
   return {{"file", io::path_for_sidecar(sidecar, fs::absolute(job.model))},
           {"sha256", sha256},
           {"architecture", m.architecture},
@@ -209,7 +209,7 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
   const rectify::RectifiedPair pair = rectify::read_rectification(job.rectification);
   const rectify::Rectification& r = pair.rectification;
   try {
-    const net::StereoModel model(job.model.string(), model_request(job));
+    const stereo_net::StereoModel model(job.model.string(), model_request(job));
     const int seen_width = job.centre_crop > 0 ? std::min(r.width, job.centre_crop) : r.width;
     const RangeFit fit = fit_range(r, model.metadata().max_disp, seen_width, job);
     auto step = Clock::now();
@@ -222,7 +222,7 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
       throw_input_error(pair.right_image.string(), ": has ", right.bands(),
                         " bands, the left image ", left.bands());
     const double read_seconds = seconds_since(step);
-    const net::StereoResult result =
+    const stereo_net::StereoResult result =
         model.run(to_planar(left), to_planar(right), run_options(job, execution, fit));
     ImageF disparity(r.width, r.height);
     disparity.values() = result.disparity;
@@ -244,7 +244,7 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
         io::make_sidecar(kDisparityKind, provenance, inputs, params_json(job, model));
     doc["method"] = "monster";
     doc["device"] = model.device();
-    doc["precision"] = net::to_string(model.precision());
+    doc["precision"] = stereo_net::to_string(model.precision());
     doc["convention"] = "left (u, v) matches right (u - d, v); NaN = no disparity";
     doc["size"] = {r.width, r.height};
     doc["disparity_range"] = {static_cast<int>(std::floor(r.d_min)),

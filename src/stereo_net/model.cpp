@@ -1,6 +1,6 @@
 // The stereo runner: metadata checks, then prepare → (crop) → tiles → pad → forward → unpad →
 // blend, with the whole-image statistics and the export's batch.
-#include "diastereo/stereo/net/model.hpp"
+#include "diastereo/stereo_net/model.hpp"
 
 #include <ATen/Context.h>
 #include <torch/cuda.h>
@@ -11,11 +11,11 @@
 #include <cmath>
 #include <map>
 
-#include "diastereo/match/net/error.hpp"
-#include "diastereo/match/net/torch_support.hpp"
+#include "diastereo/net/error.hpp"
+#include "diastereo/net/torch_support.hpp"
 #include "network.hpp"
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 namespace {
 
 using diastereo::net::guarded;
@@ -290,4 +290,4 @@ StereoResult StereoModel::run(const PlanarImage& left, const PlanarImage& right,
   return result;
 }
 
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net

@@ -10,10 +10,10 @@
 #include <torch/csrc/inductor/aoti_package/model_package_loader.h>
 #endif
 
-#include "diastereo/match/net/error.hpp"
-#include "diastereo/match/net/torch_support.hpp"
+#include "diastereo/net/error.hpp"
+#include "diastereo/net/torch_support.hpp"
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 namespace {
 
 using diastereo::net::message_of;
@@ -159,4 +159,4 @@ torch::Tensor Network::forward(const std::string& method, const torch::Tensor& l
   return out.reshape({b, h, w}).to(torch::kCPU, torch::kFloat32).contiguous();
 }
 
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net

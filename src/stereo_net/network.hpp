@@ -9,10 +9,10 @@
 #include <optional>
 #include <string>
 
-#include "diastereo/stereo/net/metadata.hpp"
-#include "diastereo/stereo/net/model.hpp"
+#include "diastereo/stereo_net/metadata.hpp"
+#include "diastereo/stereo_net/model.hpp"
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 
 class Network {
  public:
@@ -36,4 +36,4 @@ class Network {
   std::unique_ptr<Packages> packages_;
 };
 
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net

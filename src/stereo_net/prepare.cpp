@@ -1,14 +1,14 @@
 // MonSter's input preparation (MONSTER.md §2.2) and the centred replicate padding.
-#include "diastereo/stereo/net/prepare.hpp"
+#include "diastereo/stereo_net/prepare.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <limits>
 
-#include "diastereo/match/net/error.hpp"
+#include "diastereo/net/error.hpp"
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 namespace {
 
 using diastereo::net::NetErrorKind;
@@ -126,4 +126,4 @@ PlanarImage pad_window(const PlanarImage& image, const Window& window, int shape
   return out;
 }
 
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net

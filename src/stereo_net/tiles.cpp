@@ -1,12 +1,12 @@
 // Windows, tiles, their blending weights and the paper's centre crop.
-#include "diastereo/stereo/net/tiles.hpp"
+#include "diastereo/stereo_net/tiles.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "diastereo/match/net/error.hpp"
+#include "diastereo/net/error.hpp"
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 namespace {
 
 using diastereo::net::NetErrorKind;
@@ -131,4 +131,4 @@ Window centre_crop(int width, int height, int size) {
   return {(width - w) / 2, (height - h) / 2, w, h};
 }
 
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net

@@ -1,6 +1,6 @@
 // diastereo.json parsing and the input geometry of keypoint models. These parts need no
 // LibTorch, so this file compiles fast; the networks themselves are tested in models_test.cpp.
-#include "diastereo/match/net/metadata.hpp"
+#include "diastereo/match_net/metadata.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,12 +9,15 @@
 #include <string>
 #include <vector>
 
-#include "diastereo/match/net/error.hpp"
-#include "diastereo/match/net/preprocess.hpp"
+#include "diastereo/match_net/preprocess.hpp"
+#include "diastereo/net/error.hpp"
 #include "support/net_errors.hpp"
 
-namespace diastereo::net {
+namespace diastereo::match_net {
 namespace {
+
+using net::NetError;
+using net::NetErrorKind;
 
 using diastereo::test::net_error_from;
 
@@ -198,4 +201,4 @@ TEST(ParseMetadata, RefusesWhatItCannotTrustNamingTheField) {
 }
 
 }  // namespace
-}  // namespace diastereo::net
+}  // namespace diastereo::match_net

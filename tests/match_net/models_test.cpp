@@ -3,7 +3,7 @@
 // network input and describes it by the input values there (plus the input's height, width and
 // sum), so the preprocessing can be read back; and matchers doing mutual nearest neighbours or
 // echoing their inputs. docs/learned-matching.md gives the contract they follow.
-#include "diastereo/match/net/models.hpp"
+#include "diastereo/match_net/models.hpp"
 
 #include <gtest/gtest.h>
 #include <torch/cuda.h>
@@ -17,12 +17,15 @@
 #include <string>
 #include <vector>
 
-#include "diastereo/match/net/error.hpp"
+#include "diastereo/net/error.hpp"
 #include "support/net_errors.hpp"
 #include "support/test_support.hpp"
 
-namespace diastereo::net {
+namespace diastereo::match_net {
 namespace {
+
+using net::NetError;
+using net::NetErrorKind;
 
 namespace fs = std::filesystem;
 using test::ScratchDir;
@@ -626,4 +629,4 @@ TEST_F(NetModels, CombinedArchiveServesBothRoles) {
 }
 
 }  // namespace
-}  // namespace diastereo::net
+}  // namespace diastereo::match_net

@@ -2,7 +2,7 @@
 // constant disparity, echoes of one input channel, the x or y index of the network input, a
 // fixed-shape one, several shapes in one file, batch-2 exports. They check the normalisation,
 // the channel order, the padding offsets, unpadding, tile seams and the metadata checks.
-#include "diastereo/stereo/net/model.hpp"
+#include "diastereo/stereo_net/model.hpp"
 
 #include <gtest/gtest.h>
 #include <torch/cuda.h>
@@ -12,11 +12,11 @@
 #include <functional>
 #include <string>
 
-#include "diastereo/match/net/error.hpp"
+#include "diastereo/net/error.hpp"
 #include "support/net_errors.hpp"
 #include "support/test_support.hpp"
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 namespace {
 
 using diastereo::net::NetError;
@@ -314,4 +314,4 @@ TEST_F(StereoModels, AotInductorPackagesNeedANewLibTorch) {
 }
 
 }  // namespace
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net

@@ -1,15 +1,15 @@
 // The LibTorch-free parts of the stereo runner: MonSter's input preparation (MONSTER.md §2.2),
 // the centred replicate padding, the tile plan and its blending weights, the centre crop.
-#include "diastereo/stereo/net/prepare.hpp"
+#include "diastereo/stereo_net/prepare.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
-#include "diastereo/match/net/error.hpp"
-#include "diastereo/stereo/net/tiles.hpp"
+#include "diastereo/net/error.hpp"
+#include "diastereo/stereo_net/tiles.hpp"
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 namespace {
 
 using diastereo::net::NetError;
@@ -190,4 +190,4 @@ TEST(StereoTiles, CentreCropAsThePaper) {
 }
 
 }  // namespace
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net

@@ -5,7 +5,7 @@
 
 #include <string>
 
-#include "diastereo/match/net/error.hpp"
+#include "diastereo/net/error.hpp"
 
 namespace diastereo::test {
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 
 // One exported input size: a fixed-shape trace has one per method.
 struct InputShape {
@@ -48,4 +48,4 @@ const InputShape* smallest_fitting(const StereoMetadata& metadata, int width, in
 // The largest-area exported shape (nullptr for a dynamic export).
 const InputShape* largest_shape(const StereoMetadata& metadata);
 
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net

@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "diastereo/stereo/net/metadata.hpp"
-#include "diastereo/stereo/net/prepare.hpp"
+#include "diastereo/stereo_net/metadata.hpp"
+#include "diastereo/stereo_net/prepare.hpp"
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 
 struct Tile {
   Window window;     // in the (cropped) image
@@ -45,4 +45,4 @@ std::vector<float> tile_weights(const Tile& tile, int width, int height, int ove
 // MONSTER.md §2.2: a side longer than `size` is cut to `size`, centred (offset ⌊(W − size)/2⌋).
 Window centre_crop(int width, int height, int size);
 
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net

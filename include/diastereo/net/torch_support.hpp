@@ -10,7 +10,7 @@
 #include <exception>
 #include <string>
 
-#include "diastereo/match/net/error.hpp"
+#include "diastereo/net/error.hpp"
 
 namespace diastereo::net {
 

@@ -15,11 +15,11 @@
 #include <string>
 #include <vector>
 
-#include "diastereo/stereo/net/metadata.hpp"
-#include "diastereo/stereo/net/prepare.hpp"
-#include "diastereo/stereo/net/tiles.hpp"
+#include "diastereo/stereo_net/metadata.hpp"
+#include "diastereo/stereo_net/prepare.hpp"
+#include "diastereo/stereo_net/tiles.hpp"
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 
 enum class Precision { Fp32, Fp16, Bf16 };
 Precision parse_precision(const std::string& text);  // fp32|fp16|bf16; NetError(Usage)
@@ -88,4 +88,4 @@ class StereoModel {
 // Whether this build can load AOTInductor packages (LibTorch >= 2.6).
 bool stereo_aoti_available();
 
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net

@@ -13,10 +13,10 @@
 #include <string>
 #include <vector>
 
-#include "diastereo/match/net/metadata.hpp"
-#include "diastereo/match/net/preprocess.hpp"
+#include "diastereo/match_net/metadata.hpp"
+#include "diastereo/match_net/preprocess.hpp"
 
-namespace diastereo::net {
+namespace diastereo::match_net {
 
 // Keypoints of one image in full-image coordinates (pixel-centre convention).
 struct Keypoints {
@@ -85,4 +85,4 @@ class MatcherModel {
   std::unique_ptr<Impl> impl_;
 };
 
-}  // namespace diastereo::net
+}  // namespace diastereo::match_net

@@ -9,9 +9,9 @@
 #include <span>
 #include <vector>
 
-#include "diastereo/match/net/metadata.hpp"
+#include "diastereo/match_net/metadata.hpp"
 
-namespace diastereo::net {
+namespace diastereo::match_net {
 
 // An image crossing the library boundary: channel-planar floats,
 // data[(c * height + y) * width + x]. `range` is what black and white are in these values; the
@@ -47,4 +47,4 @@ std::vector<std::size_t> select_keypoints(const InputPlan& plan, std::span<const
                                           std::span<const float> scores,
                                           std::span<const float> mask, int max_keypoints);
 
-}  // namespace diastereo::net
+}  // namespace diastereo::match_net

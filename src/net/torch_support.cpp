@@ -1,5 +1,5 @@
-// LibTorch plumbing shared by the network runners (include/diastereo/match/net/torch_support.hpp).
-#include "diastereo/match/net/torch_support.hpp"
+// LibTorch plumbing shared by the network runners (include/diastereo/net/torch_support.hpp).
+#include "diastereo/net/torch_support.hpp"
 
 #include <ATen/Context.h>
 #include <c10/util/Exception.h>

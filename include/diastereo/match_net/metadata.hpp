@@ -9,7 +9,7 @@
 #include <optional>
 #include <string>
 
-namespace diastereo::net {
+namespace diastereo::match_net {
 
 // Which contract the model's methods follow (docs/learned-matching.md, "Model I/O contract").
 enum class ModelRole {
@@ -64,4 +64,4 @@ ModelMetadata read_metadata(const std::string& model_path);
 // Whether this build can load AOTInductor `.pt2` packages (LibTorch >= 2.6 only).
 bool aoti_available();
 
-}  // namespace diastereo::net
+}  // namespace diastereo::match_net

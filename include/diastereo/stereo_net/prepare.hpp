@@ -8,9 +8,9 @@
 #include <string>
 #include <vector>
 
-#include "diastereo/stereo/net/metadata.hpp"
+#include "diastereo/stereo_net/metadata.hpp"
 
-namespace diastereo::stereo::net {
+namespace diastereo::stereo_net {
 
 // An image crossing the library boundary: channel-planar floats, data[(c·height + y)·width + x];
 // NaN marks no data.
@@ -53,4 +53,4 @@ struct Window {
 PlanarImage pad_window(const PlanarImage& image, const Window& window, int shape_width,
                        int shape_height);
 
-}  // namespace diastereo::stereo::net
+}  // namespace diastereo::stereo_net
