@@ -29,10 +29,6 @@ pipeline::RunOptions run_options(const Options& opt) {
   return o;
 }
 
-io::Provenance provenance(const cli::Context& ctx) {
-  return {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""};
-}
-
 int report_failures(const std::vector<int>& failed, const pipeline::Plan* plan) {
   if (failed.empty()) return 0;
   std::cerr << "error: " << failed.size() << " unit(s) failed:";
@@ -67,7 +63,7 @@ int run(const Options& opt, const cli::Context& ctx) {
   pipeline::Config config = pipeline::read_config(opt.config);
   if (!opt.out.empty()) config.output = fs::absolute(opt.out);
   const pipeline::RunReport report = pipeline::run_pipeline(
-      config, run_options(opt), provenance(ctx), ctx.execution(progress.get()));
+      config, run_options(opt), ctx.provenance(), ctx.execution(progress.get()));
   int skipped = 0;
   for (const pipeline::UnitReport& u : report.units) skipped += u.status == "skipped";
   if (!ctx.quiet())
@@ -84,7 +80,7 @@ int plan(const Options& opt, const cli::Context& ctx) {
   const pipeline::Plan plan = pipeline::make_plan(config);
   const fs::path path = opt.plan.empty() ? config.output / "plan.json" : fs::path(opt.plan);
   if (!path.parent_path().empty()) fs::create_directories(path.parent_path());
-  pipeline::write_plan(path, plan, provenance(ctx));
+  pipeline::write_plan(path, plan, ctx.provenance());
   std::cout << plan.units.size() << '\n';  // what a submission script needs: the array size
   if (!ctx.quiet())
     std::cerr << plan.units.size() << " units over " << plan.pairs.size() << " pair(s) in "
@@ -101,7 +97,7 @@ int run_unit(const Options& opt, const cli::Context& ctx) {
   }
   const pipeline::Plan plan = pipeline::read_plan(opt.plan);
   const pipeline::UnitReport r =
-      pipeline::run_unit(plan, index, run_options(opt), provenance(ctx), ctx.execution());
+      pipeline::run_unit(plan, index, run_options(opt), ctx.provenance(), ctx.execution());
   if (r.status == "failed") {
     std::cerr << "error: unit " << index << " (" << r.dir << "): " << r.error << '\n';
     return r.exit_code ? r.exit_code : 1;
@@ -113,7 +109,7 @@ int run_unit(const Options& opt, const cli::Context& ctx) {
 int survey(const Options& opt, const cli::Context& ctx) {
   const pipeline::Plan plan = pipeline::read_plan(opt.plan);
   const nlohmann::json surveys =
-      pipeline::survey_plan(plan, opt.force, provenance(ctx), ctx.execution());
+      pipeline::survey_plan(plan, opt.force, ctx.provenance(), ctx.execution());
   if (!ctx.quiet())
     for (const nlohmann::json& s : surveys)
       std::cerr << "pair " << s["pair"][0] << "-" << s["pair"][1] << ": " << s["matches_kept"]
@@ -127,7 +123,7 @@ int merge(const Options& opt, const cli::Context& ctx) {
   const auto progress = ctx.progress("merge");
   const pipeline::Plan plan = pipeline::read_plan(opt.plan);
   const pipeline::MergeReport r =
-      pipeline::merge_plan(plan, opt.partial, provenance(ctx), ctx.execution(progress.get()));
+      pipeline::merge_plan(plan, opt.partial, ctx.provenance(), ctx.execution(progress.get()));
   if (r.dsm.is_null()) {
     std::cerr << "error: merge: " << r.missing.size() << " of " << plan.units.size()
               << " units are not complete: " << pipeline::list_units(plan, r.missing)

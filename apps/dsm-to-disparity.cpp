@@ -27,9 +27,8 @@ int run(Options& o, const cli::Context& ctx) {
     o.job.npy = o.npy;
   }
   const auto progress = ctx.progress("dsm-to-disparity");
-  const nlohmann::json doc = eval::run_dsm_to_disparity(
-      o.job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
-      ctx.execution(progress.get()));
+  const nlohmann::json doc =
+      eval::run_dsm_to_disparity(o.job, ctx.provenance(), ctx.execution(progress.get()));
   if (!ctx.quiet()) {
     const nlohmann::json& qa = doc["qa"];
     std::cerr << std::fixed << std::setprecision(1) << "GT disparity " << doc["size"][0] << "x"

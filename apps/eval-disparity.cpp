@@ -26,9 +26,8 @@ int run(Options& o, const cli::Context& ctx) {
     for (eval::DisparityPair& p : eval::read_disparity_pair_list(o.list)) o.job.pairs.push_back(p);
   if (o.job.pairs.empty()) throw_usage_error("give --pred and --gt, or --list");
   const auto progress = ctx.progress("eval-disparity");
-  const nlohmann::json doc = eval::run_eval_disparity(
-      o.job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
-      ctx.execution(progress.get()));
+  const nlohmann::json doc =
+      eval::run_eval_disparity(o.job, ctx.provenance(), ctx.execution(progress.get()));
   if (!ctx.quiet()) {
     const nlohmann::json& g = doc["global"];
     const auto show = [](const nlohmann::json& v) {

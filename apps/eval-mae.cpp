@@ -34,8 +34,7 @@ int run(eval::EvalMaeJob& job, bool no_align, const cli::Context& ctx) {
   job.align = !no_align;
   const auto progress = ctx.progress("eval-mae");
   const nlohmann::json doc =
-      eval::run_eval_mae(job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
-                         ctx.execution(progress.get()));
+      eval::run_eval_mae(job, ctx.provenance(), ctx.execution(progress.get()));
   if (!ctx.quiet()) print_summary(doc);
   for (const eval::GtVariant& v : eval::gt_variants()) {
     const nlohmann::json& r = doc["variants"][v.name]["registration"];

@@ -190,7 +190,7 @@ int run(const Options& opt, const cli::Context& ctx) {
 
   if (!opt.png.empty()) match::write_match_png(opt.png, left, right, result.matches);
   const match::MatchSet set{opt.left, opt.right, opt.method, result.matches};
-  const io::Provenance provenance{ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""};
+  const io::Provenance provenance = ctx.provenance();
   match::write_matches(opt.output, set,
                        {provenance, params_json(opt, options, left, right), to_json(result.stats)});
   return 0;

@@ -21,8 +21,7 @@ int run(Options& opt, const cli::Context& ctx) {
   if (opt.tile.size() == 2) job.tile = std::array<int, 2>{opt.tile[0], opt.tile[1]};
   const auto progress = ctx.progress("monster-infer");
   const nlohmann::json doc =
-      stereo::run_monster_infer(job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
-                                ctx.execution(progress.get()));
+      stereo::run_monster_infer(job, ctx.provenance(), ctx.execution(progress.get()));
   if (ctx.quiet()) return 0;
   for (const auto& w : doc["warnings"]) std::cerr << "warning: " << w.get<std::string>() << "\n";
   std::cerr << "disparity " << doc["size"][0] << "x" << doc["size"][1] << " on "
@@ -80,8 +79,9 @@ int main(int argc, char** argv) {
   app.add_option("--architecture", job.architecture,
                  "Required diastereo.json architecture (empty: any)")
       ->capture_default_str();
-  app.add_flag("--strict-range", job.strict_range,
-               "Refuse a disparity range outside [0, max_disp] instead of shifting the right image into it");
+  app.add_flag(
+      "--strict-range", job.strict_range,
+      "Refuse a disparity range outside [0, max_disp] instead of shifting the right image into it");
   tool.add_creation_options(job.creation_options);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

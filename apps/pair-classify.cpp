@@ -82,7 +82,7 @@ json sidecar_json(const fs::path& sidecar, const std::vector<std::string>& image
                        {"ratio", o.matching.matching.ratio},
                        {"mutual", o.matching.matching.mutual},
                        {"ransac_px", o.matching.ransac->threshold_px}};
-  const io::Provenance provenance{ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""};
+  const io::Provenance provenance = ctx.provenance();
   json doc = io::make_sidecar("pair_labels", provenance, inputs, params);
   json counts = {{"synchronic", 0}, {"diachronic", 0}, {"discarded", 0}};
   for (const match::PairRow& r : rows)

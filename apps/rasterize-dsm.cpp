@@ -55,8 +55,7 @@ int run(Options& opt, const cli::Context& ctx) {
   if (!opt.t_srs.empty()) job.t_srs_epsg = dsm::parse_epsg(opt.t_srs, "--t-srs");
   const auto progress = ctx.progress("rasterize-dsm");
   const nlohmann::json doc =
-      dsm::run_rasterize(job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
-                         ctx.execution(progress.get()));
+      dsm::run_rasterize(job, ctx.provenance(), ctx.execution(progress.get()));
   if (!ctx.quiet())
     std::cerr << "dsm " << doc["grid"]["size"][0] << "x" << doc["grid"]["size"][1] << " in "
               << doc["crs"].get<std::string>().substr(0, 40) << ", "

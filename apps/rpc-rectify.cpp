@@ -16,14 +16,12 @@ struct Options {
 
 int run(Options& opt, const cli::Context& ctx) {
   rectify::RectifyJob& job = opt.job;
-  if (opt.roi.size() == 4)
-    job.options.roi = match::Box{opt.roi[0], opt.roi[1], opt.roi[2], opt.roi[3]};
+  if (opt.roi.size() == 4) job.options.roi = Box{opt.roi[0], opt.roi[1], opt.roi[2], opt.roi[3]};
   if (opt.alt_range.size() == 2)
     job.options.h_min = opt.alt_range[0], job.options.h_max = opt.alt_range[1];
   const auto progress = ctx.progress();
   const rectify::RectifiedPair pair =
-      rectify::run_rectify(job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
-                           ctx.execution(progress.get()));
+      rectify::run_rectify(job, ctx.provenance(), ctx.execution(progress.get()));
   const rectify::Rectification& r = pair.rectification;
   if (!r.fallback.empty())
     std::cerr << "warning: " << job.left.string() << " / " << job.right.string() << ": "

@@ -30,8 +30,7 @@ int run(Options& opt, const cli::Context& ctx) {
   if (opt.range.size() == 2) job.range = std::array<int, 2>{opt.range[0], opt.range[1]};
   const auto progress = ctx.progress("sgm-match");
   const nlohmann::json doc =
-      stereo::run_sgm_match(job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
-                            ctx.execution(progress.get()));
+      stereo::run_sgm_match(job, ctx.provenance(), ctx.execution(progress.get()));
   if (!ctx.quiet())
     std::cerr << "disparity " << doc["size"][0] << "x" << doc["size"][1] << " over ["
               << doc["disparity_range"][0] << ", " << doc["disparity_range"][1]

@@ -6,6 +6,7 @@
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/file.hpp"
 #include "diastereo/synth/dataset.hpp"
 
 namespace {
@@ -121,7 +122,7 @@ int main(int argc, char** argv) {
     synth::WriteSpec out{opt.out_dir, opt.write_xyz, opt.quicklook,
                          opt.layout,  opt.aoi,       opt.creation_options};
     const auto progress = ctx.progress();
-    const io::Provenance provenance{ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""};
+    const io::Provenance provenance = ctx.provenance();
     const nlohmann::json doc =
         synth::write_dataset(spec, out, provenance, ctx.execution(progress.get()));
     if (!ctx.quiet()) print_summary(doc, std::cerr);

@@ -25,8 +25,7 @@ int run(Options& opt, const cli::Context& ctx) {
   job.colours = !opt.no_colours;
   if (opt.keep_all) job.options.max_epipolar_error_px = std::numeric_limits<double>::infinity();
   if (opt.left_roi.size() == 4)
-    job.options.left_roi =
-        match::Box{opt.left_roi[0], opt.left_roi[1], opt.left_roi[2], opt.left_roi[3]};
+    job.options.left_roi = Box{opt.left_roi[0], opt.left_roi[1], opt.left_roi[2], opt.left_roi[3]};
   if (opt.filter.size() == 2) {
     job.filter.radius_m = opt.filter[0];
     job.filter.min_count = static_cast<int>(opt.filter[1]);
@@ -34,9 +33,8 @@ int run(Options& opt, const cli::Context& ctx) {
       throw_usage_error("--filter-3d: the count must be a whole number >= 1, got ", opt.filter[1]);
   }
   const auto progress = ctx.progress("triangulate");
-  const nlohmann::json doc = triangulate::run_triangulate(
-      job, {ctx.tool_name(), cli::tool_version(), ctx.command_line(), ""},
-      ctx.execution(progress.get()));
+  const nlohmann::json doc =
+      triangulate::run_triangulate(job, ctx.provenance(), ctx.execution(progress.get()));
   if (!ctx.quiet()) {
     const nlohmann::json& c = doc["counts"];
     std::cerr << c["points"] << " points of " << c["with_disparity"] << " disparities in "

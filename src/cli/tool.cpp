@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/gdal.hpp"
 
 #ifndef DIASTEREO_GIT_SHA
 #define DIASTEREO_GIT_SHA "unknown"
@@ -49,7 +50,7 @@ void quiet_gdal_handler(CPLErr level, CPLErrorNum, const char* message) {
 }
 
 void configure_libraries(int threads) {
-  GDALAllRegister();
+  io::ensure_gdal_registered();
   CPLSetErrorHandler(quiet_gdal_handler);
   set_openmp_threads(threads);
   if (threads > 0) {
@@ -77,6 +78,10 @@ Context::Context(std::string tool_name, bool quiet, int threads, std::string com
       quiet_(quiet),
       threads_(threads),
       command_line_(std::move(command_line)) {}
+
+io::Provenance Context::provenance() const {
+  return {tool_name_, tool_version(), command_line_, ""};
+}
 
 std::unique_ptr<Progress> Context::progress(const std::string& label) const {
   return make_progress(quiet_ ? ProgressStyle::None : ProgressStyle::Auto, std::cerr,

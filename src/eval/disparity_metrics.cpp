@@ -7,6 +7,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
 #include "text.hpp"
 

@@ -6,6 +6,7 @@
 #include "diastereo/eval/gt_disparity.hpp"
 #include "diastereo/eval/npy.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/file.hpp"
 #include "diastereo/io/quicklook.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/match/match_io.hpp"

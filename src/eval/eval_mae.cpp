@@ -8,6 +8,7 @@
 #include "diastereo/eval/metrics.hpp"
 #include "diastereo/eval/resample.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/file.hpp"
 #include "diastereo/io/quicklook.hpp"
 #include "diastereo/io/raster.hpp"
 

@@ -2,12 +2,16 @@
 
 #include <mutex>
 
-namespace diastereo::io::detail {
+namespace diastereo::io {
 
 void ensure_gdal_registered() {
   static std::once_flag once;
   std::call_once(once, [] { GDALAllRegister(); });
 }
+
+}  // namespace diastereo::io
+
+namespace diastereo::io::detail {
 
 GdalErrorCapture::GdalErrorCapture() {
   CPLPushErrorHandlerEx(&GdalErrorCapture::collect, this);

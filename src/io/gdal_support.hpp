@@ -10,12 +10,10 @@
 #include <string>
 #include <vector>
 
+#include "diastereo/io/gdal.hpp"
 #include "diastereo/io/raster.hpp"
 
 namespace diastereo::io::detail {
-
-// GDALAllRegister once per process, from whichever thread asks first.
-void ensure_gdal_registered();
 
 // While alive, GDAL messages raised on this thread are collected instead of printed: our own
 // Error carries what matters, and GDAL's stderr chatter would break the one-line error rule.

@@ -8,6 +8,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/gdal.hpp"
 
 namespace diastereo::io {
 
@@ -41,7 +42,7 @@ ImageU8 stretch_to_u8(const ImageF& image, double low_percent, double high_perce
 void write_png(const std::filesystem::path& path, const ImageU8& image) {
   if (image.bands() != 1 && image.bands() != 3)
     throw_usage_error(path.string(), ": a PNG quicklook needs 1 or 3 bands, got ", image.bands());
-  GDALAllRegister();
+  ensure_gdal_registered();
   GDALDriver* mem = GetGDALDriverManager()->GetDriverByName("MEM");
   GDALDriver* png = GetGDALDriverManager()->GetDriverByName("PNG");
   if (!mem || !png) throw_runtime_error("GDAL has no PNG driver");

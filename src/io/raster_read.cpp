@@ -47,7 +47,7 @@ bool gdal_path_exists(const fs::path& path) {
 }
 
 DatasetHandle open_raster(const fs::path& path) {
-  detail::ensure_gdal_registered();
+  ensure_gdal_registered();
   if (!gdal_path_exists(path)) throw_input_error(path.string(), ": file not found");
   GdalErrorCapture errors;
   DatasetHandle dataset(GDALOpenEx(path.c_str(),

@@ -408,7 +408,7 @@ void write_cog(const fs::path& path, GDALDriverH driver, const fs::path& temp_pa
 
 template <class T>
 void write_raster(const fs::path& path, const Image<T>& image, const WriteOptions& options) {
-  detail::ensure_gdal_registered();
+  ensure_gdal_registered();
   if (image.empty())
     throw_usage_error(path.string(), ": cannot write an empty image (", image.width(), "x",
                       image.height(), ", ", image.bands(), " bands)");

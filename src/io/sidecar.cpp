@@ -5,6 +5,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/file.hpp"
 
 namespace diastereo::io {
 namespace fs = std::filesystem;

@@ -6,6 +6,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/file.hpp"
 
 namespace diastereo::match {
 namespace {

@@ -12,7 +12,7 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 // The bounding box of the pair's tiles in its left image.
-match::Box tiles_box(const Plan& plan, int left, int right) {
+Box tiles_box(const Plan& plan, int left, int right) {
   int x0 = 1 << 30, y0 = x0, x1 = -x0, y1 = -x0;
   for (const Unit& u : plan.units) {
     if (u.left != left || u.right != right) continue;
@@ -51,7 +51,7 @@ fs::path survey_path(const Plan& plan, int left, int right) {
 
 std::string survey_fingerprint(const Plan& plan, int left, int right) {
   const json c = to_json(plan.config);
-  const match::Box box = tiles_box(plan, left, right);
+  const Box box = tiles_box(plan, left, right);
   const json subject = {{"left", c["images"][left]},
                         {"right", c["images"][right]},
                         {"rectification", c["rectification"]},

@@ -67,7 +67,7 @@ void rectify_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
   const int x0 = std::max(0, u.tile.x - m), y0 = std::max(0, u.tile.y - m);
   const int x1 = std::min(info.width, u.tile.x + u.tile.w + m);
   const int y1 = std::min(info.height, u.tile.y + u.tile.h + m);
-  job.options.roi = match::Box{double(x0), double(y0), double(x1 - x0), double(y1 - y0)};
+  job.options.roi = Box{double(x0), double(y0), double(x1 - x0), double(y1 - y0)};
   job.options.extend_left = true;  // every tile pixel's match inside the canvas: no strip lost
   rectify::run_rectify(job, provenance, execution);
 }
@@ -110,7 +110,7 @@ void triangulate_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
   // Each unit owns the points of its own tile pixels (round(p) inside, edges included), so
   // neighbouring tiles neither overlap nor leave a gap: no seam, no double count.
   job.options.left_roi =
-      match::Box{double(u.tile.x), double(u.tile.y), double(u.tile.w - 1), double(u.tile.h - 1)};
+      Box{double(u.tile.x), double(u.tile.y), double(u.tile.w - 1), double(u.tile.h - 1)};
   job.allow_empty = true;  // the tile checks judge an empty tile, and retry it
   job.filter.radius_m = t.filter_radius_m;
   job.filter.min_count = t.filter_min_count;

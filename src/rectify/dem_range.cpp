@@ -10,7 +10,7 @@
 namespace diastereo::rectify {
 
 std::pair<double, double> dem_altitude_range(const std::filesystem::path& dem,
-                                             const rpc::RpcModel& left, const match::Box& roi,
+                                             const rpc::RpcModel& left, const Box& roi,
                                              double margin_m) {
   const io::RasterInfo info = io::raster_info(dem);
   if (!info.geotransform || info.crs_wkt.empty())

@@ -13,7 +13,6 @@ namespace diastereo::rectify {
 namespace {
 
 using match::AffineFundamental;
-using match::Box;
 
 std::array<Point2, 4> corners(const Box& b) {
   return {Point2{b.x, b.y},

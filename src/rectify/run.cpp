@@ -96,7 +96,7 @@ PairInputs read_pair_inputs(const RectifyJob& job) {
 SurveyOptions survey_options(const RectifyJob& job, const PairInputs& pair) {
   SurveyOptions s;
   if (job.options.roi) {
-    const match::Box& roi = *job.options.roi;
+    const Box& roi = *job.options.roi;
     const double context =
         job.survey_context_px >= 0 ? job.survey_context_px : std::max(roi.width, roi.height);
     s.region = grown_region(roi, context, pair);

@@ -96,9 +96,8 @@ PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& o, const Can
   RectifyOptions geometry;
   // Without a region, the whole left image: what the right one sees depends on the heights,
   // which the survey is there to find (the RPC's middle altitude can be kilometres off).
-  geometry.roi = o.region
-                     ? *o.region
-                     : match::Box{-0.5, -0.5, double(pair.left_size[0]), double(pair.left_size[1])};
+  geometry.roi =
+      o.region ? *o.region : Box{-0.5, -0.5, double(pair.left_size[0]), double(pair.left_size[1])};
   geometry.h_min = o.h_min;
   geometry.h_max = o.h_max;
   const Rectification r = rpc_rectification(pair, geometry);
@@ -149,7 +148,7 @@ PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& o, const Can
   return s;
 }
 
-match::Box grown_region(const match::Box& roi, double context_px, const PairInputs& pair) {
+Box grown_region(const Box& roi, double context_px, const PairInputs& pair) {
   const double x0 = std::max(-0.5, roi.x - context_px), y0 = std::max(-0.5, roi.y - context_px);
   const double x1 = std::min(pair.left_size[0] - 0.5, roi.x + roi.width + context_px);
   const double y1 = std::min(pair.left_size[1] - 0.5, roi.y + roi.height + context_px);

@@ -14,15 +14,15 @@ namespace {
 using detail::quantile;
 using detail::residual_stats;
 
-bool inside(const match::Box& b, const Point2& p) {
+bool inside(const Box& b, const Point2& p) {
   return p.x >= b.x && p.y >= b.y && p.x <= b.x + b.width && p.y <= b.y + b.height;
 }
 
-match::Box grown(const match::Box& b, double px) {
+Box grown(const Box& b, double px) {
   return {b.x - px, b.y - px, b.width + 2 * px, b.height + 2 * px};
 }
 
-bool covers(const match::Box& outer, const match::Box& inner) {
+bool covers(const Box& outer, const Box& inner) {
   return outer.x <= inner.x && outer.y <= inner.y &&
          outer.x + outer.width >= inner.x + inner.width &&
          outer.y + outer.height >= inner.y + inner.height;
@@ -35,11 +35,10 @@ struct Neighbourhood {
 
 // The survey's matches within the tile grown by the context, the context doubled until they
 // are enough or it covers the whole surveyed region.
-Neighbourhood neighbourhood(const PairSurvey& s, const match::Box& roi, double context,
-                            int min_matches) {
+Neighbourhood neighbourhood(const PairSurvey& s, const Box& roi, double context, int min_matches) {
   Neighbourhood n;
   for (n.context_px = std::max(context, 16.0);; n.context_px *= 2) {
-    const match::Box box = grown(roi, n.context_px);
+    const Box box = grown(roi, n.context_px);
     n.matches.clear();
     for (const SurveyMatch& m : s.matches)
       if (inside(box, m.left)) n.matches.push_back(&m);

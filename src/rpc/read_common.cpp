@@ -12,6 +12,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/file.hpp"
 #include "read_detail.hpp"
 
 namespace diastereo::rpc::detail {

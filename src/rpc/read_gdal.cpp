@@ -17,16 +17,12 @@
 #include <string>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/gdal.hpp"
 #include "diastereo/rpc/read.hpp"
 #include "read_detail.hpp"
 
 namespace diastereo::rpc {
 namespace {
-
-void register_gdal_drivers_once() {
-  static std::once_flag once;
-  std::call_once(once, [] { GDALAllRegister(); });
-}
 
 struct DatasetCloser {
   void operator()(void* dataset) const { GDALClose(static_cast<GDALDatasetH>(dataset)); }
@@ -35,7 +31,7 @@ using Dataset = std::unique_ptr<void, DatasetCloser>;
 
 // Opens read-only without letting GDAL print: a failure becomes our own one-line error.
 Dataset open_raster(const std::filesystem::path& image, std::string& gdal_message) {
-  register_gdal_drivers_once();
+  io::ensure_gdal_registered();
   CPLPushErrorHandler(CPLQuietErrorHandler);
   CPLErrorReset();
   Dataset dataset(

@@ -6,12 +6,12 @@
 #include <chrono>
 #include <cmath>
 
+#include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/net/error.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/stereo/sgm_match.hpp"
 #include "diastereo/stereo_net/model.hpp"
-#include "sha256.hpp"
 #endif
 
 namespace diastereo::stereo {
@@ -213,7 +213,7 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
     const int seen_width = job.centre_crop > 0 ? std::min(r.width, job.centre_crop) : r.width;
     const RangeFit fit = fit_range(r, model.metadata().max_disp, seen_width, job);
     auto step = Clock::now();
-    const std::string sha256 = sha256_file(job.model);
+    const std::string sha256 = io::sha256_file(job.model);
     const double hash_seconds = seconds_since(step);
     step = Clock::now();
     const ImageF left = read_pair_image(pair.left_image, r, "rectified left image");

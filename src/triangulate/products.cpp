@@ -53,7 +53,7 @@ io::PlyCloud make_cloud(const RectifiedPoints& points, const ImageF& colours) {
 }
 
 ImageF heights_on_left_grid(const ImageF& rectified_height, const Homography& h_left,
-                            const match::Box& box) {
+                            const Box& box) {
   const int x0 = static_cast<int>(std::floor(box.x)), y0 = static_cast<int>(std::floor(box.y));
   const int w = static_cast<int>(std::ceil(box.x + box.width)) - x0;
   const int h = static_cast<int>(std::ceil(box.y + box.height)) - y0;

@@ -40,7 +40,7 @@ struct PlainHomography {
   std::array<double, 9> m;
 };
 
-bool inside_roi(const Point2& p, const match::Box& roi) {
+bool inside_roi(const Point2& p, const Box& roi) {
   const double x = std::round(p.x), y = std::round(p.y);
   return x >= roi.x && y >= roi.y && x <= roi.x + roi.width && y <= roi.y + roi.height;
 }
@@ -155,7 +155,7 @@ std::optional<std::array<double, 2>> sampled_height_range(const ImageF& disparit
 
 }  // namespace
 
-int default_epsg(const rpc::RpcModel& left_rpc, const match::Box& roi) {
+int default_epsg(const rpc::RpcModel& left_rpc, const Box& roi) {
   const rpc::Localization c =
       rpc::localize(left_rpc, {roi.x + roi.width / 2, roi.y + roi.height / 2}, left_rpc.alt_offset);
   if (!c.converged)

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/rectify/sidecar.hpp"

@@ -10,6 +10,7 @@
 
 #include "diastereo/eval/npy.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/file.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::eval {

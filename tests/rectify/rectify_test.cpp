@@ -166,7 +166,7 @@ TEST(Rectify, RoiOutsideTheImageAndNoOverlapAreRefused) {
   test::ScratchDir dir;
   SyntheticPair p = make_pair(dir.path(), synth::preset_spec("synchronic"));
   RectifyOptions outside;
-  outside.roi = match::Box{1000, 1000, 100, 100};
+  outside.roi = Box{1000, 1000, 100, 100};
   const Error e = test::error_from([&] { rpc_rectification(p.inputs, outside); });
   EXPECT_NE(std::string(e.what()).find("outside the left image"), std::string::npos) << e.what();
   p.inputs.right_rpc.lon_offset += 0.5;  // the right image now looks 50 km away

@@ -53,7 +53,7 @@ double quantile(std::vector<double> v, double q) {
   return v[static_cast<std::size_t>(q * double(v.size() - 1))];
 }
 
-bool in_box(const match::Box& b, const Point2& p) {
+bool in_box(const Box& b, const Point2& p) {
   return p.x >= b.x && p.y >= b.y && p.x <= b.x + b.width && p.y <= b.y + b.height;
 }
 
@@ -133,7 +133,7 @@ TEST(Survey, TooFewMatchesTakeTheRpcRangeLoudly) {
   EXPECT_DOUBLE_EQ(s.altitude_range[0], l.alt_offset - std::abs(l.alt_scale));
   // A tile then says it fell back and makes no vertical correction.
   RectifyOptions t;
-  t.roi = match::Box{64, 64, 128, 128};
+  t.roi = Box{64, 64, 128, 128};
   const Rectification r = rectify_tile(p.inputs, t, s, TileRange::Local);
   EXPECT_EQ(r.range_source, "rpc");
   EXPECT_FALSE(r.fallback.empty());
@@ -142,8 +142,7 @@ TEST(Survey, TooFewMatchesTakeTheRpcRangeLoudly) {
 
 // The tile's canvas from the survey: the truth inside the tile lies on rows (the pointing bias
 // removed) and within the disparity range, which is the tile's and not the whole RPC range.
-void expect_tile_holds_its_truth(const SyntheticPair& p, const Rectification& r,
-                                 const match::Box& tile) {
+void expect_tile_holds_its_truth(const SyntheticPair& p, const Rectification& r, const Box& tile) {
   std::vector<double> vertical;
   int inside = 0;
   for (const match::Match& m : p.truth.pairs) {
@@ -168,7 +167,7 @@ TEST(SurveyTile, VerticalCorrectionRemovesAPointingBias) {
   const PairSurvey s = survey_with_truth(p);
   EXPECT_GT(std::abs(s.residual_median_px), 1.0);  // the survey sees the bias
   RectifyOptions o;
-  o.roi = match::Box{128, 0, 128, 128};
+  o.roi = Box{128, 0, 128, 128};
   const Rectification r = rectify_tile(p.inputs, o, s, TileRange::Local);
   EXPECT_EQ(r.range_source, "tile matches");
   EXPECT_GT(std::abs(r.vertical_s), 1.0);
@@ -185,9 +184,9 @@ TEST(SurveyTile, VerticalCorrectionRemovesAPointingBias) {
 TEST(SurveyTile, TileWithoutMatchesOfItsOwnTakesItsNeighbours) {
   test::ScratchDir dir;
   const SyntheticPair p = make_pair(dir.path(), synth::preset_spec("hard"));
-  const match::Box tile{96, 96, 64, 64};
+  const Box tile{96, 96, 64, 64};
   // No survey match within 80 px of the tile: the neighbourhood must grow to find any.
-  const match::Box hole{16, 16, 224, 224};
+  const Box hole{16, 16, 224, 224};
   const PairSurvey s =
       survey_with_truth(p, {}, [&](const match::Match& m) { return in_box(hole, m.left); });
   ASSERT_GE(s.matches.size(), 20u);
@@ -204,7 +203,7 @@ TEST(SurveyTile, RetryRangeWidensThePairsRange) {
   const SyntheticPair p = make_pair(dir.path(), synth::preset_spec("synchronic"));
   const PairSurvey s = survey_with_truth(p);
   RectifyOptions o;
-  o.roi = match::Box{0, 0, 128, 128};
+  o.roi = Box{0, 0, 128, 128};
   const auto [lo, hi] = retry_altitude_range(s, o);
   const double span = s.altitude_range[1] - s.altitude_range[0];
   EXPECT_NEAR(lo, s.altitude_range[0] - std::max(50.0, 0.5 * span), 1e-9);

@@ -13,6 +13,7 @@
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/core/progress.hpp"
+#include "diastereo/io/sidecar.hpp"
 
 namespace diastereo::cli {
 
@@ -32,6 +33,8 @@ class Context {
   const std::string& command_line() const { return command_line_; }
   // A progress sink on stderr labelled `label`: terminal bar, log lines, or nothing (--quiet).
   std::unique_ptr<Progress> progress(const std::string& label = {}) const;
+  // Who wrote an output, for its sidecar: this tool, its version and command line.
+  io::Provenance provenance() const;
   // Execution settings for library calls, reporting into `progress` (may be null).
   Execution execution(Progress* progress = nullptr) const { return {threads_, progress}; }
 

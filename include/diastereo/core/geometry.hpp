@@ -7,6 +7,11 @@
 
 namespace diastereo {
 
+// A continuous box of an image: [x, x + width] × [y, y + height] in pixel coordinates.
+struct Box {
+  double x = 0, y = 0, width = 0, height = 0;
+};
+
 struct Point2 {
   double x = 0.0;
   double y = 0.0;
@@ -31,6 +36,8 @@ struct Window {
   bool empty() const { return width <= 0 || height <= 0; }
 };
 
-inline double distance(const Point2& a, const Point2& b) { return std::hypot(a.x - b.x, a.y - b.y); }
+inline double distance(const Point2& a, const Point2& b) {
+  return std::hypot(a.x - b.x, a.y - b.y);
+}
 
 }  // namespace diastereo

@@ -29,7 +29,4 @@ class AtomicFile {
 // Writes `contents` to `path` atomically.
 void write_file_atomically(const std::filesystem::path& path, const std::string& contents);
 
-// The whole file as bytes; Error(Input) naming the file when it cannot be read.
-std::string read_file(const std::filesystem::path& path);
-
 }  // namespace diastereo::io

@@ -9,11 +9,6 @@
 
 namespace diastereo::match {
 
-// A continuous box of the left image: [x, x + width] × [y, y + height].
-struct Box {
-  double x = 0, y = 0, width = 0, height = 0;
-};
-
 // n × n × n virtual matches: cell centres of an n × n partition of `roi` (columns fastest,
 // then rows, then heights) at n heights from h_min to h_max inclusive, each localized with the
 // left RPC and projected into both. Points whose localization does not converge are left out.

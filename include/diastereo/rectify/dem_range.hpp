@@ -15,7 +15,7 @@ namespace diastereo::rectify {
 // `margin_m`. The DEM may be in any CRS GDAL knows; heights must be ellipsoidal like the RPCs.
 // Error(Input) when the DEM does not cover the ROI or holds no valid height there.
 std::pair<double, double> dem_altitude_range(const std::filesystem::path& dem,
-                                             const rpc::RpcModel& left, const match::Box& roi,
+                                             const rpc::RpcModel& left, const Box& roi,
                                              double margin_m = 100.0);
 
 }  // namespace diastereo::rectify

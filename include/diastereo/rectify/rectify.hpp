@@ -23,7 +23,7 @@
 namespace diastereo::rectify {
 
 struct RectifyOptions {
-  std::optional<match::Box>
+  std::optional<Box>
       roi;  // in left-image pixels; default: the part of the left image the right one sees
   double roi_margin_px = 0;  // grows the ROI on every side
   std::optional<double> h_min,
@@ -53,7 +53,7 @@ struct Rectification {
   bool flipped = false;         // both images mirrored so that disparity grows with altitude
   double d_min = 0, d_max = 0;  // disparity range of the rectified pair
   double h_min = 0, h_max = 0;  // altitude range used
-  match::Box roi;               // in the left image
+  Box roi;                      // in the left image
   double translation_t = 0, vertical_s = 0;
   std::string fallback;  // empty, or why the altitude-range fallback ran
   // Where the altitude range came from: "tile matches" (the survey's matches in and around the
@@ -78,7 +78,7 @@ struct PairInputs {
 };
 
 // The left-image box of what the right image sees at height h (not clipped to the left image).
-match::Box overlap_roi(const PairInputs& pair, double h);
+Box overlap_roi(const PairInputs& pair, double h);
 
 // The geometric part alone (steps up to the polarity test): no images needed. `t` and `s` are
 // still zero; the disparity range is the altitude range's.

@@ -24,7 +24,7 @@ namespace diastereo::rectify {
 inline constexpr const char* kSurveyKind = "survey";
 
 struct SurveyOptions {
-  std::optional<match::Box> region;    // left-image region; default what the right image sees
+  std::optional<Box> region;           // left-image region; default what the right image sees
   std::optional<double> h_min, h_max;  // a given altitude range: every range covers it
   // Larger canvases are matched downsampled, by at most max_overview_factor: beyond it the
   // matches would be too coarse for the vertical correction (a 40 000-px image is matched on
@@ -46,7 +46,7 @@ struct SurveyMatch {
 };
 
 struct PairSurvey {
-  match::Box region;        // the left-image region surveyed
+  Box region;               // the left-image region surveyed
   int overview_factor = 1;  // the matching canvas was downsampled by this
   std::string matcher;
   int matches_found = 0;                // by the matcher
@@ -81,7 +81,7 @@ PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& options, con
 
 // The survey's region grown by `context_px` on every side, clipped to the left image: the
 // window a lone ROI is surveyed over, so that its range sees beyond its own borders.
-match::Box grown_region(const match::Box& roi, double context_px, const PairInputs& pair);
+Box grown_region(const Box& roi, double context_px, const PairInputs& pair);
 
 // survey.json: the survey, with a fingerprint of what it was computed from, so that a rerun or
 // another Slurm unit reuses it only when that is the same.

@@ -2,10 +2,10 @@
 // What triangulate derives from the rectified points: the coloured point cloud, and the heights
 // resampled onto the left image's own pixel grid.
 
+#include "diastereo/core/geometry.hpp"
 #include "diastereo/core/homography.hpp"
 #include "diastereo/core/image.hpp"
 #include "diastereo/io/ply.hpp"
-#include "diastereo/match/epipolar.hpp"
 #include "diastereo/triangulate/triangulate.hpp"
 
 namespace diastereo::triangulate {
@@ -19,6 +19,6 @@ io::PlyCloud make_cloud(const RectifiedPoints& points, const ImageF& colours);
 // out(i, j) = height(H_left·(x0 + i, y0 + j)), bilinear, NaN unless all four rectified pixels
 // around have a height (no interpolation across holes or occlusion edges).
 ImageF heights_on_left_grid(const ImageF& rectified_height, const Homography& h_left,
-                            const match::Box& box);
+                            const Box& box);
 
 }  // namespace diastereo::triangulate

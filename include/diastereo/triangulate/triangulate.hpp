@@ -9,9 +9,9 @@
 #include <string>
 
 #include "diastereo/core/execution.hpp"
+#include "diastereo/core/geometry.hpp"
 #include "diastereo/core/homography.hpp"
 #include "diastereo/core/image.hpp"
-#include "diastereo/match/epipolar.hpp"
 #include "diastereo/rpc/height_solver.hpp"
 #include "diastereo/rpc/model.hpp"
 
@@ -33,7 +33,7 @@ struct TriangulationOptions {
   int border_trim = 0;
   // Keep only points whose left source pixel, rounded, lies in this box, edges included (s2p's
   // tile test, S2P_REFERENCE.md §5.1 step 1): adjacent tiles then overlap by one pixel.
-  std::optional<match::Box> left_roi;
+  std::optional<Box> left_roi;
   // Output CRS for the planimetric coordinates, an EPSG code (UTM of the scene by default).
   int epsg = 0;
   // Interpolate exact epipolar curves computed on a 16-px lattice (fast, the default; agrees
@@ -71,6 +71,6 @@ RectifiedPoints triangulate_disparity(const ImageF& disparity, const PairGeometr
                                       const Execution& execution = {});
 
 // The UTM zone of the left image centre of `roi` at the left RPC's altitude offset.
-int default_epsg(const rpc::RpcModel& left_rpc, const match::Box& roi);
+int default_epsg(const rpc::RpcModel& left_rpc, const Box& roi);
 
 }  // namespace diastereo::triangulate

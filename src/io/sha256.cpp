@@ -1,4 +1,5 @@
-#include "sha256.hpp"
+// SHA-256 of a file (include/diastereo/io/file.hpp).
+#include "diastereo/io/file.hpp"
 
 #include <array>
 #include <cstdint>
@@ -7,7 +8,7 @@
 
 #include "diastereo/core/error.hpp"
 
-namespace diastereo::stereo {
+namespace diastereo::io {
 namespace {
 
 constexpr std::array<std::uint32_t, 64> kRound = {
@@ -96,4 +97,4 @@ std::string sha256_file(const std::filesystem::path& path) {
   return hash.hex();
 }
 
-}  // namespace diastereo::stereo
+}  // namespace diastereo::io
