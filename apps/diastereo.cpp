@@ -177,8 +177,11 @@ int main(int argc, char** argv) {
   merge_cmd->add_flag("--partial", opt.partial, "Merge the complete units even if some are not");
   for (CLI::App* cmd : {run_cmd, unit_cmd}) {
     cmd->add_flag("--force", opt.force, "Recompute complete units too");
-    cmd->add_option("--from", opt.from, "Recompute from this stage: rectify, match, triangulate")
-        ->check(CLI::IsMember({"rectify", "match", "triangulate", "merge"}));
+    std::string stages;
+    for (const std::string& name : pipeline::stage_names())
+      stages += (stages.empty() ? "" : ", ") + name;
+    cmd->add_option("--from", opt.from, "Recompute from this stage: " + stages)
+        ->check(CLI::IsMember(pipeline::stage_names()));
   }
   return tool.run(argc, argv, [&](const cli::Context& ctx) {
     if (run_cmd->parsed()) return run(opt, ctx);

@@ -1,19 +1,10 @@
 // lightglue-match: keypoint matches between two images (SIFT, AKAZE, or the learned DISK +
 // LightGlue), filtered by the RPC epipolar geometry and F-RANSAC, as JSON or CSV.
 
-#include <cmath>
 #include <iostream>
-#include <optional>
 
 #include "diastereo/cli/tool.hpp"
-#include "diastereo/core/error.hpp"
-#include "diastereo/io/atomic_file.hpp"
-#include "diastereo/io/raster.hpp"
-#include "diastereo/match/draw.hpp"
-#include "diastereo/match/learned.hpp"
-#include "diastereo/match/match_io.hpp"
-#include "diastereo/match/matcher.hpp"
-#include "diastereo/rpc/read.hpp"
+#include "diastereo/match/match_job.hpp"
 
 namespace {
 
@@ -40,53 +31,21 @@ struct Options {
   std::string device = "auto";
 };
 
-// The learned matcher gives candidates; run() applies the same RPC band and F-RANSAC as for
-// SIFT (RECTIFICATION.md §5.3).
-match::MatchResult match_learned(const match::MatchImage& left, const match::MatchImage& right,
-                                 const Options& opt) {
-  match::LearnedOptions learned;
-  learned.model = opt.model;
-  learned.device = opt.device;
-  if (opt.max_keypoints > 0) learned.max_keypoints = opt.max_keypoints;
-  learned.threshold = opt.match_threshold;
-  if (opt.features.empty()) return match::learned_candidates(left, right, learned);
-  std::array<match::LearnedFeatures, 2> features;
-  match::MatchResult result = match::learned_candidates(left, right, learned, &features);
-  const auto side = [](const match::LearnedFeatures& f) {
-    json descriptors = json::array();
-    for (std::size_t i = 0; i < f.scores.size(); ++i)
-      descriptors.push_back(std::vector<float>(f.descriptors.begin() + i * f.dim,
-                                               f.descriptors.begin() + (i + 1) * f.dim));
-    return json{{"keypoints", f.keypoints}, {"scores", f.scores}, {"descriptors", descriptors}};
-  };
-  io::write_file_atomically(opt.features,
-                            json{{"convention", "full-image pixels, integers at pixel centres"},
-                                 {"left", side(features[0])},
-                                 {"right", side(features[1])}}
-                                .dump());
-  return result;
-}
-
-std::optional<Window> roi_of(const Options& opt) {
-  if (opt.roi.empty()) return std::nullopt;
-  if (opt.roi[2] <= 0 || opt.roi[3] <= 0)
-    throw_usage_error("--roi X Y W H needs a positive width and height, got ", opt.roi[2], " x ",
-                      opt.roi[3]);
-  return Window{opt.roi[0], opt.roi[1], opt.roi[2], opt.roi[3]};
-}
-
-void check_output_format(const Options& opt) {
-  const bool csv_name = match::match_format_for(opt.output) == match::MatchFormat::Csv;
-  if (opt.csv && !csv_name)
-    throw_usage_error("--csv writes CSV, but -o ", opt.output, " does not end in .csv");
-}
-
-match::PairMatchOptions pair_options(const Options& opt, const std::optional<Window>& roi) {
-  match::PairMatchOptions o;
-  if (opt.method != "disk-lightglue")
-    o.features.method = match::feature_method_from_string(opt.method);
-  o.features.roi = roi;
+match::MatchJob match_job(const Options& opt) {
+  match::MatchJob job;
+  job.left = opt.left, job.right = opt.right, job.output = opt.output;
+  job.csv = opt.csv;
+  if (!opt.roi.empty()) job.roi = Window{opt.roi[0], opt.roi[1], opt.roi[2], opt.roi[3]};
+  job.png = opt.png;
+  job.features = opt.features;
+  match::PairMatchOptions& o = job.options;
+  o.features.method = match::feature_method_from_string(opt.method);
+  o.features.roi = job.roi;
   o.features.max_keypoints = opt.max_keypoints;
+  o.learned.model = opt.model;
+  o.learned.device = opt.device;
+  if (opt.max_keypoints > 0) o.learned.max_keypoints = opt.max_keypoints;
+  o.learned.threshold = opt.match_threshold;
   o.matching.ratio = opt.ratio;
   o.matching.mutual = !opt.no_mutual;
   o.matching.flann = opt.flann;
@@ -98,58 +57,7 @@ match::PairMatchOptions pair_options(const Options& opt, const std::optional<Win
   } else {
     o.ransac.reset();
   }
-  return o;
-}
-
-// The right window that sees the left ROI: from the RPCs when both images have one (over the
-// left model's altitude range, widened by the epipolar band), else the same window.
-Window right_window(const match::MatchImage& left, const Options& opt, const Window& roi) {
-  const io::RasterInfo info = io::raster_info(opt.right);
-  std::optional<rpc::RpcModel> right_rpc;
-  if (left.rpc) {
-    try {
-      right_rpc = rpc::read_rpc_from_raster(opt.right);
-    } catch (const Error&) {
-      if (opt.rpc_filter) throw;
-    }
-  }
-  if (left.rpc && right_rpc)
-    return match::right_window_for(*left.rpc, *right_rpc, roi, left.rpc->min_altitude(),
-                                   left.rpc->max_altitude(), {info.width, info.height},
-                                   static_cast<int>(std::ceil(opt.rpc_band_px)));
-  const int x1 = std::min(info.width, roi.x + roi.width),
-            y1 = std::min(info.height, roi.y + roi.height);
-  const Window same{std::max(0, roi.x), std::max(0, roi.y), x1 - std::max(0, roi.x),
-                    y1 - std::max(0, roi.y)};
-  if (same.empty())
-    throw_usage_error("--roi lies outside ", opt.right, " (", info.width, " x ", info.height,
-                      ") and the images have no RPCs to map it");
-  return same;
-}
-
-json window_json(const std::optional<Window>& w) {
-  return w ? json{w->x, w->y, w->width, w->height} : json();
-}
-
-json params_json(const Options& opt, const match::PairMatchOptions& o, const match::MatchImage& l,
-                 const match::MatchImage& r) {
-  return {{"method", opt.method},
-          {"model", opt.model.empty() ? json() : json(opt.model)},
-          {"roi", window_json(o.features.roi)},
-          {"left_window",
-           window_json(Window{l.origin.x, l.origin.y, l.pixels.width(), l.pixels.height()})},
-          {"right_window",
-           window_json(Window{r.origin.x, r.origin.y, r.pixels.width(), r.pixels.height()})},
-          {"max_keypoints", opt.max_keypoints},
-          {"ratio", o.matching.ratio},
-          {"mutual", o.matching.mutual},
-          {"flann", o.matching.flann},
-          {"flann_seed", o.matching.seed},
-          {"rpc_filter", o.rpc_filter},
-          {"rpc_band_px", o.rpc.band_px},
-          {"ransac_px", o.ransac ? json(o.ransac->threshold_px) : json()},
-          {"ransac_confidence", o.ransac ? json(o.ransac->confidence) : json()},
-          {"ransac_min_matches", o.ransac ? json(o.ransac->min_matches) : json()}};
+  return job;
 }
 
 void print_stats(const match::MatchStats& s, std::ostream& out) {
@@ -164,35 +72,10 @@ void print_stats(const match::MatchStats& s, std::ostream& out) {
 }
 
 int run(const Options& opt, const cli::Context& ctx) {
-  check_output_format(opt);
-  const std::optional<Window> roi = roi_of(opt);
-  const match::RpcNeed need = opt.rpc_filter ? match::RpcNeed::Required
-                              : roi          ? match::RpcNeed::IfPresent
-                                             : match::RpcNeed::None;
-  const match::MatchImage left = match::read_match_image(opt.left, roi, need);
-  const std::optional<Window> rw =
-      roi ? std::optional<Window>(right_window(left, opt, *roi)) : std::nullopt;
-  const match::MatchImage right = match::read_match_image(opt.right, rw, need);
-
-  const bool learned = opt.method == "disk-lightglue";
-  const match::PairMatchOptions options = pair_options(opt, roi);
-  match::MatchResult result;
   const auto progress = ctx.progress();
-  if (learned) {
-    result = match_learned(left, right, opt);
-    result.stats.method = opt.method;
-    result.matches = match::apply_geometric_filters(std::move(result.matches), left, right, options,
-                                                    result.stats);
-  } else {
-    result = match::match_pair(left, right, options, ctx.execution(progress.get()));
-  }
+  const match::MatchResult result =
+      match::run_match(match_job(opt), ctx.provenance(), ctx.execution(progress.get()));
   if (!ctx.quiet()) print_stats(result.stats, std::cerr);
-
-  if (!opt.png.empty()) match::write_match_png(opt.png, left, right, result.matches);
-  const match::MatchSet set{opt.left, opt.right, opt.method, result.matches};
-  const io::Provenance provenance = ctx.provenance();
-  match::write_matches(opt.output, set,
-                       {provenance, params_json(opt, options, left, right), to_json(result.stats)});
   return 0;
 }
 

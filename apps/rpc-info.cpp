@@ -26,41 +26,6 @@ struct Options {
   bool as_json = false;
 };
 
-json footprint_geojson(const RpcModel& model, double h) {
-  json ring = json::array();
-  for (const diastereo::GeoPoint& p : diastereo::rpc::footprint(model, h))
-    ring.push_back({p.lon, p.lat});
-  ring.push_back(ring.front());
-  return {{"type", "Feature"},
-          {"properties", {{"height_m", h}}},
-          {"geometry", {{"type", "Polygon"}, {"coordinates", json::array({ring})}}}};
-}
-
-json summary_json(const RpcModel& m, const Options& opt) {
-  const diastereo::rpc::ImageDomain d = diastereo::rpc::image_domain(m);
-  json out = {{"file", opt.input},
-              {"format", m.format},
-              {"sensor", m.sensor.empty() ? json() : json(m.sensor)},
-              {"altitude_range_m", {m.min_altitude(), m.max_altitude()}},
-              {"has_inverse_coefficients", m.inverse.has_value()},
-              {"image_domain",
-               {{"x_min", d.x_min},
-                {"y_min", d.y_min},
-                {"x_max", d.x_max},
-                {"y_max", d.y_max},
-                {"from_image_size", d.from_image_size}}},
-              {"rpc", diastereo::rpc::to_json(m)["rpc"]}};
-  if (m.image_size) out["image_size"] = *m.image_size;
-  try {
-    const auto gsd = diastereo::rpc::ground_sampling_distance(m, m.alt_offset);
-    out["gsd_m"] = {
-        {"along_x", gsd.along_x_m}, {"along_y", gsd.along_y_m}, {"height_m", m.alt_offset}};
-  } catch (const diastereo::Error&) {
-    out["gsd_m"] = nullptr;  // localization failed at the centre: report, do not abort
-  }
-  return out;
-}
-
 void print_summary(const json& s, std::ostream& out) {
   const json& rpc = s["rpc"];
   out << "File:        " << s["file"].get<std::string>() << '\n'
@@ -89,33 +54,20 @@ void print_summary(const json& s, std::ostream& out) {
   }
 }
 
-json project_json(const RpcModel& m, const std::vector<double>& v) {
-  const diastereo::Point2 p = diastereo::rpc::project(m, {v[0], v[1], v[2]});
-  return {{"lon", v[0]}, {"lat", v[1]}, {"h", v[2]}, {"x", p.x}, {"y", p.y}};
-}
-
-json localize_json(const RpcModel& m, const std::vector<double>& v) {
-  const diastereo::rpc::Localization g = diastereo::rpc::localize(m, {v[0], v[1]}, v[2]);
-  return {{"x", v[0]},
-          {"y", v[1]},
-          {"h", v[2]},
-          {"lon", g.lon},
-          {"lat", g.lat},
-          {"converged", g.converged},
-          {"iterations", g.iterations},
-          {"residual_px", g.residual_px}};
-}
-
 int run(const Options& opt) {
   diastereo::rpc::ReadOptions read_options;
   read_options.model_index = opt.model_index;
   const RpcModel model = diastereo::rpc::read_rpc(opt.input, read_options);
   const bool only_queries = opt.footprint_height || !opt.project.empty() || !opt.localize.empty();
 
-  json out = only_queries ? json::object() : summary_json(model, opt);
-  if (opt.footprint_height) out["footprint"] = footprint_geojson(model, *opt.footprint_height);
-  if (!opt.project.empty()) out["projection"] = project_json(model, opt.project);
-  if (!opt.localize.empty()) out["localization"] = localize_json(model, opt.localize);
+  namespace rpc = diastereo::rpc;
+  json out = only_queries ? json::object() : rpc::summary_json(model, opt.input);
+  if (opt.footprint_height) out["footprint"] = rpc::footprint_geojson(model, *opt.footprint_height);
+  if (!opt.project.empty())
+    out["projection"] = rpc::projection_json(model, opt.project[0], opt.project[1], opt.project[2]);
+  if (!opt.localize.empty())
+    out["localization"] =
+        rpc::localization_json(model, opt.localize[0], opt.localize[1], opt.localize[2]);
 
   std::cout << std::setprecision(15);
   if (opt.as_json) {

@@ -99,13 +99,18 @@ Features in_deterministic_order(Features raw, int max_keypoints) {
 }  // namespace
 
 const char* to_string(FeatureMethod method) {
-  return method == FeatureMethod::Akaze ? "akaze" : "sift";
+  switch (method) {
+    case FeatureMethod::Akaze: return "akaze";
+    case FeatureMethod::DiskLightGlue: return "disk-lightglue";
+    default: return "sift";
+  }
 }
 
 FeatureMethod feature_method_from_string(const std::string& name) {
   if (name == "sift") return FeatureMethod::Sift;
   if (name == "akaze") return FeatureMethod::Akaze;
-  throw_usage_error("unknown feature method '", name, "': expected sift or akaze");
+  if (name == "disk-lightglue") return FeatureMethod::DiskLightGlue;
+  throw_usage_error("unknown matcher '", name, "': expected sift, akaze or disk-lightglue");
 }
 
 ImageF matching_band(const ImageF& image) {
@@ -123,6 +128,8 @@ ImageF matching_band(const ImageF& image) {
 Features detect_features(const ImageF& chip, const FeatureOptions& options, const ImageU8& mask,
                          ChipOrigin origin) {
   if (chip.empty()) throw_usage_error("cannot detect features in an empty image");
+  if (options.method == FeatureMethod::DiskLightGlue)
+    throw_usage_error("disk-lightglue keypoints come from its network: use match_pair");
   if (!mask.empty() && (mask.width() != chip.width() || mask.height() != chip.height()))
     throw_usage_error("feature mask is ", mask.width(), " x ", mask.height(), " but the image is ",
                       chip.width(), " x ", chip.height());

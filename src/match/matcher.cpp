@@ -4,6 +4,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/raster.hpp"
+#include "diastereo/match/learned.hpp"
 #include "diastereo/rpc/read.hpp"
 
 namespace diastereo::match {
@@ -135,9 +136,34 @@ nlohmann::json to_json(const MatchStats& s) {
   return out;
 }
 
+namespace {
+
+// The networks give keypoints and candidates at once; the geometric stages are the same.
+MatchResult match_learned(const MatchImage& left, const MatchImage& right,
+                          const PairMatchOptions& options, Progress& progress) {
+  if (options.rpc_filter) require_rpcs(left, right);
+  progress.update(0.0, "networks");
+  Clock::time_point start = Clock::now();
+  std::array<LearnedFeatures, 2> features;
+  MatchResult result = learned_candidates(left, right, options.learned, &features);
+  result.stats.seconds_features = seconds_since(start);
+  progress.update(0.95, "filtering");
+  start = Clock::now();
+  result.matches =
+      apply_geometric_filters(std::move(result.matches), left, right, options, result.stats);
+  result.stats.seconds_filtering = seconds_since(start);
+  result.learned_features = {std::move(features[0]), std::move(features[1])};
+  progress.update(1.0);
+  return result;
+}
+
+}  // namespace
+
 MatchResult match_pair(const MatchImage& left, const MatchImage& right,
                        const PairMatchOptions& options, const Execution& execution) {
   Progress& progress = execution.progress_sink();
+  if (options.features.method == FeatureMethod::DiskLightGlue)
+    return match_learned(left, right, options, progress);
   MatchResult result;
   MatchStats& stats = result.stats;
   stats.method = to_string(options.features.method);

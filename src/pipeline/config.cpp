@@ -3,8 +3,12 @@
 #include <set>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/dsm/accumulate.hpp"
+#include "diastereo/dsm/rasterize_dsm.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"
+#include "diastereo/match/features.hpp"
+#include "diastereo/rectify/warp.hpp"
 
 namespace diastereo::pipeline {
 namespace {
@@ -82,6 +86,17 @@ void require(bool ok, Section& s, const char* key, const std::string& expected) 
   if (!ok) s.fail(key, expected);
 }
 
+// A name whose list its stage owns: checked by that stage's parser (which throws Error(Usage)
+// naming the accepted values), reported at the config key.
+template <class Parse>
+void require_known_name(Section& s, const char* key, const std::string& value, Parse parse) {
+  try {
+    parse(value);
+  } catch (const Error& e) {
+    s.fail(key, std::string("a name its stage knows (") + e.what() + ")");
+  }
+}
+
 std::vector<ImageEntry> parse_images(Section& top, const fs::path& base) {
   if (!top.has("images") || !top.at("images").is_array() || top.at("images").size() < 2)
     top.fail("images", "a list of at least 2 images");
@@ -157,11 +172,10 @@ void fixed_array(Section& s, const char* key, std::optional<std::array<double, N
 
 void parse_rectification(Section s, Config::Rectification& r, const fs::path& base) {
   s.get("matcher", r.matcher);
-  require(r.matcher == "sift" || r.matcher == "akaze" || r.matcher == "disk-lightglue", s,
-          "matcher", "sift, akaze or disk-lightglue");
+  require_known_name(s, "matcher", r.matcher, match::feature_method_from_string);
   s.path("model", r.model, base);
   s.get("warp", r.warp);
-  require(r.warp == "float" || r.warp == "paper", s, "warp", "float or paper");
+  require_known_name(s, "warp", r.warp, rectify::parse_warp_mode);
   s.get("margin_px", r.margin_px);
   s.get("quantile", r.quantile);
   s.get("vertical_gate_px", r.vertical_gate_px);
@@ -222,11 +236,9 @@ void parse_dsm(Section s, Config::Dsm& d, const fs::path& base) {
   require(d.resolution > 0, s, "resolution", "positive (metres)");
   s.get("epsg", d.epsg);
   s.get("aggregation", d.aggregation);
-  require(d.aggregation == "max" || d.aggregation == "mean" || d.aggregation == "median" ||
-              d.aggregation == "min",
-          s, "aggregation", "max, mean, median or min");
+  require_known_name(s, "aggregation", d.aggregation, dsm::parse_aggregation);
   s.get("fusion", d.fusion);
-  require(d.fusion == "median" || d.fusion == "none", s, "fusion", "median or none");
+  require_known_name(s, "fusion", d.fusion, dsm::parse_fusion);
   fixed_array(s, "bounds", d.bounds);
   s.path("like", d.like, base);
   s.get("fill_holes", d.fill_holes);

@@ -87,19 +87,23 @@ std::vector<UnitReport> run_units(const Plan& plan, const RunOptions& options,
 
 }  // namespace
 
+std::vector<std::string> stage_names() {
+  std::vector<std::string> names;
+  for (const StageName& s : kStages) names.emplace_back(s.name);
+  return names;
+}
+
 Stage parse_stage(const std::string& name) {
-  for (Stage s : {Stage::Rectify, Stage::Match, Stage::Triangulate, Stage::Merge})
-    if (name == to_string(s)) return s;
-  throw_usage_error("unknown stage '", name, "': expected rectify, match, triangulate or merge");
+  for (const StageName& s : kStages)
+    if (name == s.name) return s.stage;
+  std::string list;
+  for (const StageName& s : kStages) list += (list.empty() ? "" : ", ") + std::string(s.name);
+  throw_usage_error("unknown stage '", name, "': expected one of ", list);
 }
 
 const char* to_string(Stage stage) {
-  switch (stage) {
-    case Stage::Rectify: return "rectify";
-    case Stage::Match: return "match";
-    case Stage::Triangulate: return "triangulate";
-    case Stage::Merge: return "merge";
-  }
+  for (const StageName& s : kStages)
+    if (s.stage == stage) return s.name;
   return "?";
 }
 

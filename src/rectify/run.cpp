@@ -2,7 +2,6 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/raster.hpp"
-#include "diastereo/match/learned.hpp"
 #include "diastereo/match/matcher.hpp"
 #include "diastereo/rectify/dem_range.hpp"
 #include "diastereo/rectify/warp.hpp"
@@ -29,20 +28,8 @@ std::array<int, 2> image_size(const fs::path& path) {
 // one.
 RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats& stats) {
   match::PairMatchOptions m;
-  if (job.matcher == "disk-lightglue") {
-    match::LearnedOptions learned;
-    learned.model = job.model.string();
-    return [learned, m, &stats](const ImageF& left, const ImageF& right) {
-      const match::MatchImage l = match::in_memory_image(left, "rectified left");
-      const match::MatchImage r = match::in_memory_image(right, "rectified right");
-      match::MatchResult result = match::learned_candidates(l, r, learned);
-      result.matches =
-          match::apply_geometric_filters(std::move(result.matches), l, r, m, result.stats);
-      stats = result.stats;
-      return result.matches;
-    };
-  }
   m.features.method = match::feature_method_from_string(job.matcher);
+  m.learned.model = job.model.string();
   m.matching.row_band_px = job.row_band_px;
   return [m, &stats](const ImageF& left, const ImageF& right) {
     match::MatchResult result = match::match_images(left, right, m);

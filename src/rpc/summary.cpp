@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/rpc/json.hpp"
 
 namespace diastereo::rpc {
 
@@ -20,8 +21,8 @@ ImageDomain image_domain(const RpcModel& m) {
 
 std::vector<GeoPoint> footprint(const RpcModel& model, double h) {
   const ImageDomain d = image_domain(model);
-  const Point2 corners[] = {{d.x_min, d.y_min}, {d.x_max, d.y_min}, {d.x_max, d.y_max},
-                            {d.x_min, d.y_max}};
+  const Point2 corners[] = {
+      {d.x_min, d.y_min}, {d.x_max, d.y_min}, {d.x_max, d.y_max}, {d.x_min, d.y_max}};
   std::vector<GeoPoint> out;
   for (const Point2& c : corners) {
     const Localization g = localize(model, c, h);
@@ -54,6 +55,58 @@ GroundSampling ground_sampling_distance(const RpcModel& model, double h) {
     throw_input_error("RPC localization at the image centre did not converge at height ", h, " m");
   return {local_ground_distance(o.lon, o.lat, x.lon, x.lat, h),
           local_ground_distance(o.lon, o.lat, y.lon, y.lat, h)};
+}
+
+nlohmann::json footprint_geojson(const RpcModel& model, double h) {
+  nlohmann::json ring = nlohmann::json::array();
+  for (const GeoPoint& p : footprint(model, h)) ring.push_back({p.lon, p.lat});
+  ring.push_back(ring.front());
+  return {{"type", "Feature"},
+          {"properties", {{"height_m", h}}},
+          {"geometry", {{"type", "Polygon"}, {"coordinates", nlohmann::json::array({ring})}}}};
+}
+
+nlohmann::json summary_json(const RpcModel& m, const std::string& file) {
+  using nlohmann::json;
+  const ImageDomain d = image_domain(m);
+  json out = {{"file", file},
+              {"format", m.format},
+              {"sensor", m.sensor.empty() ? json() : json(m.sensor)},
+              {"altitude_range_m", {m.min_altitude(), m.max_altitude()}},
+              {"has_inverse_coefficients", m.inverse.has_value()},
+              {"image_domain",
+               {{"x_min", d.x_min},
+                {"y_min", d.y_min},
+                {"x_max", d.x_max},
+                {"y_max", d.y_max},
+                {"from_image_size", d.from_image_size}}},
+              {"rpc", to_json(m)["rpc"]}};
+  if (m.image_size) out["image_size"] = *m.image_size;
+  try {
+    const GroundSampling gsd = ground_sampling_distance(m, m.alt_offset);
+    out["gsd_m"] = {
+        {"along_x", gsd.along_x_m}, {"along_y", gsd.along_y_m}, {"height_m", m.alt_offset}};
+  } catch (const Error&) {
+    out["gsd_m"] = nullptr;  // localization failed at the centre: report, do not abort
+  }
+  return out;
+}
+
+nlohmann::json projection_json(const RpcModel& m, double lon, double lat, double h) {
+  const Point2 p = project(m, {lon, lat, h});
+  return {{"lon", lon}, {"lat", lat}, {"h", h}, {"x", p.x}, {"y", p.y}};
+}
+
+nlohmann::json localization_json(const RpcModel& m, double x, double y, double h) {
+  const Localization g = localize(m, {x, y}, h);
+  return {{"x", x},
+          {"y", y},
+          {"h", h},
+          {"lon", g.lon},
+          {"lat", g.lat},
+          {"converged", g.converged},
+          {"iterations", g.iterations},
+          {"residual_px", g.residual_px}};
 }
 
 }  // namespace diastereo::rpc

@@ -73,6 +73,29 @@ TEST(PipelineConfig, RefusesWhatItDoesNotKnow) {
   EXPECT_EQ(e.kind(), ErrorKind::Input);
 }
 
+// Names whose list a stage owns are checked by that stage's parser: the config error names the
+// key (Input) and the stage's accepted values.
+TEST(PipelineConfig, NamesAreCheckedByTheStageThatOwnsThem) {
+  const auto error = [](const char* section, const char* key, const char* value) {
+    const nlohmann::json doc = {{"images", {"a", "b"}}, {section, {{key, value}}}};
+    const Error e = diastereo::test::error_from([&] { parse(doc); });
+    EXPECT_EQ(e.kind(), ErrorKind::Input);
+    return std::string(e.what());
+  };
+  const std::string m = error("rectification", "matcher", "orb");
+  EXPECT_NE(m.find("/rectification/matcher"), std::string::npos) << m;
+  EXPECT_NE(m.find("sift, akaze or disk-lightglue"), std::string::npos) << m;
+  EXPECT_NE(error("rectification", "warp", "nearest").find("/rectification/warp"),
+            std::string::npos);
+  const std::string a = error("dsm", "aggregation", "mode");
+  EXPECT_NE(a.find("/dsm/aggregation"), std::string::npos) << a;
+  EXPECT_NE(a.find("median"), std::string::npos) << a;
+  EXPECT_NE(error("dsm", "fusion", "mean").find("/dsm/fusion"), std::string::npos);
+  EXPECT_NO_THROW(parse({{"images", {"a", "b"}},
+                         {"rectification", {{"matcher", "disk-lightglue"}, {"warp", "paper"}}},
+                         {"dsm", {{"aggregation", "median"}, {"fusion", "none"}}}}));
+}
+
 TEST(PipelineConfig, PairSelections) {
   Config c = parse({{"images", {"a", "b", "c"}}});
   EXPECT_EQ(select_pairs(c), (std::vector<std::array<int, 2>>{{0, 1}, {0, 2}}));

@@ -12,9 +12,11 @@
 
 namespace diastereo::match {
 
-enum class FeatureMethod { Sift, Akaze };
+// The keypoint methods: OpenCV's SIFT and AKAZE, and the learned DISK + LightGlue, whose
+// keypoints and matches both come from networks (match_pair runs it; detect_features does not).
+enum class FeatureMethod { Sift, Akaze, DiskLightGlue };
 
-const char* to_string(FeatureMethod method);  // "sift", "akaze"
+const char* to_string(FeatureMethod method);  // "sift", "akaze", "disk-lightglue"
 // Error(Usage) naming the accepted values for anything else.
 FeatureMethod feature_method_from_string(const std::string& name);
 

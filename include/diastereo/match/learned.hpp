@@ -11,30 +11,14 @@
 
 namespace diastereo::match {
 
-struct LearnedOptions {
-  std::string
-      model;  // one combined "disk+lightglue" archive (scripts/export_lightglue.py --combined)
-  std::string device = "auto";
-  int max_keypoints = -1;  // <0: the model's metadata; 0: all
-  float threshold = 0.1f;  // LightGlue's match filter
-};
-
-// What the keypoint network gave for one image, in full-image pixels (for inspection and for
-// the parity tests against the Python modules: lightglue-match --features).
-struct LearnedFeatures {
-  std::vector<std::array<double, 2>> keypoints;
-  std::vector<float> scores;
-  std::vector<float> descriptors;  // keypoints.size() × dim, row-major
-  int dim = 0;
-};
-
 // True when this build has LibTorch (DIASTEREO_WITH_TORCH).
 bool learned_matching_available();
 
 // Candidate matches (before the RPC band and F-RANSAC) with stats.keypoints_* filled in.
 // Error(Usage) without a model or in a build without LibTorch, Error(Input) for a missing or
 // unsuitable model, Error(Resource) when the device is not there.
-// With `features`, also the keypoints of both images (left, right).
+// With `features`, also the keypoints of both images (left, right). match_pair calls it for
+// FeatureMethod::DiskLightGlue; other callers go through match_pair.
 MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
                                const LearnedOptions& options,
                                std::array<LearnedFeatures, 2>* features = nullptr);

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/match/descriptor_match.hpp"
@@ -47,8 +48,27 @@ struct RpcFilterOptions {
   std::optional<std::array<double, 2>> altitude_range{};
 };
 
+// The learned matcher's settings (features.method = DiskLightGlue).
+struct LearnedOptions {
+  std::string
+      model;  // one combined "disk+lightglue" archive (scripts/export_lightglue.py --combined)
+  std::string device = "auto";
+  int max_keypoints = -1;  // <0: the model's metadata; 0: all
+  float threshold = 0.1f;  // LightGlue's match filter
+};
+
+// What the keypoint network gave for one image, in full-image pixels (for inspection and for
+// the parity tests against the Python modules: lightglue-match --features).
+struct LearnedFeatures {
+  std::vector<std::array<double, 2>> keypoints;
+  std::vector<float> scores;
+  std::vector<float> descriptors;  // keypoints.size() × dim, row-major
+  int dim = 0;
+};
+
 struct PairMatchOptions {
-  FeatureOptions features{};
+  FeatureOptions features{};  // features.method picks the matcher, learned ones included
+  LearnedOptions learned{};   // with FeatureMethod::DiskLightGlue
   DescriptorMatchOptions matching{};
   bool rpc_filter = false;
   RpcFilterOptions rpc{};
@@ -75,11 +95,14 @@ nlohmann::json to_json(const MatchStats& stats);
 struct MatchResult {
   Matches matches;
   MatchStats stats;
+  // The learned method's keypoints of both images (left, right); empty for SIFT and AKAZE.
+  std::vector<LearnedFeatures> learned_features;
 };
 
-// Stages in this order: features of both chips (ROI of options.features applies to the left
-// chip only; the caller chooses the right chip), ratio + mutual, RPC epipolar band (when
-// rpc_filter; both images need an RPC, else Error(Input)), F-RANSAC. Progress goes to
+// Stages in this order (for DISK + LightGlue the networks give the keypoints and the candidate
+// matches, then the same geometric filters): features of both chips (ROI of options.features
+// applies to the left chip only; the caller chooses the right chip), ratio + mutual, RPC epipolar
+// band (when rpc_filter; both images need an RPC, else Error(Input)), F-RANSAC. Progress goes to
 // execution.progress; OpenCV's own thread count is the caller's (cv::setNumThreads) and does
 // not change the result.
 MatchResult match_pair(const MatchImage& left, const MatchImage& right,

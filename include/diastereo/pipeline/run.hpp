@@ -4,6 +4,7 @@
 // then the merge, with a run log). The executables `diastereo run | run-unit | merge` are thin
 // shells over these.
 
+#include <array>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -20,7 +21,20 @@ inline constexpr const char* kUnitKind = "unit";
 inline constexpr const char* kRunKind = "run";
 
 enum class Stage { Rectify = 0, Match = 1, Triangulate = 2, Merge = 3 };
-Stage parse_stage(const std::string& name);  // rectify, match, triangulate, merge
+
+// The stages in run order with their names: the one list that parse_stage, to_string and the
+// command line's --from use. A new stage is added here and in the unit's stage calls
+// (src/pipeline/unit.cpp), nowhere else.
+struct StageName {
+  Stage stage;
+  const char* name;
+};
+inline constexpr std::array<StageName, 4> kStages = {{{Stage::Rectify, "rectify"},
+                                                      {Stage::Match, "match"},
+                                                      {Stage::Triangulate, "triangulate"},
+                                                      {Stage::Merge, "merge"}}};
+std::vector<std::string> stage_names();      // in run order
+Stage parse_stage(const std::string& name);  // Error(Usage) naming the stages otherwise
 const char* to_string(Stage stage);
 
 struct RunOptions {

@@ -2,6 +2,8 @@
 // Descriptive facts about an RPC model that users ask for first: the image domain it covers,
 // its ground footprint and its ground sampling distance.
 
+#include <nlohmann/json.hpp>
+#include <string>
 #include <vector>
 
 #include "diastereo/core/geometry.hpp"
@@ -32,5 +34,15 @@ GroundSampling ground_sampling_distance(const RpcModel& model, double h);
 // Metres between two nearby points on the WGS84 ellipsoid at height h (local flat-earth
 // approximation with the meridional and prime-vertical radii; exact to <1e-6 over 1 km).
 double local_ground_distance(double lon1, double lat1, double lon2, double lat2, double h);
+
+// The documents rpc-info prints (docs/rpc-info.md):
+// - the summary of a model read from `file`: format, sensor, altitude range, image domain and
+//   size, GSD at alt_offset (null when localization fails there), the coefficients;
+// - the footprint at height h as a GeoJSON Feature (a closed lon/lat ring);
+// - a projection of (lon, lat, h) and a localization of (x, y, h), with their inputs.
+nlohmann::json summary_json(const RpcModel& model, const std::string& file);
+nlohmann::json footprint_geojson(const RpcModel& model, double h);
+nlohmann::json projection_json(const RpcModel& model, double lon, double lat, double h);
+nlohmann::json localization_json(const RpcModel& model, double x, double y, double h);
 
 }  // namespace diastereo::rpc
