@@ -190,21 +190,27 @@ void parse_rectification(Section s, Config::Rectification& r, const fs::path& ba
 void parse_matcher(Section s, Config::Matcher& m, const fs::path& base) {
   s.get("method", m.method);
   require(m.method == "sgm" || m.method == "monster", s, "method", "sgm or monster");
-  s.get("paths", m.paths);
-  s.get("mgm", m.mgm);
+  s.get("paths", m.sgm.paths);
+  s.get("mgm", m.sgm.mgm);
   std::optional<std::array<double, 2>> census;
   fixed_array(s, "census", census);
-  if (census) m.census = {int((*census)[0]), int((*census)[1])};
-  s.get("p1", m.p1);
-  s.get("p2", m.p2);
+  if (census) m.sgm.census = {int((*census)[0]), int((*census)[1])};
+  s.get("p1", m.sgm.p1);
+  s.get("p2", m.sgm.p2);
   s.path("model", m.model, base);
   require(m.method != "monster" || !m.model.empty(), s, "model",
           "the model file (an export of scripts/export_monster.py) when method is monster");
   s.get("device", m.device);
   s.get("precision", m.precision);
-  s.get("memory_limit_mb", m.memory_limit_mb);
-  require(m.memory_limit_mb > 0, s, "memory_limit_mb", "positive");
+  s.get("memory_limit_mb", m.sgm.memory_limit_mb);
+  require(m.sgm.memory_limit_mb > 0, s, "memory_limit_mb", "positive");
   s.check_no_unknown_keys();
+  // Checked now by the stage that owns them, not when a unit reaches its match step.
+  try {
+    stereo::check_options(m.sgm);
+  } catch (const Error& e) {
+    s.fail("", std::string("SGM options that sgm-match accepts (") + e.what() + ")");
+  }
 }
 
 void parse_tiles(Section s, Config::Tiles& t) {
@@ -334,15 +340,15 @@ json to_json(const Config& c) {
             {"row_band_px", r.row_band_px}}},
           {"matcher",
            {{"method", m.method},
-            {"paths", m.paths},
-            {"mgm", m.mgm},
-            {"census", m.census},
-            {"p1", m.p1},
-            {"p2", m.p2},
+            {"paths", m.sgm.paths},
+            {"mgm", m.sgm.mgm},
+            {"census", {m.sgm.census.width, m.sgm.census.height}},
+            {"p1", m.sgm.p1},
+            {"p2", m.sgm.p2},
             {"model", optional_path(m.model)},
             {"device", m.device},
             {"precision", m.precision},
-            {"memory_limit_mb", m.memory_limit_mb}}},
+            {"memory_limit_mb", m.sgm.memory_limit_mb}}},
           {"tiles", {{"size", c.tiles.size}, {"margin", c.tiles.margin}}},
           {"triangulation",
            {{"max_epipolar_error_px", t.max_epipolar_error_px},

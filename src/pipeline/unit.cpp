@@ -88,12 +88,7 @@ void match_unit(const Plan& plan, const UnitPaths& p, const io::Provenance& prov
   stereo::SgmMatchJob job;
   job.rectification = p.rect;
   job.output = p.disparity;
-  job.options.paths = m.paths;
-  job.options.mgm = m.mgm;
-  job.options.census = {m.census[0], m.census[1]};
-  job.options.p1 = m.p1;
-  job.options.p2 = m.p2;
-  job.options.memory_limit_mb = m.memory_limit_mb;
+  job.options = m.sgm;
   stereo::run_sgm_match(job, provenance, execution);
 }
 

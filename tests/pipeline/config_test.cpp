@@ -73,6 +73,24 @@ TEST(PipelineConfig, RefusesWhatItDoesNotKnow) {
   EXPECT_EQ(e.kind(), ErrorKind::Input);
 }
 
+// The SGM options are the stage's own struct, checked by the stage when the config is loaded
+// (not when a unit first reaches its match step).
+TEST(PipelineConfig, SgmOptionsAreTheStagesAndCheckedAtLoad) {
+  const Config c = parse({{"images", {"a", "b"}}, {"matcher", {{"p1", 10}, {"census", {7, 7}}}}});
+  EXPECT_EQ(c.matcher.sgm.p1, 10);
+  EXPECT_EQ(c.matcher.sgm.p2, stereo::SgmOptions{}.p2);  // the defaults are the stage's
+  EXPECT_EQ(c.matcher.sgm.census.width, 7);
+  for (const nlohmann::json& bad :
+       {nlohmann::json{{"p1", 40}, {"p2", 32}}, nlohmann::json{{"paths", 3}},
+        nlohmann::json{{"census", {4, 5}}}}) {
+    const Error e = diastereo::test::error_from([&] {
+      parse({{"images", {"a", "b"}}, {"matcher", bad}});
+    });
+    EXPECT_EQ(e.kind(), ErrorKind::Input) << bad;
+    EXPECT_NE(std::string(e.what()).find("/matcher"), std::string::npos) << e.what();
+  }
+}
+
 // Names whose list a stage owns are checked by that stage's parser: the config error names the
 // key (Input) and the stage's accepted values.
 TEST(PipelineConfig, NamesAreCheckedByTheStageThatOwnsThem) {

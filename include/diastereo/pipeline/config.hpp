@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "diastereo/stereo/sgm.hpp"
+
 namespace diastereo::pipeline {
 
 struct ImageEntry {
@@ -47,15 +49,12 @@ struct Config {
 
   struct Matcher {
     std::string method = "sgm";  // sgm or monster
-    // sgm
-    int paths = 8;
-    bool mgm = false;
-    std::array<int, 2> census{5, 5};
-    double p1 = 8, p2 = 32;
+    // sgm: the stage's own options and defaults; the config exposes paths, mgm, census, p1, p2
+    // and memory_limit_mb, and checks them all (stereo::check_options) when it is loaded.
+    stereo::SgmOptions sgm;
     // monster
     std::filesystem::path model;
     std::string device = "auto", precision = "fp32";
-    std::int64_t memory_limit_mb = 4096;
   } matcher;
 
   struct Tiles {
