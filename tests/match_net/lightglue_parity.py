@@ -20,68 +20,21 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-SKIP = 77
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "support"))
+from parity_support import fail, read_float_raster, run, test_data, third_party  # noqa: E402
 CROP = ["300", "300", "640", "480"]  # x y w h, in both images (they overlap there)
 # Random weights score every match low: threshold 0 keeps every mutual nearest neighbour of the
 # assignment, so that there are matches to compare.
 LONG_SIDE, MAX_KEYPOINTS, THRESHOLD = 512, 1024, 0.0
 
 
-def fail(message: str) -> None:
-    print(f"FAIL: {message}", file=sys.stderr)
-    sys.exit(1)
-
-
-def skip(message: str) -> None:
-    print(f"SKIPPED: {message}", file=sys.stderr)
-    sys.exit(SKIP)
-
-
-def third_party(variable: str, folder: str, marker: str) -> Path:
-    default = Path(os.environ.get("DIASTEREO_DEFAULT_THIRD_PARTY",
-                                  ROOT.parent / "shared" / "third_party")) / folder
-    path = Path(os.environ.get(variable, default))
-    if not (path / marker).exists():
-        skip(f"no {folder} sources at {path} (set {variable})")
-    return path
-
-
-def test_data() -> Path:
-    default = os.environ.get("DIASTEREO_DEFAULT_TEST_DATA", ROOT.parent / "shared" / "data")
-    path = Path(os.environ.get("DIASTEREO_TEST_DATA", default))
-    if not (path / "pleiades_pair" / "img_01.tif").is_file():
-        skip(f"no Pléiades pair under {path} (set DIASTEREO_TEST_DATA)")
-    return path / "pleiades_pair"
-
-
-def run(command, cwd=None):
-    result = subprocess.run([str(c) for c in command], cwd=cwd, capture_output=True, text=True)
-    if result.returncode != 0:
-        fail(f"{' '.join(map(str, command))} exited {result.returncode}:\n{result.stderr[-3000:]}")
-    return result
-
-
 def tool(name: str) -> Path:
     return Path(os.environ["DIASTEREO_BIN_DIR"]) / name
-
-
-def read_band(path: Path):
-    """Band 1 as float32, through gdal_translate (no GDAL Python binding here)."""
-    import numpy as np
-    with tempfile.TemporaryDirectory() as scratch:
-        raw = Path(scratch) / "band.raw"
-        run(["gdal_translate", "-q", "-b", "1", "-ot", "Float32", "-of", "ENVI", path, raw])
-        header = dict(line.split("=", 1) for line in
-                      (Path(scratch) / "band.hdr").read_text().splitlines() if "=" in line)
-        width, height = int(header["samples "]), int(header["lines   "])
-        big = int(header.get("byte order ", "0"))
-        return np.fromfile(raw, dtype=">f4" if big else "<f4").reshape(height, width)
 
 
 def stretched_u8(band):
@@ -127,7 +80,7 @@ def export(work: Path, repo: Path, kornia: Path) -> Path:
 
 
 def crops(work: Path):
-    data = test_data()
+    data = test_data() / "pleiades_pair"
     out = []
     for name in ("img_01", "img_02"):
         path = work / f"{name}_crop.tif"
@@ -142,7 +95,7 @@ def python_features(exporter, lightglue, work: Path, image_path: Path):
     import numpy as np
     import torch
     disk = exporter.make_disk(lightglue, work / "depth-save.pth", torch.device("cpu"))
-    u8 = stretched_u8(read_band(image_path))
+    u8 = stretched_u8(read_float_raster(image_path)[..., 0])
     image = torch.from_numpy(u8.astype(np.float32) / 255.0)[None].repeat(3, 1, 1)
     with torch.no_grad():
         feats = disk.extract(image, resize=LONG_SIDE)
@@ -214,7 +167,7 @@ def main(work: Path) -> None:
         fail("the matches differ (or there are none to compare)")
 
     rect = work / "rect"
-    data = test_data()
+    data = test_data() / "pleiades_pair"
     run([tool("rpc-rectify"), data / "img_01.tif", data / "img_02.tif", "-o", rect, "--roi",
          "300", "300", "400", "400", "--matcher", "disk-lightglue", "--model", model, "-q"])
     print(f"rpc-rectify --matcher disk-lightglue: {json.loads((rect / 'rect.json').read_text())['range']}")

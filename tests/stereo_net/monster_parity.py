@@ -19,13 +19,14 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-SKIP = 77
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests" / "support"))
+from parity_support import fail, read_float_raster, run, test_data  # noqa: E402
+from parity_support import third_party as source_folder  # noqa: E402
 ENCODER, ITERS, MAX_DISP = "vits", 8, 192
 # Rectified to about 330 x 140 px, padded by InputPadder to 352 x 160. Wider than high so that a
 # good share of the pixels keeps its match inside the image at the ~190 px a random MonSter
@@ -34,32 +35,8 @@ ROI = ["400", "300", "110", "320"]  # the rectification turns it by about 90°
 TOLERANCE_PX = 1e-3
 
 
-def fail(message: str) -> None:
-    print(f"FAIL: {message}", file=sys.stderr)
-    sys.exit(1)
-
-
-def skip(message: str) -> None:
-    print(f"SKIPPED: {message}", file=sys.stderr)
-    sys.exit(SKIP)
-
-
 def third_party(variable: str, folder: str) -> Path:
-    default = Path(os.environ.get("DIASTEREO_DEFAULT_THIRD_PARTY",
-                                  ROOT.parent / "shared" / "third_party")) / folder
-    path = Path(os.environ.get(variable, default))
-    if not (path / "core" / "monster.py").is_file():
-        skip(f"no MonSter sources at {path} (set {variable}); the real-architecture tests need "
-             "them")
-    return path
-
-
-def test_data() -> Path:
-    default = os.environ.get("DIASTEREO_DEFAULT_TEST_DATA", ROOT.parent / "shared" / "data")
-    path = Path(os.environ.get("DIASTEREO_TEST_DATA", default))
-    if not (path / "pleiades_pair" / "img_01.tif").is_file():
-        skip(f"no Pléiades pair under {path} (set DIASTEREO_TEST_DATA)")
-    return path
+    return source_folder(variable, folder, "core/monster.py")
 
 
 def import_torch():
@@ -77,32 +54,6 @@ def export_module(repo: Path):
     sys.path.insert(0, str(ROOT / "scripts"))
     import export_monster
     return export_monster, export_monster.import_monster(repo)
-
-
-def run(command, cwd=None, expect=0):
-    result = subprocess.run([str(c) for c in command], cwd=cwd, capture_output=True, text=True)
-    if result.returncode != expect:
-        fail(f"{' '.join(map(str, command))} exited {result.returncode} (expected {expect}):\n"
-             f"{result.stderr[-3000:]}")
-    return result
-
-
-def read_float_raster(path: Path, bands_last=True):
-    """A GeoTIFF through gdal_translate to raw float32 (no GDAL Python binding in Debian's
-    python3 here)."""
-    import numpy as np
-    with tempfile.TemporaryDirectory() as scratch:
-        raw = Path(scratch) / "image.raw"
-        run(["gdal_translate", "-q", "-ot", "Float32", "-of", "ENVI", "-co", "INTERLEAVE=BSQ",
-             path, raw])
-        header = (Path(scratch) / "image.hdr").read_text()
-        fields = dict(line.split("=", 1) for line in header.splitlines() if "=" in line)
-        width, height = int(fields["samples "]), int(fields["lines   "])
-        bands = int(fields["bands   "])
-        byte_order = int(fields.get("byte order ", "0"))
-        values = np.fromfile(raw, dtype=">f4" if byte_order else "<f4").astype(np.float32)
-    values = values.reshape(bands, height, width)
-    return values.transpose(1, 2, 0) if bands_last else values
 
 
 # ----------------------------------------------------------------------------------------------
