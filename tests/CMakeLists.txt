@@ -15,6 +15,7 @@ function(diastereo_add_module_tests module)
   target_compile_options(${_target} PRIVATE ${DIASTEREO_WARNINGS})
   target_compile_definitions(${_target} PRIVATE
     DIASTEREO_DEFAULT_TEST_DATA="${DIASTEREO_TEST_DATA}"
+    DIASTEREO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DIASTEREO_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
   gtest_discover_tests(${_target} DISCOVERY_TIMEOUT 60
                        PROPERTIES LABELS ${module} TIMEOUT 300)
