@@ -20,6 +20,10 @@ void check_job(const MatchJob& job) {
   const bool csv_name = match_format_for(job.output) == MatchFormat::Csv;
   if (job.csv && !csv_name)
     throw_usage_error("--csv writes CSV, but -o ", job.output.string(), " does not end in .csv");
+  if (!job.features.empty() && job.options.features.method != FeatureMethod::DiskLightGlue)
+    throw_usage_error(
+        "--features writes the learned method's keypoints: it needs --method "
+        "disk-lightglue");
   if (job.roi && (job.roi->width <= 0 || job.roi->height <= 0))
     throw_usage_error("--roi X Y W H needs a positive width and height, got ", job.roi->width,
                       " x ", job.roi->height);

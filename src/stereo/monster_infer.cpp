@@ -74,7 +74,8 @@ RangeFit fit_range(const rectify::Rectification& r, int max_disp, int width,
             " px so that the network sees [", r.d_min - fit.shift, ", ", r.d_max - fit.shift, "]"));
   }
   fit.reach = static_cast<int>(std::ceil(std::max(0.0, r.d_max - fit.shift)));
-  if (r.d_min - fit.shift >= width)
+  // On the unshifted range: a match x − d left of the image stays unmatched whatever the shift.
+  if (r.d_min >= width)
     throw_input_error(where, ": every disparity of [", r.d_min, ", ", r.d_max,
                       "] is wider than the ", width,
                       "-px image the network sees: no pixel can find its match; rectify a "

@@ -138,6 +138,12 @@ TEST_F(MatchCli, BadOptionsExitTwo) {
   expect_error(run_tool("lightglue-match",
                         pair + " -o " + shell_quoted(out("m.json")) + " --roi 150 150 100 100"),
                2, "not inside");
+  // Keypoints are written for the learned method only: refused before any work or output.
+  expect_error(run_tool("lightglue-match", pair + " -o " + shell_quoted(out("f.json")) +
+                                               " --features " + shell_quoted(out("kp.json"))),
+               2, "--method disk-lightglue");
+  EXPECT_FALSE(fs::exists(out("f.json")));
+  EXPECT_FALSE(fs::exists(out("kp.json")));
 }
 
 TEST_F(MatchCli, RpcFilterOnAnImageWithoutRpcExitsThree) {

@@ -240,6 +240,19 @@ TEST_F(MonsterInfer, DisparityRangeIsBroughtIntoTheNetworksReachOrRefused) {
   EXPECT_NE(refused.err.find("--alt-range"), std::string::npos) << refused.err;
   EXPECT_FALSE(fs::exists(output("refused")));
   EXPECT_FALSE(fs::exists(output("strict")));
+
+  // A range that fits the reach once shifted, but whose every match lies left of the image:
+  // refused, not an all-NaN disparity.
+  nlohmann::json far = io::read_sidecar(*rect_, "rectification");
+  far["disparity_range"] = {400.0, 500.0};
+  const fs::path far_rect = rect_->parent_path() / "far_rect.json";
+  write_text(far_rect, far.dump());
+  const CommandResult beyond = run_tool(
+      "monster-infer", shell_quoted(far_rect) + " --model " + shell_quoted(*model_) + " -o " +
+                           shell_quoted(output("beyond")) + " --device cpu --quiet");
+  EXPECT_EQ(beyond.exit_code, 3) << beyond.err;
+  EXPECT_NE(beyond.err.find("no pixel can find its match"), std::string::npos) << beyond.err;
+  EXPECT_FALSE(fs::exists(output("beyond")));
 }
 
 // The driver with "matcher": {"method": "monster"}: the network stage runs in every unit
