@@ -23,23 +23,12 @@ namespace {
 
 dsm::RasterizeJob rasterize_job(const Plan& plan,
                                 const std::map<std::array<int, 2>, std::vector<fs::path>>& clouds) {
-  const Config::Dsm& d = plan.config.dsm;
-  dsm::RasterizeJob job;
+  dsm::RasterizeJob job = plan.config.dsm.raster;  // dsm::read_rasterize_keys
   for (const auto& [pair, files] : clouds) job.groups.push_back(files);
   job.output = plan.config.output / "dsm.tif";
-  if (d.quicklook) job.quicklook = plan.config.output / "dsm.png";
-  job.resolution = d.resolution;
-  if (d.bounds) {
-    dsm::Bounds b;
-    b.add((*d.bounds)[0], (*d.bounds)[1]);
-    b.add((*d.bounds)[2], (*d.bounds)[3]);
-    job.bounds = b;
-  }
-  job.like = d.like;
-  job.t_srs_epsg = d.like.empty() ? d.epsg : 0;
-  job.accumulate.aggregation = dsm::parse_aggregation(d.aggregation);
-  job.fusion = job.groups.size() > 1 ? dsm::parse_fusion(d.fusion) : dsm::Fusion::None;
-  job.fill_holes = d.fill_holes;
+  if (plan.config.dsm.quicklook) job.quicklook = plan.config.output / "dsm.png";
+  if (!job.like.empty()) job.t_srs_epsg = 0;  // the like raster's CRS
+  if (job.groups.size() == 1) job.fusion = dsm::Fusion::None;
   return job;
 }
 

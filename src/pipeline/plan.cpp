@@ -110,9 +110,9 @@ std::vector<std::array<int, 2>> select_pairs(const Config& c) {
 Plan make_plan(const Config& config) {
   Plan plan{config, select_pairs(config), {}};
   const SceneImages images(config);
-  if (plan.config.dsm.epsg == 0) {  // one CRS for every unit, resolved once
+  if (plan.config.dsm.raster.t_srs_epsg == 0) {  // one CRS for every unit, resolved once
     const Tile r = images.roi_in(0);
-    plan.config.dsm.epsg = triangulate::default_epsg(
+    plan.config.dsm.raster.t_srs_epsg = triangulate::default_epsg(
         images.rpc(0), {double(r.x), double(r.y), double(r.w), double(r.h)});
   }
   for (const auto& [left, right] : plan.pairs) {
@@ -137,7 +137,7 @@ std::string unit_fingerprint(const Plan& plan, const Unit& unit) {
                         {"left", img[unit.left]},
                         {"right", img[unit.right]},
                         {"config", c},
-                        {"epsg", plan.config.dsm.epsg}};
+                        {"epsg", plan.config.dsm.raster.t_srs_epsg}};
   return stable_hash(subject.dump());
 }
 

@@ -25,23 +25,15 @@ Box tiles_box(const Plan& plan, int left, int right) {
 }  // namespace
 
 rectify::RectifyJob pair_rectify_job(const Config& c, int left, int right) {
-  rectify::RectifyJob job;
+  rectify::RectifyJob job = c.rectification;  // the config's options (rectify::read_rectify_keys)
   job.left = c.images[left].image;
   job.right = c.images[right].image;
   job.left_rpc = c.images[left].rpc;
   job.right_rpc = c.images[right].rpc;
   job.dem = c.dem;
-  job.matcher = c.rectification.matcher;
-  job.model = c.rectification.model;
-  job.warp = c.matcher.method == "monster" ? "paper" : c.rectification.warp;
-  rectify::RectifyOptions& o = job.options;
-  if (c.altitude_range) o.h_min = (*c.altitude_range)[0], o.h_max = (*c.altitude_range)[1];
-  o.margin_px = c.rectification.margin_px;
-  o.quantile = c.rectification.quantile;
-  o.vertical_gate_px = c.rectification.vertical_gate_px;
-  o.min_matches = c.rectification.min_matches;
-  job.survey_max_pixels = c.rectification.survey_max_pixels;
-  job.row_band_px = c.rectification.row_band_px;
+  if (c.matcher.method == "monster") job.warp = "paper";
+  if (c.altitude_range)
+    job.options.h_min = (*c.altitude_range)[0], job.options.h_max = (*c.altitude_range)[1];
   return job;
 }
 

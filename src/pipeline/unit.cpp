@@ -76,12 +76,9 @@ void match_unit(const Plan& plan, const UnitPaths& p, const io::Provenance& prov
                 const Execution& execution) {
   const Config::Matcher& m = plan.config.matcher;
   if (m.method == "monster") {
-    stereo::MonsterInferJob job;
+    stereo::MonsterInferJob job = m.monster;
     job.rectification = p.rect;
-    job.model = m.model;
     job.output = p.disparity;
-    job.device = m.device;
-    job.precision = m.precision;
     stereo::run_monster_infer(job, provenance, execution);
     return;
   }
@@ -94,21 +91,18 @@ void match_unit(const Plan& plan, const UnitPaths& p, const io::Provenance& prov
 
 void triangulate_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
                       const io::Provenance& provenance, const Execution& execution) {
-  const Config::Triangulation& t = plan.config.triangulation;
   triangulate::TriangulateJob job;
+  job.options = plan.config.triangulation.options;
+  job.filter = plan.config.triangulation.filter;
   job.disparity = io::sidecar_path_for(p.disparity);
   job.output = p.heights;
   job.cloud = p.cloud;
-  job.t_srs = "EPSG:" + std::to_string(plan.config.dsm.epsg);
-  job.options.max_epipolar_error_px = t.max_epipolar_error_px;
-  job.options.border_trim = t.border_trim;
+  job.t_srs = "EPSG:" + std::to_string(plan.config.dsm.raster.t_srs_epsg);
   // Each unit owns the points of its own tile pixels (round(p) inside, edges included), so
   // neighbouring tiles neither overlap nor leave a gap: no seam, no double count.
   job.options.left_roi =
       Box{double(u.tile.x), double(u.tile.y), double(u.tile.w - 1), double(u.tile.h - 1)};
   job.allow_empty = true;  // the tile checks judge an empty tile, and retry it
-  job.filter.radius_m = t.filter_radius_m;
-  job.filter.min_count = t.filter_min_count;
   triangulate::run_triangulate(job, provenance, execution);
 }
 

@@ -1,6 +1,8 @@
 // docs/config.md lists the defaults the code has: every literal default of its key table (a
 // number, true/false, null, a list, or a `name`) must equal the resolved default config's value.
-// Prose defaults ("UTM of the ROI centre", "none") are not compared.
+// Prose defaults ("UTM of the ROI centre", "none") are not compared. The other documents that
+// quote a default or the stage list (docs/sgm-match.md, docs/diastereo.md) are held to the code
+// the same way, so that a default or a stage changes in one place.
 
 #include <gtest/gtest.h>
 
@@ -9,14 +11,16 @@
 #include <sstream>
 
 #include "diastereo/pipeline/config.hpp"
+#include "diastereo/pipeline/run.hpp"
+#include "diastereo/stereo/sgm.hpp"
 
 namespace diastereo::pipeline {
 namespace {
 
 using nlohmann::json;
 
-std::string read_docs() {
-  std::ifstream in(std::string(DIASTEREO_SOURCE_DIR) + "/docs/config.md");
+std::string read_docs(const std::string& name = "config.md") {
+  std::ifstream in(std::string(DIASTEREO_SOURCE_DIR) + "/docs/" + name);
   std::ostringstream text;
   text << in.rdbuf();
   return text.str();
@@ -86,6 +90,29 @@ TEST(ConfigDocs, TheKeyTableGivesTheCodesDefaults) {
     }
   }
   EXPECT_GT(compared, 25) << "the key table was not read";
+}
+
+// The synopsis of docs/sgm-match.md quotes the penalties' and MGM's defaults.
+TEST(ConfigDocs, SgmMatchSynopsisGivesTheStagesDefaults) {
+  const std::string docs = read_docs("sgm-match.md");
+  ASSERT_FALSE(docs.empty());
+  const stereo::SgmOptions defaults;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(docs, m, std::regex("\\[--p1 ([0-9.]+)\\] \\[--p2 ([0-9.]+)\\]")));
+  EXPECT_EQ(std::stod(m[1].str()), defaults.p1);
+  EXPECT_EQ(std::stod(m[2].str()), defaults.p2);
+  ASSERT_TRUE(std::regex_search(docs, m, std::regex("\\[--mgm-neighbours ([0-9]+)\\]")));
+  EXPECT_EQ(std::stoi(m[1].str()), defaults.mgm_neighbours);
+}
+
+// docs/diastereo.md's synopsis lists the stages --from accepts, in run order.
+TEST(ConfigDocs, DriverSynopsisListsTheStages) {
+  const std::string docs = read_docs("diastereo.md");
+  ASSERT_FALSE(docs.empty());
+  std::string listed;
+  for (const std::string& name : stage_names()) listed += (listed.empty() ? "" : "|") + name;
+  EXPECT_NE(docs.find("[--from " + listed + "]"), std::string::npos)
+      << "docs/diastereo.md should show [--from " << listed << "]";
 }
 
 }  // namespace

@@ -31,8 +31,8 @@ TEST(PipelineConfig, DefaultsAndRelativePaths) {
   EXPECT_EQ(c.output, "/data/run/out");
   EXPECT_EQ(c.pairs, "reference");
   EXPECT_EQ(c.matcher.method, "sgm");
-  EXPECT_EQ(c.dsm.aggregation, "max");
-  EXPECT_DOUBLE_EQ(c.dsm.resolution, 0.5);
+  EXPECT_EQ(c.dsm.raster.accumulate.aggregation, dsm::Aggregation::Max);
+  EXPECT_DOUBLE_EQ(c.dsm.raster.resolution, 0.5);
   EXPECT_FALSE(c.roi.has_value());
 }
 

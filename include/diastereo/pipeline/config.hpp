@@ -10,7 +10,12 @@
 #include <string>
 #include <vector>
 
+#include "diastereo/dsm/rasterize_dsm.hpp"
+#include "diastereo/rectify/run.hpp"
+#include "diastereo/stereo/monster_infer.hpp"
 #include "diastereo/stereo/sgm.hpp"
+#include "diastereo/triangulate/isolated_points.hpp"
+#include "diastereo/triangulate/triangulate.hpp"
 
 namespace diastereo::pipeline {
 
@@ -37,24 +42,15 @@ struct Config {
   std::optional<std::array<double, 2>> altitude_range;
   std::filesystem::path dem;
 
-  struct Rectification {
-    std::string matcher = "sift";  // sift, akaze, disk-lightglue
-    std::filesystem::path model;
-    std::string warp = "float";
-    double margin_px = 50, quantile = 0.005, vertical_gate_px = 2;
-    int min_matches = 20;
-    double survey_max_pixels = 1e6;  // the pair survey matches an overview of at most this
-    double row_band_px = 20;         // the classical matcher's ± row band on rectified canvases
-  } rectification;
+  // Each stage's section is read by that stage (its options_json.hpp), into the options or the
+  // job its runs start from: the stage owns the names, defaults and checks, the config none.
+  // rectify::read_rectify_keys: matcher, model, warp, margins, gates, survey size, row band.
+  rectify::RectifyJob rectification;
 
   struct Matcher {
-    std::string method = "sgm";  // sgm or monster
-    // sgm: the stage's own options and defaults; the config exposes paths, mgm, census, p1, p2
-    // and memory_limit_mb, and checks them all (stereo::check_options) when it is loaded.
-    stereo::SgmOptions sgm;
-    // monster
-    std::filesystem::path model;
-    std::string device = "auto", precision = "fp32";
+    std::string method = "sgm";  // sgm or monster: the one choice the pipeline owns here
+    stereo::SgmOptions sgm;      // stereo::read_sgm_keys
+    stereo::MonsterInferJob monster;  // stereo::read_monster_keys: model, device, precision
   } matcher;
 
   struct Tiles {
@@ -62,22 +58,22 @@ struct Config {
     int margin = 32;  // extra context rectified and matched around each tile
   } tiles;
 
-  struct Triangulation {
-    double max_epipolar_error_px = 1.0;
-    int border_trim = 0;
-    double filter_radius_m = 0;  // 0: no 3D filter
-    int filter_min_count = 0;
+  struct Triangulation {  // triangulate::read_triangulation_keys
+    triangulate::TriangulationOptions options;
+    triangulate::IsolatedPointFilter filter;
   } triangulation;
 
   struct Dsm {
-    double resolution = 0.5;
-    int epsg = 0;  // 0: UTM of the scene
-    std::string aggregation = "max";
-    std::string fusion = "median";  // with several pairs: median of per-pair DSMs, or "none"
-    std::optional<std::array<double, 4>> bounds;  // xmin ymin xmax ymax in the DSM CRS
-    std::filesystem::path like;                   // a raster whose grid the DSM takes
-    int fill_holes = 0;
-    bool quicklook = true;
+    // dsm::read_rasterize_keys. The pipeline's one default of its own: with several pairs, the
+    // per-pair DSMs are fused by their median (a single pair is never fused).
+    dsm::RasterizeJob raster = fusing_median();
+    bool quicklook = true;  // dsm.png beside dsm.tif
+
+    static dsm::RasterizeJob fusing_median() {
+      dsm::RasterizeJob job;
+      job.fusion = dsm::Fusion::Median;
+      return job;
+    }
   } dsm;
 
   std::filesystem::path output = "out";

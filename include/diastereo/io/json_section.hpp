@@ -1,0 +1,107 @@
+#pragma once
+// A strict reader of one JSON object of a configuration: every key must be known, every value
+// of the right type, and a failure names the file, the key's JSON pointer and what was expected.
+// The stages read their own keys through it (stereo/sgm_json.hpp, triangulate/options_json.hpp,
+// ...), so that the pipeline config owns none of their options; see docs/config.md.
+
+#include <array>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <set>
+#include <string>
+#include <type_traits>
+
+#include "diastereo/core/error.hpp"
+
+namespace diastereo::io {
+
+class JsonSection {
+ public:
+  // Error(Input) unless `doc` is an object. `pointer` is the section's place in the document
+  // ("" for the top, "/matcher" ...), `source` the file for messages. Both must outlive this.
+  JsonSection(const nlohmann::json& doc, std::string pointer, const std::string& source);
+
+  // True when the key is present and not null; marks it as known either way.
+  bool has(const char* key);
+  // Reads the key into `value` when present, checking its JSON type against T's.
+  template <class T>
+  void get(const char* key, T& value);
+  // A path; relative ones are taken against `base`. Absent or "": `value` is left as it is.
+  void path(const char* key, std::filesystem::path& value, const std::filesystem::path& base);
+  // A list of exactly N numbers.
+  template <std::size_t N>
+  void numbers(const char* key, std::optional<std::array<double, N>>& out);
+  const nlohmann::json& at(const char* key);
+  // The sub-object at `key` (an empty one when absent or null).
+  JsonSection child(const char* key);
+
+  // Fails unless `ok`, saying the key must be `expected`.
+  void require(bool ok, const char* key, const std::string& expected) const {
+    if (!ok) fail(key, expected);
+  }
+  // A name whose list a stage owns, checked by that stage's parser (which throws Error naming
+  // the accepted values) and reported at this key.
+  template <class Parse>
+  void require_known_name(const char* key, const std::string& value, Parse parse) const;
+
+  void check_no_unknown_keys() const;
+  [[noreturn]] void fail(const std::string& key, const std::string& expected) const;
+  const std::string& source() const { return source_; }
+  const std::string& pointer() const { return pointer_; }
+
+ private:
+  const nlohmann::json& doc_;
+  std::string pointer_;
+  const std::string& source_;
+  std::set<std::string> known_;
+};
+
+template <class T>
+void JsonSection::get(const char* key, T& value) {
+  if (!has(key)) return;
+  const nlohmann::json& v = doc_.at(key);
+  if constexpr (std::is_same_v<T, bool>) {
+    if (!v.is_boolean()) fail(key, "true or false");
+  } else if constexpr (std::is_integral_v<T>) {
+    if (!v.is_number_integer()) fail(key, "an integer");
+  } else if constexpr (std::is_floating_point_v<T>) {
+    if (!v.is_number()) fail(key, "a number");
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    if (!v.is_string()) fail(key, "a string");
+  }
+  try {
+    value = v.get<T>();
+  } catch (const nlohmann::json::exception&) {
+    fail(key, "a value of another type");
+  }
+}
+
+template <std::size_t N>
+void JsonSection::numbers(const char* key, std::optional<std::array<double, N>>& out) {
+  if (!has(key)) return;
+  const nlohmann::json& v = doc_.at(key);
+  const std::string expected = "a list of " + std::to_string(N) + " numbers";
+  if (!v.is_array() || v.size() != N) fail(key, expected);
+  std::array<double, N> a{};
+  for (std::size_t i = 0; i < N; ++i) {
+    if (!v[i].is_number()) fail(key, expected);
+    a[i] = v[i].get<double>();
+  }
+  out = a;
+}
+
+template <class Parse>
+void JsonSection::require_known_name(const char* key, const std::string& value,
+                                     Parse parse) const {
+  try {
+    parse(value);
+  } catch (const Error& e) {
+    fail(key, std::string("a name its stage knows (") + e.what() + ")");
+  }
+}
+
+// "null" for an empty path: what a resolved config writes for an unset optional file.
+nlohmann::json optional_path_json(const std::filesystem::path& path);
+
+}  // namespace diastereo::io

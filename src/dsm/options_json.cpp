@@ -1,0 +1,47 @@
+#include "diastereo/dsm/options_json.hpp"
+
+namespace diastereo::dsm {
+
+using nlohmann::json;
+
+const char* to_string(Fusion fusion) { return fusion == Fusion::Median ? "median" : "none"; }
+
+void read_rasterize_keys(io::JsonSection& s, RasterizeJob& job,
+                         const std::filesystem::path& base) {
+  s.get("resolution", job.resolution);
+  s.require(job.resolution > 0, "resolution", "positive (metres)");
+  s.get("epsg", job.t_srs_epsg);
+  s.require(job.t_srs_epsg >= 0, "epsg", "an EPSG code (or null: UTM of the scene)");
+  std::string aggregation = to_string(job.accumulate.aggregation);
+  s.get("aggregation", aggregation);
+  s.require_known_name("aggregation", aggregation, parse_aggregation);
+  job.accumulate.aggregation = parse_aggregation(aggregation);
+  std::string fusion = to_string(job.fusion);
+  s.get("fusion", fusion);
+  s.require_known_name("fusion", fusion, parse_fusion);
+  job.fusion = parse_fusion(fusion);
+  std::optional<std::array<double, 4>> bounds;
+  s.numbers("bounds", bounds);
+  if (bounds) {
+    const auto& b = *bounds;
+    s.require(b[0] < b[2] && b[1] < b[3], "bounds", "[xmin, ymin, xmax, ymax] with min < max");
+    job.bounds = Bounds{b[0], b[1], b[2], b[3]};
+  }
+  s.path("like", job.like, base);
+  s.get("fill_holes", job.fill_holes);
+  s.require(job.fill_holes >= 0, "fill_holes", ">= 0 (0: off)");
+}
+
+void write_rasterize_keys(const RasterizeJob& job, json& section) {
+  section["resolution"] = job.resolution;
+  section["epsg"] = job.t_srs_epsg ? json(job.t_srs_epsg) : json(nullptr);
+  section["aggregation"] = to_string(job.accumulate.aggregation);
+  section["fusion"] = to_string(job.fusion);
+  section["bounds"] = job.bounds ? json({job.bounds->x_min, job.bounds->y_min, job.bounds->x_max,
+                                         job.bounds->y_max})
+                                 : json(nullptr);
+  section["like"] = io::optional_path_json(job.like);
+  section["fill_holes"] = job.fill_holes;
+}
+
+}  // namespace diastereo::dsm
