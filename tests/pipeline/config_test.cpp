@@ -114,6 +114,38 @@ TEST(PipelineConfig, NamesAreCheckedByTheStageThatOwnsThem) {
                          {"dsm", {{"aggregation", "median"}, {"fusion", "none"}}}}));
 }
 
+// Each stage's own keys (options_json.hpp) are checked at load and reported at their pointer.
+TEST(PipelineConfig, StagesCheckTheirOwnKeysAtLoad) {
+  const auto error_at = [](const char* section, json keys) {
+    return error_of({{"images", {"a", "b"}}, {section, std::move(keys)}});
+  };
+  EXPECT_NE(error_at("dsm", {{"bounds", {5, 0, 1, 1}}}).find("/dsm/bounds must be"),
+            std::string::npos);
+  EXPECT_NE(error_at("dsm", {{"fill_holes", -1}}).find("/dsm/fill_holes must be"),
+            std::string::npos);
+  EXPECT_NE(error_at("rectification", {{"quantile", 0.7}}).find("/rectification/quantile"),
+            std::string::npos);
+  EXPECT_NE(error_at("rectification", {{"row_band_px", -1}}).find("/rectification/row_band_px"),
+            std::string::npos);
+  EXPECT_NE(error_at("triangulation", {{"filter_3d", {0, 4}}}).find("/triangulation/filter_3d"),
+            std::string::npos);
+  EXPECT_NE(error_at("matcher", {{"census", {4, 5}}}).find("/matcher must be SGM options"),
+            std::string::npos);
+  // The stage's values land in its own struct, which the unit's job copies.
+  const Config c = parse({{"images", {"a.tif", "b.tif"}},
+                          {"rectification", {{"margin_px", 12}, {"matcher", "akaze"}}},
+                          {"matcher", {{"device", "cpu"}}},
+                          {"dsm", {{"epsg", 32631}, {"fusion", "none"}, {"bounds", {0, 1, 2, 3}}}}});
+  EXPECT_EQ(c.rectification.options.margin_px, 12);
+  EXPECT_EQ(c.rectification.matcher, "akaze");
+  EXPECT_EQ(c.matcher.monster.device, "cpu");
+  EXPECT_EQ(c.dsm.raster.t_srs_epsg, 32631);
+  EXPECT_EQ(c.dsm.raster.fusion, dsm::Fusion::None);
+  ASSERT_TRUE(c.dsm.raster.bounds.has_value());
+  EXPECT_EQ(c.dsm.raster.bounds->y_max, 3);
+  EXPECT_EQ(parse({{"images", {"a", "b"}}}).dsm.raster.fusion, dsm::Fusion::Median);
+}
+
 TEST(PipelineConfig, PairSelections) {
   Config c = parse({{"images", {"a", "b", "c"}}});
   EXPECT_EQ(select_pairs(c), (std::vector<std::array<int, 2>>{{0, 1}, {0, 2}}));
