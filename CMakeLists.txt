@@ -30,6 +30,11 @@ diastereo_add_module(match DEPS diastereo_rpc diastereo_io ${OpenCV_LIBS} Eigen3
 target_include_directories(diastereo_match SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 diastereo_add_module(rectify DEPS diastereo_match diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(stereo DEPS diastereo_rectify diastereo_io)
+# The AVX2 / AVX-512 copies of the hot loops (core/simd.hpp) must write the bytes the SSE2 build
+# writes: no fused multiply-add contraction where a target offers FMA.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(diastereo_stereo PRIVATE -ffp-contract=off)
+endif()
 diastereo_add_module(dsm DEPS diastereo_io diastereo_core Eigen3::Eigen nlohmann_json::nlohmann_json)
 diastereo_add_module(eval DEPS diastereo_rectify diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(triangulate DEPS diastereo_rectify diastereo_rpc diastereo_io)

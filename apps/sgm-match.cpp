@@ -12,9 +12,11 @@ using namespace diastereo;
 
 struct Options {
   stereo::SgmMatchJob job;
-  std::vector<int> census{5, 5};
+  // The stage's defaults (SgmOptions), shown by --help.
+  std::vector<int> census{job.options.census.width, job.options.census.height};
   std::vector<int> range;
-  std::string subpixel = "vfit", subpixel_from = "costs";
+  std::string subpixel = stereo::to_string(job.options.subpixel);
+  std::string subpixel_from = stereo::subpixel_source_name(job.options.subpixel_from_costs);
   std::string overcount_fix = "auto";
   bool no_left_right = false, no_median = false;
 };
@@ -23,7 +25,7 @@ int run(Options& opt, const cli::Context& ctx) {
   stereo::SgmMatchJob& job = opt.job;
   job.options.census = {opt.census[0], opt.census[1]};
   job.options.subpixel = stereo::parse_subpixel(opt.subpixel);
-  job.options.subpixel_from_costs = opt.subpixel_from == "costs";
+  job.options.subpixel_from_costs = stereo::parse_subpixel_from_costs(opt.subpixel_from);
   job.options.left_right = !opt.no_left_right;
   job.options.median = !opt.no_median;
   if (opt.overcount_fix != "auto") job.options.overcount_fix = opt.overcount_fix == "on";

@@ -7,6 +7,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/core/progress.hpp"
+#include "diastereo/core/simd.hpp"
 #include "sgm_kernels.hpp"
 
 namespace diastereo::stereo {
@@ -567,7 +568,7 @@ AggregatedVolume aggregate_costs(const CostVolume& costs, const DisparityWindows
 #pragma omp parallel for schedule(dynamic, 1) num_threads(team)
     for (std::size_t g = 0; g < phase.size(); ++g) {
       GroupRunner runner(*phase[g], costs, windows, options, out, locks, progress);
-      runner.run();
+      with_simd([&] { runner.run(); });
     }
     initialised = true;
   }

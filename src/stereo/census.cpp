@@ -4,6 +4,7 @@
 #include <vector>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/core/simd.hpp"
 
 namespace diastereo::stereo {
 
@@ -55,8 +56,10 @@ CensusImage census_transform(const ImageF& image, const CensusWindow& window,
   const int threads = execution.resolved_threads();
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int y = 0; y < h; ++y) {
-    census_row(image, window, y, out.codes.data() + static_cast<std::size_t>(y) * w);
-    for (int x = 0; x < w; ++x) out.valid(x, y) = std::isfinite(image(x, y)) ? 1 : 0;
+    with_simd([&] {
+      census_row(image, window, y, out.codes.data() + static_cast<std::size_t>(y) * w);
+      for (int x = 0; x < w; ++x) out.valid(x, y) = std::isfinite(image(x, y)) ? 1 : 0;
+    });
   }
   return out;
 }

@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/core/simd.hpp"
 
 namespace diastereo::stereo {
 
@@ -139,8 +140,10 @@ void fill_costs(const CensusImage& left, const CensusImage& right, const Dispari
     ReversedRow<Word> row{std::vector<Word>(w), std::vector<std::uint8_t>(w)};
 #pragma omp for schedule(static)
     for (int y = 0; y < h; ++y)
-      cost_row<Word>(left, right, windows, max_cost, y, row,
-                     volume.cost.data() + static_cast<std::size_t>(y) * w * windows.span);
+      with_simd([&] {
+        cost_row<Word>(left, right, windows, max_cost, y, row,
+                       volume.cost.data() + static_cast<std::size_t>(y) * w * windows.span);
+      });
   }
 }
 

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/core/simd.hpp"
 #include "sgm_kernels.hpp"
 
 namespace diastereo::stereo {
@@ -263,13 +264,14 @@ Selection select_disparities(const AggregatedVolume& volume, const CostVolume& c
     const int pad = windows.span + std::max(std::abs(windows.d_min), std::abs(windows.d_max)) + 8;
     std::vector<std::int16_t> best(w + 2 * pad), from(w + 2 * pad);
 #pragma omp for schedule(static)
-    for (int y = 0; y < h; ++y) {
-      row_scores(volume, costs, windows, weight, y, scores.data());
-      select_left_row(volume, costs, scores.data(), windows, left_valid, options, y, out,
-                      not_unique);
-      select_right_row(scores.data(), windows, left_valid, right_valid, options, y, pad, best, from,
-                       out.right);
-    }
+    for (int y = 0; y < h; ++y)
+      with_simd([&] {
+        row_scores(volume, costs, windows, weight, y, scores.data());
+        select_left_row(volume, costs, scores.data(), windows, left_valid, options, y, out,
+                        not_unique);
+        select_right_row(scores.data(), windows, left_valid, right_valid, options, y, pad, best,
+                         from, out.right);
+      });
   }
   out.not_unique = not_unique;
   return out;

@@ -75,6 +75,14 @@ void post_process(Selection& maps, const ImageU8& right_valid, const SgmOptions&
 
 }  // namespace
 
+bool parse_subpixel_from_costs(const std::string& name) {
+  if (name == "costs") return true;
+  if (name == "aggregate") return false;
+  throw_usage_error("unknown sub-pixel source '", name, "': expected costs or aggregate");
+}
+
+const char* subpixel_source_name(bool from_costs) { return from_costs ? "costs" : "aggregate"; }
+
 void check_options(const SgmOptions& o) {
   check_census_window(o.census);
   if (o.mgm && (o.mgm_neighbours < 2 || o.mgm_neighbours > 4))

@@ -49,6 +49,10 @@ struct SgmOptions {
 // Error(Usage) for any option out of range.
 void check_options(const SgmOptions& options);
 
+// The names of where the sub-pixel fit is made: "costs" or "aggregate" (Error(Usage) else).
+bool parse_subpixel_from_costs(const std::string& name);
+const char* subpixel_source_name(bool from_costs);
+
 // The overcount fix the options resolve to.
 bool uses_overcount_fix(const SgmOptions& options);
 

@@ -1,0 +1,96 @@
+// Every instruction-set copy of the hot loops (core/simd.hpp) writes the bytes of the SSE2 one:
+// census, costs, aggregation and selection through match_sgm, on slanted, occluded and noisy
+// pairs with holes, SGM and MGM, uniform and per-pixel windows, and the sub-pixel fit on either
+// source. On a CPU without AVX2 only the baseline runs and the test says so.
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+
+#include "diastereo/core/simd.hpp"
+#include "diastereo/stereo/sgm.hpp"
+#include "synthetic_pair.hpp"
+
+namespace diastereo::stereo {
+namespace {
+
+using test::Pair;
+
+// A pair with noise and a NaN hole on each side, so that the border and no-data paths run too.
+Pair noisy_pair() {
+  Pair p = test::occlusion_pair(203, 91, 70, 130, 20, 70, 3.5, 17.25);
+  std::mt19937 rng(7);
+  std::normal_distribution<float> noise(0, 4);
+  for (ImageF* img : {&p.left, &p.right})
+    for (int y = 0; y < img->height(); ++y)
+      for (int x = 0; x < img->width(); ++x) (*img)(x, y) += noise(rng);
+  for (int y = 40; y < 52; ++y)
+    for (int x = 150; x < 165; ++x) p.left(x, y) = p.right(x - 30, y + 5) = NAN;
+  return p;
+}
+
+class SimdLevels : public ::testing::Test {
+ protected:
+  void TearDown() override { set_simd_level_override(std::nullopt); }
+};
+
+TEST_F(SimdLevels, EveryLevelWritesTheBaselineBytes) {
+  if (detected_simd_level() == SimdLevel::Baseline)
+    GTEST_SKIP() << "this CPU has no AVX2: only the baseline copy can run here";
+  const Pair slanted = test::slanted_pair(230, 80, 6.3, 0.05, 5);
+  const Pair noisy = noisy_pair();
+  ImageF lo(203, 91, 1, 0.0f), hi(203, 91, 1, 24.0f);
+  for (int y = 0; y < 91; ++y)
+    for (int x = 0; x < 203; ++x) lo(x, y) = float(x % 7), hi(x, y) = float(14 + (x + y) % 9);
+  const DisparityWindows bounded = windows_from_bounds(lo, hi, 0, 24);
+  struct Case {
+    const Pair* pair;
+    int paths;
+    bool mgm, from_costs;
+    const DisparityWindows* windows;  // null: uniform [0, 24]
+  };
+  const Case cases[] = {{&slanted, 8, false, false, nullptr}, {&slanted, 16, false, true, nullptr},
+                        {&noisy, 8, false, false, nullptr},   {&noisy, 5, false, true, nullptr},
+                        {&noisy, 8, true, false, nullptr},    {&noisy, 8, false, false, &bounded},
+                        {&noisy, 4, true, true, &bounded}};
+  int compared = 0;
+  for (const Case& c : cases) {
+    const DisparityWindows uniform =
+        uniform_windows(c.pair->left.width(), c.pair->left.height(), 0, 24);
+    SgmOptions o;
+    o.paths = c.paths, o.mgm = c.mgm, o.subpixel_from_costs = c.from_costs;
+    o.census = {7, 5};
+    const DisparityWindows& w = c.windows ? *c.windows : uniform;
+    set_simd_level_override(SimdLevel::Baseline);
+    const SgmResult base = match_sgm(c.pair->left, c.pair->right, w, o, {2, nullptr});
+    for (const SimdLevel level : {SimdLevel::Avx2, SimdLevel::Avx512}) {
+      if (level > detected_simd_level()) continue;
+      set_simd_level_override(level);
+      ASSERT_EQ(simd_level(), level);
+      const SgmResult other = match_sgm(c.pair->left, c.pair->right, w, o, {2, nullptr});
+      EXPECT_EQ(0, std::memcmp(base.disparity.data(), other.disparity.data(),
+                               base.disparity.size() * sizeof(float)))
+          << to_string(level) << ", " << c.paths << (c.mgm ? " mgm" : " sgm") << " paths";
+      EXPECT_EQ(base.confidence.values(), other.confidence.values()) << to_string(level);
+      EXPECT_GT(base.stats.valid, base.stats.pixels / 3);  // a real result, not all NaN
+      ++compared;
+    }
+  }
+  EXPECT_GE(compared, 7);
+}
+
+TEST(Simd, NamesAndCaps) {
+  EXPECT_EQ(parse_simd_level("avx2"), SimdLevel::Avx2);
+  EXPECT_EQ(parse_simd_level("sse2"), SimdLevel::Baseline);
+  EXPECT_STREQ(to_string(SimdLevel::Avx512), "avx512");
+  EXPECT_THROW(parse_simd_level("neon"), Error);
+  set_simd_level_override(SimdLevel::Baseline);
+  EXPECT_EQ(simd_level(), SimdLevel::Baseline);
+  set_simd_level_override(SimdLevel::Avx512);  // never above what the CPU has
+  EXPECT_LE(simd_level(), detected_simd_level());
+  set_simd_level_override(std::nullopt);
+}
+
+}  // namespace
+}  // namespace diastereo::stereo
