@@ -32,6 +32,7 @@
 #include <thread>
 #include <vector>
 
+#include "diastereo/core/simd.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/stereo/sgm.hpp"
@@ -140,10 +141,11 @@ struct Method {
   int paths = 8;
   bool opencv = false;
   bool mgm = false;
+  int cv_mode = 0;  // OpenCV's StereoSGBM mode
 };
 
 stereo::SgmOptions our_options(const Method& m) {
-  stereo::SgmOptions o;  // defaults: 5×5 census, P1 8, P2 32, V-fit, median, LR τ 1, speckle 25
+  stereo::SgmOptions o;  // the stage's defaults (sgm.hpp)
   o.paths = m.paths;
   o.mgm = m.mgm;
   o.memory_limit_mb = 1 << 20;
@@ -179,8 +181,7 @@ ImageF run_method(const Method& m, const Pair& p, int threads, double& seconds) 
   ImageF out;
   if (m.opencv) {
     cv::setNumThreads(threads);
-    const cv::Ptr<cv::StereoSGBM> sgbm =
-        make_sgbm(p, m.paths == 8 ? cv::StereoSGBM::MODE_HH : cv::StereoSGBM::MODE_SGBM);
+    const cv::Ptr<cv::StereoSGBM> sgbm = make_sgbm(p, m.cv_mode);
     cv::Mat raw;
     sgbm->compute(p.left8, p.right8, raw);
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -289,11 +290,13 @@ double agreement(const ImageF& a, const ImageF& b) {
 
 void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int runs,
                 const std::vector<int>& thread_counts) {
-  const std::vector<Method> methods = {{"ours-sgm8", 8, false},
-                                       {"opencv-HH", 8, true},
-                                       {"ours-sgm5", 5, false},
-                                       {"opencv-SGBM", 5, true},
-                                       {"ours-mgm8", 8, false, true}};
+  const std::vector<Method> methods = {
+      {"ours-sgm8", 8, false},
+      {"opencv-HH", 8, true, false, cv::StereoSGBM::MODE_HH},
+      {"opencv-3WAY", 8, true, false, cv::StereoSGBM::MODE_SGBM_3WAY},
+      {"ours-sgm5", 5, false},
+      {"opencv-SGBM", 5, true, false, cv::StereoSGBM::MODE_SGBM},
+      {"ours-mgm8", 8, false, true}};
   const fs::path pair_dir = work / ("child-" + p.name);
   save_for_child(p, pair_dir);
   const double pd = double(p.left.width()) * p.left.height() * (p.d_max - p.d_min + 1);
@@ -356,17 +359,21 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
       "| pair | threads | throughput | throughput computed | peak memory | "
       "bad-1px-or-missing difference (points) | agreement within 1 px |\n"
       "|---|---|---|---|---|---|---|\n");
-  for (std::size_t i = 0; i + 1 < rows.size(); ++i) {
-    const Row& a = rows[i];
-    const Row& b = rows[i + 1];
-    if (a.method.opencv || !b.method.opencv || a.threads != b.threads) continue;
-    std::printf(
-        "| %s vs %s | %d | %.2fx | %.2fx | %.2fx | %+.2f | %.1f%% |\n", a.method.name.c_str(),
-        b.method.name.c_str(), a.threads, a.mpds / b.mpds, a.computed_mpds / b.computed_mpds,
-        a.peak_mb / b.peak_mb,
-        p.has_truth ? 100 * (a.accuracy.bad1_or_missing() - b.accuracy.bad1_or_missing()) : NAN,
-        100 * agreement(a.disparity, b.disparity));
-  }
+  // 3WAY is OpenCV's fastest 8-direction-class mode (it scans 3 directions per row, then
+  // combines); the bar for our 8 paths.
+  const std::pair<const char*, const char*> compared[] = {
+      {"ours-sgm8", "opencv-HH"}, {"ours-sgm8", "opencv-3WAY"}, {"ours-sgm5", "opencv-SGBM"}};
+  for (const auto& [ours, theirs] : compared)
+    for (const Row& a : rows)
+      for (const Row& b : rows) {
+        if (a.method.name != ours || b.method.name != theirs || a.threads != b.threads) continue;
+        std::printf(
+            "| %s vs %s | %d | %.2fx | %.2fx | %.2fx | %+.2f | %.1f%% |\n", a.method.name.c_str(),
+            b.method.name.c_str(), a.threads, a.mpds / b.mpds, a.computed_mpds / b.computed_mpds,
+            a.peak_mb / b.peak_mb,
+            p.has_truth ? 100 * (a.accuracy.bad1_or_missing() - b.accuracy.bad1_or_missing()) : NAN,
+            100 * agreement(a.disparity, b.disparity));
+      }
 }
 
 std::vector<int> parse_threads(const std::string& list) {
@@ -419,10 +426,12 @@ int main(int argc, char** argv) {
       keep.empty() ? fs::temp_directory_path() / ("stereo_bench-" + std::to_string(getpid()))
                    : fs::path(keep);
   fs::create_directories(work);
-  std::printf("# stereo_bench: %s, %d cores; OpenCV %s (%s); median of %d runs\n",
-              "x86-64 SSE2 baseline build", static_cast<int>(std::thread::hardware_concurrency()),
-              CV_VERSION, cv::checkHardwareSupport(CV_CPU_AVX2) ? "AVX2 available" : "no AVX2",
-              runs);
+  std::printf(
+      "# stereo_bench: ours on %s (detected %s; DIASTEREO_SIMD caps it), %d cores; "
+      "OpenCV %s (%s); median of %d runs\n",
+      to_string(simd_level()), to_string(detected_simd_level()),
+      static_cast<int>(std::thread::hardware_concurrency()), CV_VERSION,
+      cv::checkHardwareSupport(CV_CPU_AVX2) ? "AVX2 available" : "no AVX2", runs);
   try {
     bench_pair(synthetic_pair(preset, size, work / preset), self, work, runs, threads);
     if (pleiades) {

@@ -4,10 +4,11 @@ namespace diastereo::dsm {
 
 using nlohmann::json;
 
-const char* to_string(Fusion fusion) { return fusion == Fusion::Median ? "median" : "none"; }
+const char* to_string(Fusion fusion) {
+  return fusion == Fusion::Median ? "median" : "none";
+}
 
-void read_rasterize_keys(io::JsonSection& s, RasterizeJob& job,
-                         const std::filesystem::path& base) {
+void read_rasterize_keys(io::JsonSection& s, RasterizeJob& job, const std::filesystem::path& base) {
   s.get("resolution", job.resolution);
   s.require(job.resolution > 0, "resolution", "positive (metres)");
   s.get("epsg", job.t_srs_epsg);
@@ -37,9 +38,10 @@ void write_rasterize_keys(const RasterizeJob& job, json& section) {
   section["epsg"] = job.t_srs_epsg ? json(job.t_srs_epsg) : json(nullptr);
   section["aggregation"] = to_string(job.accumulate.aggregation);
   section["fusion"] = to_string(job.fusion);
-  section["bounds"] = job.bounds ? json({job.bounds->x_min, job.bounds->y_min, job.bounds->x_max,
-                                         job.bounds->y_max})
-                                 : json(nullptr);
+  section["bounds"] =
+      job.bounds
+          ? json({job.bounds->x_min, job.bounds->y_min, job.bounds->x_max, job.bounds->y_max})
+          : json(nullptr);
   section["like"] = io::optional_path_json(job.like);
   section["fill_holes"] = job.fill_holes;
 }

@@ -60,7 +60,8 @@ void write_sgm_keys(const SgmOptions& o, nlohmann::json& section) {
   section["memory_limit_mb"] = o.memory_limit_mb;
 }
 
-void read_monster_keys(io::JsonSection& s, MonsterInferJob& job, const std::filesystem::path& base) {
+void read_monster_keys(io::JsonSection& s, MonsterInferJob& job,
+                       const std::filesystem::path& base) {
   s.path("model", job.model, base);
   s.get("device", job.device);
   s.get("precision", job.precision);

@@ -81,7 +81,9 @@ bool parse_subpixel_from_costs(const std::string& name) {
   throw_usage_error("unknown sub-pixel source '", name, "': expected costs or aggregate");
 }
 
-const char* subpixel_source_name(bool from_costs) { return from_costs ? "costs" : "aggregate"; }
+const char* subpixel_source_name(bool from_costs) {
+  return from_costs ? "costs" : "aggregate";
+}
 
 void check_options(const SgmOptions& o) {
   check_census_window(o.census);

@@ -228,7 +228,10 @@ TEST_F(Pipeline, BadConfigIsRefused) {
 // 11.2 m here (one tile; 7.0 m with the demo's 256-px tiles; 12.1 ± 1.4 m over 3 seeds through
 // the single stages) against 0.5 m for the synchronic preset; the run is deterministic. The bound
 // (15 m) catches a chain that breaks further (wrong sign, wrong grid: tens of metres, or no DSM);
-// the gap to the synchronic figure is the problem the paper's network solves.
+// the gap to the synchronic figure is the problem the paper's network solves. Those figures
+// are with milestone 1's filters (speckle 25/1, no uniqueness test, LR τ 1), set here; with
+// today's defaults (docs/design/dense-accuracy.md) the filters reject nearly every match
+// across the seasons, and the run says so instead of writing such a DSM (the next test).
 TEST(PipelineDiachronic, ClassicalPathRunsAndIsPoor) {
   ScratchDir scratch;
   const synth::DatasetSpec spec = synth::preset_spec("diachronic");
@@ -237,7 +240,13 @@ TEST(PipelineDiachronic, ClassicalPathRunsAndIsPoor) {
   const json doc = {{"images", {"scene/winter.tif", "scene/summer.tif"}},
                     {"altitude_range", {-40, 60}},
                     {"tiles", {{"size", 1024}}},
-                    {"dsm", {{"like", "scene/gt_dsm.tif"}}},
+                    {"matcher",
+                     {{"speckle_size", 25},
+                      {"speckle_range", 1},
+                      {"uniqueness", 1},
+                      {"left_right_tau", 1},
+                      {"subpixel_from", "costs"}}},
+                    {"dsm", {{"like", "scene/gt_dsm.tif"}, {"aggregation", "max"}}},
                     {"output", "out"}};
   write_text(scratch / "config.json", doc.dump());
   CommandResult r =
@@ -255,6 +264,27 @@ TEST(PipelineDiachronic, ClassicalPathRunsAndIsPoor) {
   const double mae = report["variants"]["raw"]["mae"].get<double>();
   std::cout << "diachronic classical MAE " << mae << " m\n";
   EXPECT_LT(mae, 15.0);
+}
+
+// The same pair with the default filters: the tile keeps under 5 % of its pixels, fails its
+// checks with the pair's whole range too, and the run exits 5 naming the unit, with no DSM
+// that looks finished.
+TEST(PipelineDiachronic, DefaultFiltersRefuseTheSeasonChangeHonestly) {
+  ScratchDir scratch;
+  const synth::DatasetSpec spec = synth::preset_spec("diachronic");
+  synth::write_dataset(spec, {scratch.path() / "scene", false, false, "plain", "SYN", {}},
+                       {"test", "0", "test", "x"}, Execution{});
+  const json doc = {{"images", {"scene/winter.tif", "scene/summer.tif"}},
+                    {"altitude_range", {-40, 60}},
+                    {"tiles", {{"size", 1024}}},
+                    {"dsm", {{"like", "scene/gt_dsm.tif"}}},
+                    {"output", "out"}};
+  write_text(scratch / "config.json", doc.dump());
+  const CommandResult r =
+      run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
+  EXPECT_EQ(r.exit_code, 5) << r.err;
+  EXPECT_NE(r.err.find("got a height"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(scratch.path() / "out" / "dsm.tif"));
 }
 
 // The real Pléiades pair over s2p's test ROI, on s2p's DSM grid, mean aggregation as s2p.

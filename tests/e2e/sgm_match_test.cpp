@@ -97,13 +97,15 @@ TEST_F(SgmMatch, MgmVariantIsAsAccurate) {
   EXPECT_LT(a.mean_abs, 1.35);
 }
 
-// Measured: 74% of the GT-occluded pixels are NaN with the check, 33% without it. The truth's
+// Measured with the other filters at milestone 1's values (they remove occluded pixels too):
+// 74% of the GT-occluded pixels are NaN with the check, 33% without it. The truth's
 // "occluded" also counts pixels next to tower edges whose right-view point differs by more
 // than 0.3 m, which a 1-px tolerance may keep, hence "most", not all.
 TEST_F(SgmMatch, LeftRightCheckRemovesMostOccludedPixels) {
-  const double checked = stereo::test::occluded_nan_fraction(match("lr"), truth_->occluded);
-  const double unchecked =
-      stereo::test::occluded_nan_fraction(match("no-lr", "--no-lr-check"), truth_->occluded);
+  const std::string others = "--uniqueness 1 --speckle-size 25 --speckle-range 1 --lr-tau 1";
+  const double checked = stereo::test::occluded_nan_fraction(match("lr", others), truth_->occluded);
+  const double unchecked = stereo::test::occluded_nan_fraction(
+      match("no-lr", others + " --no-lr-check"), truth_->occluded);
   std::printf("[ occlusions     ] NaN: %.1f%% with the check, %.1f%% without\n", 100 * checked,
               100 * unchecked);
   EXPECT_GT(checked, 0.6);
@@ -117,11 +119,15 @@ TEST_F(SgmMatch, LeftRightCheckRemovesMostOccludedPixels) {
 // the truth, although the RPCs and the rectified rows are exact, so the rendering limits it.
 // The precision of the fits is tested on exactly shifted textures (tests/stereo/sgm_test.cpp:
 // < 0.1 px).
+// The filters that compare disparities (LR τ, speckle range) are at 1 px for all four runs:
+// at the defaults' 0.5–0.75 px they reject integer disparities far more often than refined
+// ones, and the integer run would be scored on another, easier set of pixels.
 TEST_F(SgmMatch, SubpixelRefinementBeatsIntegerWinnerTakeAll) {
-  const Accuracy integer = score(match("wta", "--subpixel none"), "integer WTA");
+  const std::string filters = " --lr-tau 1 --speckle-range 1 --speckle-size 25 --uniqueness 1";
+  const Accuracy integer = score(match("wta", "--subpixel none" + filters), "integer WTA");
   for (const std::string options :
-       {"--subpixel vfit", "--subpixel parabola", "--subpixel vfit --subpixel-from aggregate"}) {
-    const Accuracy refined = score(match("refined", options), options.substr(11));
+       {"--subpixel vfit", "--subpixel parabola", "--subpixel vfit --subpixel-from costs"}) {
+    const Accuracy refined = score(match("refined", options + filters), options.substr(11));
     EXPECT_LT(refined.mean_abs, integer.mean_abs) << options;
     EXPECT_LT(refined.bad1_rate(), integer.bad1_rate()) << options;
   }

@@ -31,7 +31,7 @@ TEST(PipelineConfig, DefaultsAndRelativePaths) {
   EXPECT_EQ(c.output, "/data/run/out");
   EXPECT_EQ(c.pairs, "reference");
   EXPECT_EQ(c.matcher.method, "sgm");
-  EXPECT_EQ(c.dsm.raster.accumulate.aggregation, dsm::Aggregation::Max);
+  EXPECT_EQ(c.dsm.raster.accumulate.aggregation, dsm::Aggregation::Mean);
   EXPECT_DOUBLE_EQ(c.dsm.raster.resolution, 0.5);
   EXPECT_FALSE(c.roi.has_value());
 }
@@ -132,10 +132,11 @@ TEST(PipelineConfig, StagesCheckTheirOwnKeysAtLoad) {
   EXPECT_NE(error_at("matcher", {{"census", {4, 5}}}).find("/matcher must be SGM options"),
             std::string::npos);
   // The stage's values land in its own struct, which the unit's job copies.
-  const Config c = parse({{"images", {"a.tif", "b.tif"}},
-                          {"rectification", {{"margin_px", 12}, {"matcher", "akaze"}}},
-                          {"matcher", {{"device", "cpu"}}},
-                          {"dsm", {{"epsg", 32631}, {"fusion", "none"}, {"bounds", {0, 1, 2, 3}}}}});
+  const Config c =
+      parse({{"images", {"a.tif", "b.tif"}},
+             {"rectification", {{"margin_px", 12}, {"matcher", "akaze"}}},
+             {"matcher", {{"device", "cpu"}}},
+             {"dsm", {{"epsg", 32631}, {"fusion", "none"}, {"bounds", {0, 1, 2, 3}}}}});
   EXPECT_EQ(c.rectification.options.margin_px, 12);
   EXPECT_EQ(c.rectification.matcher, "akaze");
   EXPECT_EQ(c.matcher.monster.device, "cpu");

@@ -18,9 +18,13 @@ namespace {
 
 using test::Pair;
 
-SgmOptions raw_options() {  // no post-processing: what the aggregation and WTA alone give
+// No post-processing: what the aggregation and WTA alone give. A sub-pixel fit, when a test
+// turns it on, reads the census costs unless the test says otherwise.
+SgmOptions raw_options() {
   SgmOptions o;
   o.subpixel = Subpixel::None;
+  o.subpixel_from_costs = true;
+  o.uniqueness = 1;
   o.left_right = false;
   o.median = false;
   o.speckle_size = 0;
@@ -117,8 +121,8 @@ double bias(const ImageF& disparity, const ImageF& truth) {
 }
 
 TEST(Sgm, SubpixelRefinementIsNotLockedToWholePixels) {
-  // A constant shift of 5.25 px: the default fit on the census costs finds the fraction; the
-  // fit on the aggregated S (--subpixel-from aggregate, s2p's and OpenCV's way) gives 5.10 —
+  // A constant shift of 5.25 px: the fit on the census costs finds the fraction; the fit on
+  // the aggregated S (the default, s2p's and OpenCV's way) gives 5.10 —
   // every pass agrees on 5, so S(4) and S(6) are both raised by the same P1 terms.
   const DisparityWindows win = uniform_windows(128, 64, 0, 16);
   for (const double fraction : {0.25, 0.5, 0.75}) {
@@ -305,7 +309,11 @@ TEST(Sgm, UniquenessRejectsAmbiguousPixels) {
 
 TEST(Sgm, LeftRightCheckInvalidatesOcclusions) {
   const Pair p = test::occlusion_pair(128, 96, 50, 90, 24, 72, 4, 16);
-  SgmOptions o;  // defaults: with the check, median and speckle filter
+  // The defaults (with the check, median and speckle filter), but a speckle filter and a
+  // uniqueness test that do not take the occluded strip out on their own: the check must.
+  SgmOptions o;
+  o.speckle_size = 25;
+  o.uniqueness = 1;
   const SgmResult r = match_sgm(p.left, p.right, uniform_windows(128, 96, 0, 24), o);
   int occluded = 0, occluded_nan = 0;
   for (int y = 28; y < 68; ++y)

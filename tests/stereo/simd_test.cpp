@@ -3,12 +3,13 @@
 // pairs with holes, SGM and MGM, uniform and per-pixel windows, and the sub-pixel fit on either
 // source. On a CPU without AVX2 only the baseline runs and the test says so.
 
+#include "diastereo/core/simd.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstring>
 #include <random>
 
-#include "diastereo/core/simd.hpp"
 #include "diastereo/stereo/sgm.hpp"
 #include "synthetic_pair.hpp"
 
@@ -61,6 +62,7 @@ TEST_F(SimdLevels, EveryLevelWritesTheBaselineBytes) {
     SgmOptions o;
     o.paths = c.paths, o.mgm = c.mgm, o.subpixel_from_costs = c.from_costs;
     o.census = {7, 5};
+    o.speckle_size = 25;  // the default 200 px would leave little of the noisy pair to compare
     const DisparityWindows& w = c.windows ? *c.windows : uniform;
     set_simd_level_override(SimdLevel::Baseline);
     const SgmResult base = match_sgm(c.pair->left, c.pair->right, w, o, {2, nullptr});

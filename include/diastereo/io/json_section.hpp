@@ -92,8 +92,7 @@ void JsonSection::numbers(const char* key, std::optional<std::array<double, N>>&
 }
 
 template <class Parse>
-void JsonSection::require_known_name(const char* key, const std::string& value,
-                                     Parse parse) const {
+void JsonSection::require_known_name(const char* key, const std::string& value, Parse parse) const {
   try {
     parse(value);
   } catch (const Error& e) {

@@ -48,8 +48,8 @@ struct Config {
   rectify::RectifyJob rectification;
 
   struct Matcher {
-    std::string method = "sgm";  // sgm or monster: the one choice the pipeline owns here
-    stereo::SgmOptions sgm;      // stereo::read_sgm_keys
+    std::string method = "sgm";       // sgm or monster: the one choice the pipeline owns here
+    stereo::SgmOptions sgm;           // stereo::read_sgm_keys
     stereo::MonsterInferJob monster;  // stereo::read_monster_keys: model, device, precision
   } matcher;
 
@@ -64,13 +64,17 @@ struct Config {
   } triangulation;
 
   struct Dsm {
-    // dsm::read_rasterize_keys. The pipeline's one default of its own: with several pairs, the
-    // per-pair DSMs are fused by their median (a single pair is never fused).
-    dsm::RasterizeJob raster = fusing_median();
+    // dsm::read_rasterize_keys. Two defaults are the pipeline's own, both measured: the points
+    // of a cell are averaged (s2p's rule; bench/accuracy_sweep.sh: MAE 0.495 → 0.471 m over the
+    // 18 sweep runs against rasterize-dsm's max, the paper's z-buffer, which the paper's
+    // reproduction configs set), and with several pairs the per-pair DSMs are fused by their
+    // median (a single pair is never fused).
+    dsm::RasterizeJob raster = merge_defaults();
     bool quicklook = true;  // dsm.png beside dsm.tif
 
-    static dsm::RasterizeJob fusing_median() {
+    static dsm::RasterizeJob merge_defaults() {
       dsm::RasterizeJob job;
+      job.accumulate.aggregation = dsm::Aggregation::Mean;
       job.fusion = dsm::Fusion::Median;
       return job;
     }

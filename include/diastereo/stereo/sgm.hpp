@@ -26,19 +26,22 @@ struct SgmOptions {
   // by bits / 24 for other windows so that the balance between data and smoothness stays.
   double p1 = 8, p2 = 32;
   Subpixel subpixel = Subpixel::VFit;
-  // Fit the sub-pixel offset on the census costs around the pixel (default) or on the
-  // aggregated S (s2p, OpenCV, libSGM). S next to its minimum is shaped by the P1 penalties,
-  // which locks the estimate towards whole pixels (exact pairs: a true 0.25 px fraction comes
-  // out as 0.10 from S, 0.23 from the costs; a slanted plane 0.105 vs 0.069 px mean error). On
-  // the rendered synthetic scenes, whose own precision limit is ~0.25 px, S scores a little
-  // better (bad-1px 3.8% vs 4.7%). docs/sgm-match.md has the numbers.
-  bool subpixel_from_costs = true;
-  double uniqueness = 1.0;  // 1: off (s2p's MGM has no such test)
+  // Fit the sub-pixel offset on the aggregated S (default: s2p, OpenCV, libSGM) or on the
+  // census costs around the pixel. S next to its minimum is shaped by the P1 penalties, which
+  // locks the estimate towards whole pixels on exact pairs (a true 0.25 px fraction comes out
+  // as 0.10 from S, 0.23 from the costs), but on rendered scenes, whose own precision limit is
+  // ~0.25 px, S gives the better DSM (bench/accuracy_sweep.sh: MAE 0.650 vs 0.683 m on hard and
+  // synchronic). docs/sgm-match.md has the numbers.
+  bool subpixel_from_costs = false;
+  // The filters below were chosen by bench/accuracy_sweep.sh (docs/design/dense-accuracy.md):
+  // together they remove most wrong matches at occlusions and on weak texture, which dominate
+  // the DSM's MAE, for ~1 point of completeness.
+  double uniqueness = 0.95;  // keep a pixel when best < 0.95 × the best 2+ px away; 1: off
   bool left_right = true;
-  double left_right_tau = 1.0;
+  double left_right_tau = 0.75;
   bool median = true;
-  int speckle_size = 25;  // 0: off
-  double speckle_range = 1.0;
+  int speckle_size = 200;  // 0: off
+  double speckle_range = 0.5;
   // Choose on S − (paths − 1)·C (s2p's TSGM_FIX_OVERCOUNT) or on S. Default: with MGM only —
   // s2p's setting; plain SGM keeps the standard S (measured better on the synthetic presets:
   // docs/sgm-match.md).
