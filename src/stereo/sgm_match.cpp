@@ -51,7 +51,7 @@ nlohmann::json params_json(const SgmOptions& o, int threads) {
           {"p1_cost_units", a.p1},
           {"p2_cost_units", a.p2},
           {"subpixel", to_string(o.subpixel)},
-          {"subpixel_from", o.subpixel_from_costs ? "costs" : "aggregate"},
+          {"subpixel_from", subpixel_source_name(o.subpixel_from_costs)},
           {"uniqueness", o.uniqueness},
           {"left_right_check", o.left_right},
           {"left_right_tau_px", o.left_right_tau},
