@@ -84,6 +84,28 @@ std::vector<std::uint8_t> seam_cells(const fs::path& scene, int at, int band) {
   return seam;
 }
 
+// The same inputs give the same DSM bytes whatever the threads and the units run at once:
+// 4 units of 256 px at 1 thread and one unit at a time, then 2 threads with 2 units at once
+// (each unit then shares the threads), and 3 threads with 1 unit.
+TEST_F(Pipeline, DsmIsByteIdenticalWhateverTheThreadsAndParallelUnits) {
+  const std::string runs[][3] = {
+      {"det_1x1", "1", "1"}, {"det_2x2", "2", "2"}, {"det_3x1", "3", "1"}};
+  std::string first;
+  for (const auto& [name, threads, units] : runs) {
+    const json extra = {{"threads", std::stoi(threads)}, {"parallel_units", std::stoi(units)}};
+    const CommandResult r =
+        run_tool("diastereo", "run " + shell_quoted(config(name, 256, extra)) + " --quiet");
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    EXPECT_EQ(run_log(name)["units"].size(), 4u);
+    const std::string bytes = read_text(out(name) / "dsm.tif");
+    ASSERT_GT(bytes.size(), 100000u);
+    if (first.empty())
+      first = bytes;
+    else
+      EXPECT_TRUE(bytes == first) << name << " differs from det_1x1";
+  }
+}
+
 TEST_F(Pipeline, TilesLeaveNoSeams) {
   CommandResult run =
       run_tool("diastereo", "run " + shell_quoted(config("one", 1024)) + " --quiet");
