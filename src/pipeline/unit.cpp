@@ -3,6 +3,7 @@
 #include <cstdlib>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/pipeline/guard.hpp"
 #include "diastereo/pipeline/images.hpp"
@@ -106,6 +107,43 @@ void triangulate_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
   triangulate::run_triangulate(job, provenance, execution);
 }
 
+// The outputs an `ok` record vouches for, with their sizes and SHA-256: a file truncated or
+// damaged after the record was written (disk trouble, a copy cut short) no longer matches, and
+// the unit is recomputed instead of merged.
+constexpr const char* kVouchedOutputs[] = {"disp.tif", "height.tif", "cloud.ply", "cloud.json"};
+
+json output_digests(const fs::path& dir) {
+  json files = json::object();
+  for (const char* name : kVouchedOutputs)
+    files[name] = {{"bytes", fs::file_size(dir / name)}, {"sha256", io::sha256_file(dir / name)}};
+  return files;
+}
+
+bool outputs_match(const json& record, const fs::path& dir) {
+  const json files = record.value("outputs", json::object());
+  if (!files.is_object() || files.size() != std::size(kVouchedOutputs)) return false;
+  for (const char* name : kVouchedOutputs) {
+    const fs::path file = dir / name;
+    std::error_code error;
+    const std::uintmax_t bytes = fs::file_size(file, error);
+    if (error || !files.contains(name) || files[name].value("bytes", std::uintmax_t{0}) != bytes ||
+        files[name].value("sha256", "") != io::sha256_file(file))
+      return false;
+  }
+  return true;
+}
+
+// An `ok` record of this unit whose outputs no longer match it: every stage is recomputed,
+// since the damaged file may be any of them.
+bool damaged_outputs(const fs::path& record, const fs::path& dir) {
+  try {
+    const json doc = io::read_sidecar(record, kUnitKind);
+    return doc.value("status", "") == "ok" && !outputs_match(doc, dir);
+  } catch (const Error&) {
+    return false;
+  }
+}
+
 void write_record(const Plan& plan, const Unit& u, const UnitPaths& p, const UnitReport& r,
                   const io::Provenance& provenance) {
   json doc = io::make_sidecar(kUnitKind, provenance, {{"plan_unit", u.index}}, {});
@@ -118,6 +156,7 @@ void write_record(const Plan& plan, const Unit& u, const UnitPaths& p, const Uni
   doc["checks"] = r.checks;
   doc["range_source"] = r.range_source.empty() ? json(nullptr) : json(r.range_source);
   doc["cloud"] = r.status == "ok" ? json("cloud.json") : json(nullptr);
+  doc["outputs"] = r.status == "ok" ? output_digests(p.dir) : json(nullptr);
   io::write_sidecar(p.record, doc);
 }
 
@@ -142,7 +181,8 @@ bool unit_complete(const Plan& plan, const Unit& unit) {
   try {
     const json doc = io::read_sidecar(p.record, kUnitKind);
     return doc.value("status", "") == "ok" &&
-           doc.value("fingerprint", "") == unit_fingerprint(plan, unit);
+           doc.value("fingerprint", "") == unit_fingerprint(plan, unit) &&
+           outputs_match(doc, p.dir);
   } catch (const Error&) {
     return false;  // a damaged record: recompute
   }
@@ -165,7 +205,8 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
   // Outputs of an earlier run are reused stage by stage only when that run was of this very
   // unit (same fingerprint): after a config change everything is recomputed.
   RunOptions effective = options;
-  if (!same_fingerprint(p.record, unit_fingerprint(plan, u))) effective.force = true;
+  if (!same_fingerprint(p.record, unit_fingerprint(plan, u)) || damaged_outputs(p.record, p.dir))
+    effective.force = true;
   std::error_code ignored;
   fs::remove(p.record, ignored);  // a crash from here on leaves no record that looks complete
   bool ran = false;

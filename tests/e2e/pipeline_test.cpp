@@ -169,6 +169,32 @@ TEST_F(Pipeline, RerunReusesCompleteUnitsAndRedoesDamagedOnes) {
   EXPECT_EQ(c.only_a + c.only_b, 0u);
 }
 
+// Disk trouble after a unit finished: its unit.json says ok, but a file it vouches for (sizes
+// and SHA-256 in unit.json) is cut short or has a flipped byte. The rerun recomputes that unit,
+// every stage, and the DSM is byte-identical to the clean run's.
+TEST_F(Pipeline, RerunDetectsTruncatedOrDamagedOutputsOfAnOkUnit) {
+  const fs::path cfg = config("damaged", 256);
+  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
+  const std::string clean = read_text(out("damaged") / "dsm.tif");
+  const json first_log = run_log("damaged");
+  const fs::path cut = out("damaged") / first_log["units"][1]["dir"].get<std::string>();
+  const fs::path flipped = out("damaged") / first_log["units"][3]["dir"].get<std::string>();
+  const json record = io::read_sidecar(cut / "unit.json", "unit");
+  ASSERT_EQ(record["outputs"]["cloud.ply"]["bytes"].get<std::uintmax_t>(),
+            fs::file_size(cut / "cloud.ply"));
+  fs::resize_file(cut / "cloud.ply", fs::file_size(cut / "cloud.ply") / 2);
+  std::string disparity = read_text(flipped / "disp.tif");
+  disparity[disparity.size() / 2] ^= 0x20;
+  write_text(flipped / "disp.tif", disparity);
+  ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
+  for (const json& u : run_log("damaged")["units"]) {
+    const bool redone = u["index"] == 1 || u["index"] == 3;
+    EXPECT_EQ(u["status"], redone ? "ok" : "skipped") << u["dir"];
+    EXPECT_EQ(u["timings_s"].contains("match"), redone) << u["dir"];
+  }
+  EXPECT_TRUE(read_text(out("damaged") / "dsm.tif") == clean);
+}
+
 TEST_F(Pipeline, ConfigChangeRecomputesEveryStage) {
   ASSERT_EQ(
       run_tool("diastereo", "run " + shell_quoted(config("change", 256)) + " --quiet").exit_code,
