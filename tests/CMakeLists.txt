@@ -40,6 +40,9 @@ if(TARGET e2e_tests)
 endif()
 # A real Slurm started on this machine (scripts/slurm/submit.sh end to end); exit 77 = skipped
 # when Slurm cannot run here (not root, slurm-wlm/munge missing).
+add_test(NAME e2e.kill_restart
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/kill_restart_test.sh" "${PROJECT_BINARY_DIR}/bin" 6 42)
+set_tests_properties(e2e.kill_restart PROPERTIES LABELS e2e TIMEOUT 600)
 add_test(NAME e2e.slurm
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/slurm_test.sh" "${PROJECT_BINARY_DIR}/bin")
 set_tests_properties(e2e.slurm PROPERTIES LABELS e2e TIMEOUT 600 SKIP_RETURN_CODE 77
