@@ -53,8 +53,9 @@ int run_failures(const pipeline::RunReport& report) {
     one_code = one_code && (code < 0 || code == u.exit_code);
     code = u.exit_code;
   }
-  const int partial = report_failures(failed, nullptr);
   const bool all_failed = failed.size() == report.units.size();
+  if (all_failed && report.units.size() == 1) return code > 0 ? code : kPartialSuccess;
+  const int partial = report_failures(failed, nullptr);
   return all_failed && one_code && code > 0 ? code : partial;
 }
 

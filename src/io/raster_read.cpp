@@ -270,6 +270,18 @@ void require_lossless_conversion(const fs::path& path, GDALDatasetH dataset,
 
 }  // namespace
 
+std::optional<std::array<double, 2>> sampled_value_range(const fs::path& path, int band) {
+  DatasetHandle dataset = open_raster(path);
+  if (band < 1 || band > GDALGetRasterCount(dataset.get()))
+    throw_usage_error(path.string(), ": no band ", band);
+  GdalErrorCapture errors;  // a band without a valid pixel is an answer here, not an error
+  double range[2] = {0, 0};
+  if (GDALComputeRasterMinMax(GDALGetRasterBand(dataset.get(), band), TRUE, range) != CE_None ||
+      !std::isfinite(range[0]) || !std::isfinite(range[1]))
+    return std::nullopt;
+  return std::array<double, 2>{range[0], range[1]};
+}
+
 RasterInfo raster_info(const fs::path& path, const std::vector<std::string>& metadata_domains) {
   DatasetHandle dataset = open_raster(path);
   GDALDatasetH ds = dataset.get();

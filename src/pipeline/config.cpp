@@ -48,6 +48,9 @@ void parse_roi(Section& top, Config& c, const fs::path& base) {
     Roi r;
     s.get("x", r.x), s.get("y", r.y), s.get("w", r.w), s.get("h", r.h);
     s.require(r.w > 0 && r.h > 0, "w", "a positive width and height (w, h)");
+    // Below this, no tile has the context the matchers need (census, aggregation, a network's
+    // receptive field): the DSM would be a few noisy cells, reported as a success.
+    s.require(r.w >= 32 && r.h >= 32, "w", "a width and height of at least 32 px (w, h)");
     c.roi = r;
   }
   s.check_no_unknown_keys();
@@ -122,6 +125,11 @@ Config parse_config(const json& doc, const fs::path& base_dir, const std::string
   top.numbers("altitude_range", c.altitude_range);
   if (c.altitude_range && !((*c.altitude_range)[0] < (*c.altitude_range)[1]))
     top.fail("altitude_range", "[min, max] with min < max");
+  // The Earth's surface lies between about −500 m (the Dead Sea, plus the geoid) and 9 km
+  // (Everest) above the ellipsoid; a range beyond that is a typo or feet, and would only
+  // surface later as an out-of-memory refusal of the matcher.
+  if (c.altitude_range && ((*c.altitude_range)[0] < -1000 || (*c.altitude_range)[1] > 10000))
+    top.fail("altitude_range", "within [-1000, 10000] m above the ellipsoid");
   top.path("dem", c.dem, base);
   parse_section(top.child("rectification"),
                 [&](Section& s) { rectify::read_rectify_keys(s, c.rectification, base); });

@@ -64,17 +64,14 @@ std::vector<UnitReport> run_units(const Plan& plan, const RunOptions& options,
   const int threads = std::max(1, execution.resolved_threads() / parallel);
   std::vector<UnitReport> reports(n);
   std::atomic<int> next{0}, done{0};
-  std::mutex log;
+  std::mutex progress_lock;
   Progress& progress = execution.progress_sink();
   auto worker = [&] {
     NullProgress quiet;
     for (int i = next++; i < n; i = next++) {
       reports[i] = run_unit(plan, i, options, provenance, Execution{threads, &quiet});
-      if (reports[i].status == "failed") {
-        const std::lock_guard<std::mutex> lock(log);
-        std::cerr << "error: unit " << i << " (" << reports[i].dir << "): " << reports[i].error
-                  << '\n';
-      }
+      // Failures are the caller's to print (the report holds them): once, with the summary.
+      const std::lock_guard<std::mutex> lock(progress_lock);
       progress.update(double(++done) / n, reports[i].dir);
     }
   };
@@ -118,7 +115,13 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
                        const io::Provenance& provenance, const Execution& execution) {
   const Clock::time_point start = Clock::now();
   const Plan plan = make_plan(config);
-  fs::create_directories(config.output);
+  std::error_code error;
+  fs::create_directories(config.output, error);
+  if (error || !fs::is_directory(config.output))
+    throw_runtime_error(config.source.empty() ? std::string("config") : config.source,
+                        ": /output: cannot create the folder ", config.output.string(), " (",
+                        error ? error.message() : std::string("a file is in the way"),
+                        "); give a folder this user can write");
   write_plan(config.output / "plan.json", plan, provenance);
   json resolved = to_json(plan.config);
   io::write_sidecar(config.output / "config.resolved.json", resolved);

@@ -16,8 +16,23 @@ rpc::RpcModel load_rpc(const fs::path& image, const fs::path& rpc_file) {
   return rpc_file.empty() ? rpc::read_rpc_from_raster(image) : rpc::read_rpc(rpc_file);
 }
 
+// The matchers read band 1; an image of several bands (RGB, RGBN, a stack) would be matched on
+// whichever band comes first, silently, so it is refused with the way out.
 std::array<int, 2> image_size(const fs::path& path) {
   const io::RasterInfo info = io::raster_info(path);
+  if (info.band_count() != 1)
+    throw_input_error(path.string(), ": ", info.band_count(),
+                      " bands; the stereo chain matches one band (a panchromatic image): "
+                      "extract the one to match, e.g. gdal_translate -b 1 ",
+                      path.filename().string(), " pan.tif (keeping its RPC metadata)");
+  // A blank or constant image (a failed export, a NaN-flooded file) has nothing to match; said
+  // here, not as "no valid disparity" tiles later.
+  const auto range = io::sampled_value_range(path);
+  if (!range)
+    throw_input_error(path.string(), ": no pixel with data (all nodata or NaN): nothing to match");
+  if ((*range)[0] == (*range)[1])
+    throw_input_error(path.string(), ": every pixel is ", (*range)[0],
+                      " (a constant image: blank, or a failed export): nothing to match");
   return {info.width, info.height};
 }
 

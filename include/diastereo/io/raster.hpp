@@ -64,6 +64,12 @@ struct RasterInfo {
 RasterInfo raster_info(const std::filesystem::path& path,
                        const std::vector<std::string>& metadata_domains = {});
 
+// The value range of one band from a sample of its pixels (GDAL's approximate min/max: an
+// overview, or every n-th block; never the whole of a large image), its nodata excluded;
+// nullopt when no sampled pixel has data. Error(Input) as raster_info.
+std::optional<std::array<double, 2>> sampled_value_range(const std::filesystem::path& path,
+                                                         int band = 1);
+
 struct ReadOptions {
   std::vector<int> bands{};        // 1-based, in the order wanted; empty = all bands
   std::optional<Window> window{};  // empty = the whole image
