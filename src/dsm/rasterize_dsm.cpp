@@ -8,6 +8,7 @@
 #include "diastereo/dsm/fuse.hpp"
 #include "diastereo/dsm/quicklook.hpp"
 #include "diastereo/dsm/sources.hpp"
+#include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
 
 namespace diastereo::dsm {
@@ -236,6 +237,10 @@ json run_rasterize(const RasterizeJob& job, const io::Provenance& provenance,
                    const Execution& execution) {
   const auto start = std::chrono::steady_clock::now();
   check_job(job);
+  std::vector<fs::path> clouds;
+  for (const auto& group : job.groups) clouds.insert(clouds.end(), group.begin(), group.end());
+  clouds.push_back(job.like);
+  io::refuse_output_over_inputs({job.output, job.count, job.quicklook}, clouds);
   const std::vector<std::vector<CloudSource>> groups = open_sources(job);
   const std::optional<Grid> like =
       job.like.empty() ? std::nullopt : std::optional(grid_like(job.like));

@@ -24,3 +24,32 @@ std::string read_file(const fs::path& path) {
 }
 
 }  // namespace diastereo::io
+
+namespace diastereo::io {
+
+namespace {
+
+// The same file by any path: equivalent() when both exist, else the normalised absolute paths.
+bool same_file(const std::filesystem::path& a, const std::filesystem::path& b) {
+  std::error_code ec;
+  if (std::filesystem::exists(a, ec) && std::filesystem::exists(b, ec))
+    return std::filesystem::equivalent(a, b, ec);
+  return std::filesystem::weakly_canonical(a, ec) == std::filesystem::weakly_canonical(b, ec);
+}
+
+}  // namespace
+
+void refuse_output_over_inputs(const std::vector<std::filesystem::path>& outputs,
+                               const std::vector<std::filesystem::path>& inputs) {
+  for (const std::filesystem::path& out : outputs) {
+    if (out.empty()) continue;
+    std::filesystem::path sidecar = out;
+    sidecar.replace_extension(".json");
+    for (const std::filesystem::path& in : inputs)
+      if (!in.empty() && (same_file(out, in) || same_file(sidecar, in)))
+        throw_usage_error(out.string(), ": the output would overwrite the input ", in.string(),
+                          " (the same file); write it somewhere else");
+  }
+}
+
+}  // namespace diastereo::io

@@ -208,6 +208,8 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
   if (job.centre_crop < 0)
     throw_usage_error("--center-crop must be positive, not ", job.centre_crop);
   const rectify::RectifiedPair pair = rectify::read_rectification(job.rectification);
+  io::refuse_output_over_inputs({job.output},
+                                {job.rectification, pair.left_image, pair.right_image, job.model});
   const rectify::Rectification& r = pair.rectification;
   try {
     const stereo_net::StereoModel model(job.model.string(), model_request(job));

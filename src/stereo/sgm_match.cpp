@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 
@@ -93,6 +94,9 @@ nlohmann::json run_sgm_match(const SgmMatchJob& job, const io::Provenance& prove
   const auto start = std::chrono::steady_clock::now();
   check_options(job.options);
   const rectify::RectifiedPair pair = rectify::read_rectification(job.rectification);
+  io::refuse_output_over_inputs(
+      {job.output, job.confidence},
+      {job.rectification, pair.left_image, pair.right_image, job.bounds_min, job.bounds_max});
   const rectify::Rectification& r = pair.rectification;
   const DisparityWindows windows = make_windows(job, r);
   const int threads = execution.resolved_threads();

@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# The bad-input matrix (docs/reliability.md): each case runs one executable as a user would and
+# checks three things:
+#   - the documented exit code;
+#   - exactly one `error:` line on stderr, saying what is wrong (the expected words);
+#   - no file at the final output path.
+#   tests/e2e/bad_input_test.sh BIN_DIR DATA_DIR
+# DATA_DIR is ../shared/data. Exit 77 (CTest skip) when it or gdal_translate is absent.
+set -uo pipefail
+bin="$(cd "${1:?usage: bad_input_test.sh BIN_DIR DATA_DIR}" && pwd)"
+data="${2:?usage: bad_input_test.sh BIN_DIR DATA_DIR}/pleiades_pair"
+[ -f "$data/img_01.tif" ] || { echo "SKIP: $data/img_01.tif not found (DIASTEREO_TEST_DATA)"; exit 77; }
+command -v gdal_translate > /dev/null || { echo "SKIP: gdal_translate not installed"; exit 77; }
+work="$(mktemp -d /tmp/diastereo-bad-input.XXXXXX)"
+trap 'rm -rf "$work"' EXIT
+cd "$work"
+img1="$data/img_01.tif" img2="$data/img_02.tif"
+head -c 100000 "$img1" > truncated.tif
+python3 -c "import random; random.seed(5); open('garbled.tif','wb').write(bytes(random.getrandbits(8) for _ in range(5000)))"
+gdal_translate -q -b 1 -b 1 -b 1 -b 1 "$img1" four_bands.tif
+gdal_translate -q -scale 0 65535 0 0 "$img1" constant.tif
+echo "ply but not really" > not_a_model.pt
+failures=0 cases=0
+# check NAME EXPECTED_EXIT "WORDS" OUTPUT_PATH -- COMMAND...
+check() {
+  local name="$1" code="$2" words="$3" output="$4"
+  shift 5
+  cases=$((cases + 1))
+  "$@" > stdout.txt 2> stderr.txt
+  local rc=$? errors
+  errors=$(grep -ac "^error:" stderr.txt)
+  local problem=""
+  [ "$rc" = "$code" ] || problem="exit $rc, expected $code"
+  [ "$errors" = 1 ] || problem="$problem; $errors error lines"
+  grep -aq -- "$words" stderr.txt || problem="$problem; no \"$words\" in the error"
+  [ -e "$output" ] && problem="$problem; $output exists"
+  if [ -n "$problem" ]; then
+    echo "FAIL $name: $problem"; sed 's/^/    /' stderr.txt
+    failures=$((failures + 1))
+  else
+    echo "ok   $name: $(grep -a "^error:" stderr.txt | cut -c1-150)"
+  fi
+}
+config() {  # NAME JSON: writes NAME.json
+  echo "$2" > "$1.json"
+}
+pair="\"images\": [\"$img1\", \"$img2\"]"
+roi='"roi": {"x": 150, "y": 150, "w": 300, "h": 300}'
+
+check "rpc-info truncated TIFF" 3 "truncated.tif" none -- "$bin/rpc-info" truncated.tif
+check "rpc-info garbled bytes" 3 "unsupported RPC format" none -- "$bin/rpc-info" garbled.tif
+check "rpc-rectify truncated TIFF" 3 "cannot open it as a raster" r1/rect.json -- \
+  "$bin/rpc-rectify" truncated.tif "$img2" -o r1 --quiet
+check "rpc-rectify 4-band image" 3 "4 bands" r2/rect.json -- \
+  "$bin/rpc-rectify" four_bands.tif "$img2" -o r2 --quiet
+check "rpc-rectify constant image" 3 "constant image" r3/rect.json -- \
+  "$bin/rpc-rectify" constant.tif "$img2" -o r3 --quiet
+check "rpc-rectify ROI outside the image" 3 "ROI" r4/rect.json -- \
+  "$bin/rpc-rectify" "$img1" "$img2" -o r4 --roi 5000 5000 100 100 --quiet
+config identical "{\"images\": [\"$img1\", \"$img1\"], $roi, \"output\": \"o1\"}"
+check "diastereo identical images" 3 "identical images" o1/dsm.tif -- \
+  "$bin/diastereo" run identical.json --quiet
+config outside "{$pair, \"roi\": {\"x\": 5000, \"y\": 150, \"w\": 300, \"h\": 300}, \"output\": \"o2\"}"
+check "diastereo ROI outside the image" 3 "does not overlap" o2/dsm.tif -- \
+  "$bin/diastereo" run outside.json --quiet
+config tiny "{$pair, \"roi\": {\"x\": 150, \"y\": 150, \"w\": 20, \"h\": 20}, \"output\": \"o3\"}"
+check "diastereo ROI of 20 px" 3 "at least 32 px" o3/dsm.tif -- "$bin/diastereo" run tiny.json --quiet
+config absurd "{$pair, $roi, \"altitude_range\": [-10000, 10000], \"output\": \"o4\"}"
+check "diastereo altitude range of ±10 km" 3 "/altitude_range must be within" o4/dsm.tif -- \
+  "$bin/diastereo" run absurd.json --quiet
+config tiles16 "{$pair, \"tiles\": {\"size\": 16}, \"output\": \"o5\"}"
+check "diastereo tiles.size 16" 3 "/tiles/size must be at least 64" o5/dsm.tif -- \
+  "$bin/diastereo" run tiles16.json --quiet
+config typo "{$pair, \"dsm\": {\"resolutoin\": 1}, \"output\": \"o6\"}"
+check "diastereo unknown key" 3 "unknown key /dsm/resolutoin" o6/dsm.tif -- \
+  "$bin/diastereo" run typo.json --quiet
+config wrong_type "{$pair, \"dsm\": {\"resolution\": \"fine\"}, \"output\": \"o7\"}"
+check "diastereo wrong type" 3 "/dsm/resolution must be a number" o7/dsm.tif -- \
+  "$bin/diastereo" run wrong_type.json --quiet
+config constant "{\"images\": [\"$work/constant.tif\", \"$img2\"], $roi, \"output\": \"o8\"}"
+check "diastereo constant image" 3 "constant image" o8/dsm.tif -- \
+  "$bin/diastereo" run constant.json --quiet
+config unwritable "{$pair, $roi, \"output\": \"/proc/diastereo-out\"}"
+check "diastereo output folder impossible" 1 "/output: cannot create the folder" \
+  /proc/diastereo-out/dsm.tif -- "$bin/diastereo" run unwritable.json --quiet
+check "rasterize-dsm input is not a PLY" 3 "not a PLY file" x.tif -- \
+  "$bin/rasterize-dsm" "$img1" -o x.tif --quiet
+check "eval-mae prediction is garbled" 3 "garbled.tif" report.json -- \
+  "$bin/eval-mae" --pred garbled.tif --gt "$data/s2p_dsm.tif" -o report.json --quiet
+# A rectified pair for the matchers' cases.
+"$bin/rpc-rectify" "$img1" "$img2" -o rect --roi 150 150 200 200 --quiet
+check "sgm-match rect.json garbled" 3 "garbled.tif" d1.tif -- \
+  "$bin/sgm-match" garbled.tif -o d1.tif --quiet
+check "sgm-match output = input" 2 "would overwrite the input" rect/left.conf.tif -- \
+  "$bin/sgm-match" rect/rect.json -o rect/left.tif --quiet
+if "$bin/monster-infer" --help > /dev/null 2>&1 && [ -f rect/rect.json ]; then
+  check "monster-infer model is not TorchScript" 3 "not_a_model.pt" d2.tif -- \
+    "$bin/monster-infer" rect/rect.json --model not_a_model.pt -o d2.tif --quiet
+fi
+echo "$((cases - failures)) of $cases cases pass"
+[ "$failures" = 0 ]
