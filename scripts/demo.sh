@@ -55,7 +55,16 @@ cat >"$out/config.json" <<EOF
 }
 EOF
 say "pipeline: $bin/diastereo run $out/config.json"
-"$bin/diastereo" run "$out/config.json"
+# Exit 5 is part of the story: across the seasons the classical matcher keeps almost nothing
+# on some tiles, which the pipeline refuses (named above) and leaves out of the DSM it writes
+# from the others.
+status=0
+"$bin/diastereo" run "$out/config.json" || status=$?
+if [ "$status" -eq 5 ]; then
+  say "some tiles were refused (exit 5): the classical matcher's failure on this pair"
+elif [ "$status" -ne 0 ]; then
+  exit "$status"
+fi
 
 run="$out/run"
 say "evaluation against the ground truth"

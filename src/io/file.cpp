@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/sidecar.hpp"
 
 namespace diastereo::io {
 
@@ -43,8 +44,7 @@ void refuse_output_over_inputs(const std::vector<std::filesystem::path>& outputs
                                const std::vector<std::filesystem::path>& inputs) {
   for (const std::filesystem::path& out : outputs) {
     if (out.empty()) continue;
-    std::filesystem::path sidecar = out;
-    sidecar.replace_extension(".json");
+    const std::filesystem::path sidecar = sidecar_path_for(out);
     for (const std::filesystem::path& in : inputs)
       if (!in.empty() && (same_file(out, in) || same_file(sidecar, in)))
         throw_usage_error(out.string(), ": the output would overwrite the input ", in.string(),

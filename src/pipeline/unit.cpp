@@ -133,17 +133,6 @@ bool outputs_match(const json& record, const fs::path& dir) {
   return true;
 }
 
-// An `ok` record of this unit whose outputs no longer match it: every stage is recomputed,
-// since the damaged file may be any of them.
-bool damaged_outputs(const fs::path& record, const fs::path& dir) {
-  try {
-    const json doc = io::read_sidecar(record, kUnitKind);
-    return doc.value("status", "") == "ok" && !outputs_match(doc, dir);
-  } catch (const Error&) {
-    return false;
-  }
-}
-
 void write_record(const Plan& plan, const Unit& u, const UnitPaths& p, const UnitReport& r,
                   const io::Provenance& provenance) {
   json doc = io::make_sidecar(kUnitKind, provenance, {{"plan_unit", u.index}}, {});
@@ -160,32 +149,40 @@ void write_record(const Plan& plan, const Unit& u, const UnitPaths& p, const Uni
   io::write_sidecar(p.record, doc);
 }
 
-bool same_fingerprint(const fs::path& record, const std::string& fingerprint) {
-  if (!fs::exists(record)) return false;
-  try {
-    return io::read_sidecar(record, kUnitKind).value("fingerprint", "") == fingerprint;
-  } catch (const Error&) {
-    return false;
-  }
-}
-
 }  // namespace
 
 fs::path unit_folder(const Plan& plan, const Unit& unit) {
   return plan.config.output / unit.dir;
 }
 
-bool unit_complete(const Plan& plan, const Unit& unit) {
-  const UnitPaths p = paths_of(unit_folder(plan, unit));
-  if (!fs::exists(p.record) || !fs::exists(p.cloud) || !fs::exists(p.cloud_sidecar)) return false;
+namespace {
+
+// What the unit's record allows, read once (the file digests are the costly part).
+struct RecordCheck {
+  bool complete = false;  // an ok record of this very unit whose files still match it
+  // Outputs of an earlier run may be reused stage by stage: the record is of this very unit
+  // (after a config change everything is recomputed) and, when it says ok, its files are
+  // intact (a damaged file may be any stage's, so none is trusted).
+  bool reusable = false;
+};
+
+RecordCheck check_record(const Plan& plan, const Unit& unit, const UnitPaths& p) {
+  if (!fs::exists(p.record)) return {};
   try {
     const json doc = io::read_sidecar(p.record, kUnitKind);
-    return doc.value("status", "") == "ok" &&
-           doc.value("fingerprint", "") == unit_fingerprint(plan, unit) &&
-           outputs_match(doc, p.dir);
+    if (doc.value("fingerprint", "") != unit_fingerprint(plan, unit)) return {};
+    if (doc.value("status", "") != "ok") return {false, true};
+    const bool intact = outputs_match(doc, p.dir);
+    return {intact, intact};
   } catch (const Error&) {
-    return false;  // a damaged record: recompute
+    return {};  // a damaged record: recompute
   }
+}
+
+}  // namespace
+
+bool unit_complete(const Plan& plan, const Unit& unit) {
+  return check_record(plan, unit, paths_of(unit_folder(plan, unit))).complete;
 }
 
 UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
@@ -196,17 +193,15 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
   const Unit& u = plan.units[index];
   UnitReport report{index, u.dir, "ok", "", 0, json::object(), json::object(), ""};
   const bool only_merge = options.from && *options.from == Stage::Merge;
-  if (!options.force && (!options.from || only_merge) && unit_complete(plan, u)) {
+  const UnitPaths p = paths_of(unit_folder(plan, u));
+  const RecordCheck record = check_record(plan, u, p);
+  if (!options.force && (!options.from || only_merge) && record.complete) {
     report.status = "skipped";
     return report;
   }
-  const UnitPaths p = paths_of(unit_folder(plan, u));
   fs::create_directories(p.dir);
-  // Outputs of an earlier run are reused stage by stage only when that run was of this very
-  // unit (same fingerprint): after a config change everything is recomputed.
   RunOptions effective = options;
-  if (!same_fingerprint(p.record, unit_fingerprint(plan, u)) || damaged_outputs(p.record, p.dir))
-    effective.force = true;
+  if (!record.reusable) effective.force = true;
   std::error_code ignored;
   fs::remove(p.record, ignored);  // a crash from here on leaves no record that looks complete
   bool ran = false;

@@ -41,8 +41,13 @@ check() {
     echo "ok   $name: $(grep -a "^error:" stderr.txt | cut -c1-150)"
   fi
 }
-config() {  # NAME JSON: writes NAME.json
-  echo "$2" > "$1.json"
+configs=0
+# config_case NAME EXIT WORDS 'JSON MEMBERS' [OUTPUT]: `diastereo run` on {MEMBERS, "output"}.
+config_case() {
+  configs=$((configs + 1))
+  local out="${5:-$work/o$configs}"
+  echo "{$4, \"output\": \"$out\"}" > "config$configs.json"
+  check "diastereo $1" "$2" "$3" "$out/dsm.tif" -- "$bin/diastereo" run "config$configs.json" --quiet
 }
 pair="\"images\": [\"$img1\", \"$img2\"]"
 roi='"roi": {"x": 150, "y": 150, "w": 300, "h": 300}'
@@ -57,32 +62,18 @@ check "rpc-rectify constant image" 3 "constant image" r3/rect.json -- \
   "$bin/rpc-rectify" constant.tif "$img2" -o r3 --quiet
 check "rpc-rectify ROI outside the image" 3 "ROI" r4/rect.json -- \
   "$bin/rpc-rectify" "$img1" "$img2" -o r4 --roi 5000 5000 100 100 --quiet
-config identical "{\"images\": [\"$img1\", \"$img1\"], $roi, \"output\": \"o1\"}"
-check "diastereo identical images" 3 "identical images" o1/dsm.tif -- \
-  "$bin/diastereo" run identical.json --quiet
-config outside "{$pair, \"roi\": {\"x\": 5000, \"y\": 150, \"w\": 300, \"h\": 300}, \"output\": \"o2\"}"
-check "diastereo ROI outside the image" 3 "does not overlap" o2/dsm.tif -- \
-  "$bin/diastereo" run outside.json --quiet
-config tiny "{$pair, \"roi\": {\"x\": 150, \"y\": 150, \"w\": 20, \"h\": 20}, \"output\": \"o3\"}"
-check "diastereo ROI of 20 px" 3 "at least 32 px" o3/dsm.tif -- "$bin/diastereo" run tiny.json --quiet
-config absurd "{$pair, $roi, \"altitude_range\": [-10000, 10000], \"output\": \"o4\"}"
-check "diastereo altitude range of ±10 km" 3 "/altitude_range must be within" o4/dsm.tif -- \
-  "$bin/diastereo" run absurd.json --quiet
-config tiles16 "{$pair, \"tiles\": {\"size\": 16}, \"output\": \"o5\"}"
-check "diastereo tiles.size 16" 3 "/tiles/size must be at least 64" o5/dsm.tif -- \
-  "$bin/diastereo" run tiles16.json --quiet
-config typo "{$pair, \"dsm\": {\"resolutoin\": 1}, \"output\": \"o6\"}"
-check "diastereo unknown key" 3 "unknown key /dsm/resolutoin" o6/dsm.tif -- \
-  "$bin/diastereo" run typo.json --quiet
-config wrong_type "{$pair, \"dsm\": {\"resolution\": \"fine\"}, \"output\": \"o7\"}"
-check "diastereo wrong type" 3 "/dsm/resolution must be a number" o7/dsm.tif -- \
-  "$bin/diastereo" run wrong_type.json --quiet
-config constant "{\"images\": [\"$work/constant.tif\", \"$img2\"], $roi, \"output\": \"o8\"}"
-check "diastereo constant image" 3 "constant image" o8/dsm.tif -- \
-  "$bin/diastereo" run constant.json --quiet
-config unwritable "{$pair, $roi, \"output\": \"/proc/diastereo-out\"}"
-check "diastereo output folder impossible" 1 "/output: cannot create the folder" \
-  /proc/diastereo-out/dsm.tif -- "$bin/diastereo" run unwritable.json --quiet
+config_case "identical images" 3 "identical images" "\"images\": [\"$img1\", \"$img1\"], $roi"
+config_case "ROI outside the image" 3 "does not overlap" \
+  "$pair, \"roi\": {\"x\": 5000, \"y\": 150, \"w\": 300, \"h\": 300}"
+config_case "ROI of 20 px" 3 "at least 32 px" "$pair, \"roi\": {\"x\": 150, \"y\": 150, \"w\": 20, \"h\": 20}"
+config_case "altitude range of ±10 km" 3 "/altitude_range must be within" \
+  "$pair, $roi, \"altitude_range\": [-10000, 10000]"
+config_case "tiles.size 16" 3 "/tiles/size must be at least 64" "$pair, \"tiles\": {\"size\": 16}"
+config_case "unknown key" 3 "unknown key /dsm/resolutoin" "$pair, \"dsm\": {\"resolutoin\": 1}"
+config_case "wrong type" 3 "/dsm/resolution must be a number" "$pair, \"dsm\": {\"resolution\": \"fine\"}"
+config_case "constant image" 3 "constant image" "\"images\": [\"$work/constant.tif\", \"$img2\"], $roi"
+config_case "output folder impossible" 1 "/output: cannot create the folder" "$pair, $roi" \
+  /proc/diastereo-out
 check "rasterize-dsm input is not a PLY" 3 "not a PLY file" x.tif -- \
   "$bin/rasterize-dsm" "$img1" -o x.tif --quiet
 check "eval-mae prediction is garbled" 3 "garbled.tif" report.json -- \
@@ -91,8 +82,11 @@ check "eval-mae prediction is garbled" 3 "garbled.tif" report.json -- \
 "$bin/rpc-rectify" "$img1" "$img2" -o rect --roi 150 150 200 200 --quiet
 check "sgm-match rect.json garbled" 3 "garbled.tif" d1.tif -- \
   "$bin/sgm-match" garbled.tif -o d1.tif --quiet
+left_before=$(sha256sum < rect/left.tif)
 check "sgm-match output = input" 2 "would overwrite the input" rect/left.conf.tif -- \
   "$bin/sgm-match" rect/rect.json -o rect/left.tif --quiet
+[ "$(sha256sum < rect/left.tif)" = "$left_before" ] || {
+  echo "FAIL sgm-match output = input: rect/left.tif was modified"; failures=$((failures + 1)); }
 if "$bin/monster-infer" --help > /dev/null 2>&1 && [ -f rect/rect.json ]; then
   check "monster-infer model is not TorchScript" 3 "not_a_model.pt" d2.tif -- \
     "$bin/monster-infer" rect/rect.json --model not_a_model.pt -o d2.tif --quiet

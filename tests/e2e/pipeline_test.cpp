@@ -280,35 +280,51 @@ TEST_F(Pipeline, BadConfigIsRefused) {
 // are with milestone 1's filters (speckle 25/1, no uniqueness test, LR τ 1), set here; with
 // today's defaults (docs/design/dense-accuracy.md) the filters reject nearly every match
 // across the seasons, and the run says so instead of writing such a DSM (the next test).
-TEST(PipelineDiachronic, ClassicalPathRunsAndIsPoor) {
-  ScratchDir scratch;
-  const synth::DatasetSpec spec = synth::preset_spec("diachronic");
-  synth::write_dataset(spec, {scratch.path() / "scene", false, false, "plain", "SYN", {}},
-                       {"test", "0", "test", "x"}, Execution{});
-  const json doc = {{"images", {"scene/winter.tif", "scene/summer.tif"}},
-                    {"altitude_range", {-40, 60}},
-                    {"tiles", {{"size", 1024}}},
-                    {"matcher",
-                     {{"speckle_size", 25},
-                      {"speckle_range", 1},
-                      {"uniqueness", 1},
-                      {"left_right_tau", 1},
-                      {"subpixel_from", "costs"}}},
-                    {"dsm", {{"like", "scene/gt_dsm.tif"}, {"aggregation", "max"}}},
-                    {"output", "out"}};
-  write_text(scratch / "config.json", doc.dump());
-  CommandResult r =
-      run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
+class PipelineDiachronic : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new ScratchDir;
+    const synth::DatasetSpec spec = synth::preset_spec("diachronic");
+    synth::write_dataset(spec, {scratch_->path() / "scene", false, false, "plain", "SYN", {}},
+                         {"test", "0", "test", "x"}, Execution{});
+  }
+  static void TearDownTestSuite() { delete scratch_; }
+
+  // Runs diastereo on the winter/summer pair (one tile) into `name`, with `extra` keys.
+  static CommandResult run(const std::string& name, const json& extra) {
+    json doc = {{"images", {"scene/winter.tif", "scene/summer.tif"}},
+                {"altitude_range", {-40, 60}},
+                {"tiles", {{"size", 1024}}},
+                {"dsm", {{"like", "scene/gt_dsm.tif"}}},
+                {"output", name}};
+    doc.merge_patch(extra);
+    write_text(*scratch_ / (name + ".json"), doc.dump());
+    return run_tool("diastereo", "run " + shell_quoted(*scratch_ / (name + ".json")) + " --quiet");
+  }
+  static fs::path out(const std::string& name) { return scratch_->path() / name; }
+
+  static inline ScratchDir* scratch_ = nullptr;
+};
+
+TEST_F(PipelineDiachronic, ClassicalPathRunsAndIsPoor) {
+  const json milestone1_filters = {{"matcher",
+                                    {{"speckle_size", 25},
+                                     {"speckle_range", 1},
+                                     {"uniqueness", 1},
+                                     {"left_right_tau", 1},
+                                     {"subpixel_from", "costs"}}},
+                                   {"dsm", {{"aggregation", "max"}}}};
+  CommandResult r = run("poor", milestone1_filters);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const json log = io::read_sidecar(scratch.path() / "out" / "run.json", "run");
-  const fs::path unit = scratch.path() / "out" / log["units"][0]["dir"].get<std::string>();
+  const json log = io::read_sidecar(out("poor") / "run.json", "run");
+  const fs::path unit = out("poor") / log["units"][0]["dir"].get<std::string>();
   const json rect = io::read_sidecar(unit / "rect" / "rect.json", "rectification");
   EXPECT_FALSE(rect["fallback"].is_null());
-  r = run_tool("eval-mae", "--pred " + shell_quoted(scratch.path() / "out" / "dsm.tif") + " --gt " +
-                               shell_quoted(scratch.path() / "scene" / "gt_dsm.tif") + " -o " +
-                               shell_quoted(scratch.path() / "out" / "report.json") + " --quiet");
+  r = run_tool("eval-mae", "--pred " + shell_quoted(out("poor") / "dsm.tif") + " --gt " +
+                               shell_quoted(scratch_->path() / "scene" / "gt_dsm.tif") + " -o " +
+                               shell_quoted(out("poor") / "report.json") + " --quiet");
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const json report = io::read_sidecar(scratch.path() / "out" / "report.json", "evaluation");
+  const json report = io::read_sidecar(out("poor") / "report.json", "evaluation");
   const double mae = report["variants"]["raw"]["mae"].get<double>();
   std::cout << "diachronic classical MAE " << mae << " m\n";
   EXPECT_LT(mae, 15.0);
@@ -317,22 +333,11 @@ TEST(PipelineDiachronic, ClassicalPathRunsAndIsPoor) {
 // The same pair with the default filters: the tile keeps under 5 % of its pixels, fails its
 // checks with the pair's whole range too, and the run exits 5 naming the unit, with no DSM
 // that looks finished.
-TEST(PipelineDiachronic, DefaultFiltersRefuseTheSeasonChangeHonestly) {
-  ScratchDir scratch;
-  const synth::DatasetSpec spec = synth::preset_spec("diachronic");
-  synth::write_dataset(spec, {scratch.path() / "scene", false, false, "plain", "SYN", {}},
-                       {"test", "0", "test", "x"}, Execution{});
-  const json doc = {{"images", {"scene/winter.tif", "scene/summer.tif"}},
-                    {"altitude_range", {-40, 60}},
-                    {"tiles", {{"size", 1024}}},
-                    {"dsm", {{"like", "scene/gt_dsm.tif"}}},
-                    {"output", "out"}};
-  write_text(scratch / "config.json", doc.dump());
-  const CommandResult r =
-      run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
+TEST_F(PipelineDiachronic, DefaultFiltersRefuseTheSeasonChangeHonestly) {
+  const CommandResult r = run("refused", json::object());
   EXPECT_EQ(r.exit_code, 5) << r.err;
   EXPECT_NE(r.err.find("got a height"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(scratch.path() / "out" / "dsm.tif"));
+  EXPECT_FALSE(fs::exists(out("refused") / "dsm.tif"));
 }
 
 // The real Pléiades pair over s2p's test ROI (700 px), on s2p's DSM grid, at the pipeline's
