@@ -29,6 +29,7 @@ diastereo_add_module(synth DEPS diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(match DEPS diastereo_rpc diastereo_io ${OpenCV_LIBS} Eigen3::Eigen)
 target_include_directories(diastereo_match SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 diastereo_add_module(rectify DEPS diastereo_match diastereo_rpc diastereo_io Eigen3::Eigen)
+diastereo_add_module(bundle DEPS diastereo_match diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(stereo DEPS diastereo_rectify diastereo_io)
 # The AVX2 / AVX-512 copies of the hot loops (core/simd.hpp) must write the bytes the SSE2 build
 # writes: no fused multiply-add contraction where a target offers FMA.
@@ -38,7 +39,7 @@ endif()
 diastereo_add_module(dsm DEPS diastereo_io diastereo_core Eigen3::Eigen nlohmann_json::nlohmann_json)
 diastereo_add_module(eval DEPS diastereo_rectify diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(triangulate DEPS diastereo_rectify diastereo_rpc diastereo_io)
-diastereo_add_module(pipeline DEPS diastereo_triangulate diastereo_dsm diastereo_stereo diastereo_rectify diastereo_match)
+diastereo_add_module(pipeline DEPS diastereo_triangulate diastereo_dsm diastereo_stereo diastereo_rectify diastereo_bundle diastereo_match)
 # The command-line layer every executable shares (not a pipeline stage).
 diastereo_add_module(cli DEPS diastereo_core diastereo_io GDAL::GDAL PROJ::proj ${OpenCV_LIBS} CLI11::CLI11)
 target_include_directories(diastereo_cli SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})

@@ -78,7 +78,9 @@ int run(const Options& opt, const cli::Context& ctx) {
 int plan(const Options& opt, const cli::Context& ctx) {
   pipeline::Config config = pipeline::read_config(opt.config);
   if (!opt.out.empty()) config.output = fs::absolute(opt.out);
-  const pipeline::Plan plan = pipeline::make_plan(config);
+  // Bundle adjustment runs here, once, so that every array task reads the corrected RPCs.
+  const pipeline::Plan plan = pipeline::make_plan(
+      pipeline::with_bundle_adjustment(config, opt.force, ctx.provenance(), ctx.execution()));
   const fs::path path = opt.plan.empty() ? config.output / "plan.json" : fs::path(opt.plan);
   if (!path.parent_path().empty()) fs::create_directories(path.parent_path());
   pipeline::write_plan(path, plan, ctx.provenance());

@@ -17,6 +17,7 @@ struct Options {
   std::vector<std::string> inputs;
   std::vector<double> bounds;
   std::string aggregation = "max", sigma = "inf", fuse = "none", crs, t_srs;
+  bool no_register = false;
 };
 
 // One positional argument = one pair; its clouds are separated by commas.
@@ -50,7 +51,8 @@ int run(Options& opt, const cli::Context& ctx) {
     job.bounds = dsm::Bounds{opt.bounds[0], opt.bounds[1], opt.bounds[2], opt.bounds[3]};
   job.accumulate.aggregation = dsm::parse_aggregation(opt.aggregation);
   job.accumulate.sigma = parse_sigma(opt.sigma);
-  job.fusion = dsm::parse_fusion(opt.fuse);
+  job.fusion.method = dsm::parse_fusion(opt.fuse);
+  job.fusion.register_heights = !opt.no_register;
   if (!opt.crs.empty()) job.crs_epsg = dsm::parse_epsg(opt.crs, "--crs");
   if (!opt.t_srs.empty()) job.t_srs_epsg = dsm::parse_epsg(opt.t_srs, "--t-srs");
   const auto progress = ctx.progress("rasterize-dsm");
@@ -79,7 +81,10 @@ int main(int argc, char** argv) {
        "in it; --radius spreads points to neighbouring cells, --sigma weights the mean by "
        "distance (plyflatten). Each positional argument is one stereo pair: separate several "
        "clouds of the same pair (tiles) with commas; --fuse median rasterizes each pair on the "
-       "common grid and takes the per-cell median of the pairs. Writes a float32 GeoTIFF (NaN "
+       "common grid, registers them in height to the first (the median of their differences is "
+       "removed, the mean offset put back) and takes the per-cell median of the pairs; --fuse "
+       "average_if_close also drops cells where the pairs spread more than --fusion-threshold "
+       "(s2p). Writes a float32 GeoTIFF (NaN "
        "nodata) and the sidecar X.json.",
        "rasterize-dsm tri/cloud.json -o dsm.tif --resolution 0.5 --quicklook dsm.png\n"
        "  rasterize-dsm p1/t1.ply,p1/t2.ply p2/t1.ply,p2/t2.ply -o dsm.tif --fuse median\n"
@@ -108,9 +113,19 @@ int main(int argc, char** argv) {
                  "Gaussian weight of the mean, in CRS units (inf: equal weights)")
       ->capture_default_str();
   app.add_option("--fuse", opt.fuse,
-                 "Fusion of the pairs: none (all clouds in one raster) or median")
-      ->check(CLI::IsMember({"none", "median"}))
+                 "Fusion of the pairs: none (all clouds in one raster), median or "
+                 "average_if_close")
+      ->check(CLI::IsMember({"none", "median", "average_if_close"}))
       ->capture_default_str();
+  app.add_option("--fusion-threshold", job.fusion.close_m,
+                 "average_if_close: the largest spread of the pairs kept, in metres")
+      ->capture_default_str();
+  app.add_flag("--no-register", opt.no_register,
+               "Fuse the pairs as they are, without removing their height offsets");
+  app.add_option("--pair-count", job.pair_count,
+                 "With fusion: also write the number of pairs per cell (uint16 GeoTIFF)");
+  app.add_option("--spread", job.spread,
+                 "With fusion: also write the pairs' spread per cell (float32 GeoTIFF, m)");
   app.add_option("--fill-holes", job.fill_holes,
                  "Fill NaN holes of at most N cells from their lower rim (0: off)")
       ->capture_default_str();

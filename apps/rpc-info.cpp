@@ -38,6 +38,10 @@ void print_summary(const json& s, std::ostream& out) {
   else
     out << "Image size:  unknown (RPC domain x " << d["x_min"] << " .. " << d["x_max"] << ", y "
         << d["y_min"] << " .. " << d["y_max"] << ")\n";
+  if (s.contains("correction") && !s["correction"].is_null())
+    out << "Correction:  dx " << s["correction"]["dx_px"] << " px, dy " << s["correction"]["dy_px"]
+        << " px against " << s["correction"]["reference"].get<std::string>()
+        << " (bundle-adjust; included in the offsets)\n";
   out << std::setprecision(12) << "Offsets:     row " << rpc["row_offset"] << ", col "
       << rpc["col_offset"] << ", lat " << rpc["lat_offset"] << ", lon " << rpc["lon_offset"]
       << ", alt " << rpc["alt_offset"] << '\n'

@@ -7,16 +7,178 @@
 #include "diastereo/core/error.hpp"
 
 namespace diastereo::dsm {
+namespace {
 
-ImageF fuse_median(const std::vector<ImageF>& dsms) {
-  if (dsms.empty()) throw_usage_error("fuse_median: no DSM to fuse");
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+void check_same_size(const std::vector<ImageF>& dsms, const char* who) {
+  if (dsms.empty()) throw_usage_error(who, ": no DSM to fuse");
   const int w = dsms[0].width(), h = dsms[0].height();
   for (const ImageF& dsm : dsms)
     if (dsm.width() != w || dsm.height() != h || dsm.bands() != 1)
-      throw_usage_error("fuse_median: the DSMs differ in size (", dsm.width(), "x", dsm.height(),
-                        " and ", w, "x", h, ")");
-  ImageF out(w, h, 1, std::numeric_limits<float>::quiet_NaN());
+      throw_usage_error(who, ": the DSMs differ in size (", dsm.width(), "x", dsm.height(), " and ",
+                        w, "x", h, ")");
+}
+
+// The median of `values` (reordered), the mean of the two middle ones for an even count.
+double median_of(std::vector<double>& values) {
+  const std::size_t n = values.size(), mid = n / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  const double upper = values[mid];
+  if (n % 2) return upper;
+  return 0.5 * (*std::max_element(values.begin(), values.begin() + mid) + upper);
+}
+
+double quantile_of(std::vector<double>& values, double q) {
+  const std::size_t k = std::min(values.size() - 1, static_cast<std::size_t>(q * values.size()));
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[k];
+}
+
+// b − a over the common cells, on a lattice of at most kAgreementSamples cells so that many
+// pairs over a large grid stay cheap; the stride depends on the grid only (deterministic).
+std::vector<double> differences(const ImageF& a, const ImageF& b) {
+  const std::size_t cells = a.size();
+  const std::size_t stride = std::max<std::size_t>(1, cells / kAgreementSamples);
+  std::vector<double> d;
+  for (std::size_t i = 0; i < cells; i += stride) {
+    const float va = a.values()[i], vb = b.values()[i];
+    if (std::isfinite(va) && std::isfinite(vb)) d.push_back(double(vb) - va);
+  }
+  return d;
+}
+
+std::vector<Agreement> all_agreements(const std::vector<ImageF>& dsms) {
+  std::vector<Agreement> out;
+  for (std::size_t i = 0; i < dsms.size(); ++i)
+    for (std::size_t j = i + 1; j < dsms.size(); ++j) {
+      Agreement a = agreement(dsms[i], dsms[j]);
+      a.a = static_cast<int>(i), a.b = static_cast<int>(j);
+      out.push_back(a);
+    }
+  return out;
+}
+
+std::vector<PairOffset> register_to_first(const std::vector<ImageF>& dsms,
+                                          const FusionOptions& options) {
+  std::vector<PairOffset> offsets(dsms.size());
+  offsets[0].common_cells = std::count_if(dsms[0].values().begin(), dsms[0].values().end(),
+                                          [](float v) { return std::isfinite(v); });
+  for (std::size_t g = 1; g < dsms.size(); ++g) {
+    std::vector<double> d = differences(dsms[0], dsms[g]);
+    const std::size_t stride = std::max<std::size_t>(1, dsms[0].size() / kAgreementSamples);
+    offsets[g].common_cells = d.size() * stride;  // the sampled count, scaled back
+    if (!options.register_heights || offsets[g].common_cells < options.min_common_cells) continue;
+    offsets[g].offset_m = median_of(d);
+    offsets[g].registered = true;
+  }
+  return offsets;
+}
+
+// The fused height of one cell from its pairs' (registered) heights; NaN where the method
+// refuses the cell.
+float fuse_cell(std::vector<float>& values, const FusionOptions& options, float& spread) {
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  spread = n >= 2 ? values.back() - values.front() : kNaN;
+  if (options.method == Fusion::AverageIfClose && n >= 2 && !(spread <= options.close_m))
+    return kNaN;
+  return n % 2 ? values[n / 2]
+               : static_cast<float>(0.5 * (double(values[n / 2 - 1]) + values[n / 2]));
+}
+
+}  // namespace
+
+Fusion parse_fusion(const std::string& name) {
+  if (name == "none") return Fusion::None;
+  if (name == "median") return Fusion::Median;
+  if (name == "average_if_close") return Fusion::AverageIfClose;
+  throw_usage_error("unknown fusion \"", name, "\"; expected none, median or average_if_close");
+}
+
+const char* to_string(Fusion fusion) {
+  switch (fusion) {
+    case Fusion::Median: return "median";
+    case Fusion::AverageIfClose: return "average_if_close";
+    case Fusion::None: break;
+  }
+  return "none";
+}
+
+void check_options(const FusionOptions& options) {
+  if (!(options.close_m > 0) || !std::isfinite(options.close_m))
+    throw_usage_error("the fusion threshold must be a positive number of metres, got ",
+                      options.close_m);
+}
+
+Agreement agreement(const ImageF& a, const ImageF& b) {
+  if (a.width() != b.width() || a.height() != b.height())
+    throw_usage_error("agreement: the DSMs differ in size (", a.width(), "x", a.height(), " and ",
+                      b.width(), "x", b.height(), ")");
+  Agreement out;
+  std::vector<double> d = differences(a, b);
+  const std::size_t stride = std::max<std::size_t>(1, a.size() / kAgreementSamples);
+  out.common_cells = d.size() * stride;
+  if (d.empty()) {
+    out.median_m = out.median_abs_m = out.p90_abs_m = std::numeric_limits<double>::quiet_NaN();
+    return out;
+  }
+  out.median_m = median_of(d);
+  for (double& v : d) v = std::abs(v);
+  out.median_abs_m = median_of(d);
+  out.p90_abs_m = quantile_of(d, 0.9);
+  return out;
+}
+
+FusedDsm fuse_pairs(std::vector<ImageF> dsms, const FusionOptions& options) {
+  check_same_size(dsms, "fuse_pairs");
+  check_options(options);
+  if (options.method == Fusion::None)
+    throw_usage_error("fuse_pairs: fusion none puts every cloud in one grid; nothing to fuse");
+  FusedDsm out;
+  out.before = all_agreements(dsms);
+  out.offsets = register_to_first(dsms, options);
+  double sum = 0;
+  int registered = 1;  // pair 0, offset 0
+  for (const PairOffset& o : out.offsets)
+    if (o.registered) sum += o.offset_m, ++registered;
+  out.offset_added_m = sum / registered;
+  for (std::size_t g = 0; g < dsms.size(); ++g)
+    if (out.offsets[g].offset_m != 0)
+      for (float& v : dsms[g].values()) v = static_cast<float>(v - out.offsets[g].offset_m);
+  out.after = all_agreements(dsms);
+
+  const int w = dsms[0].width(), h = dsms[0].height();
+  out.dsm = ImageF(w, h, 1, kNaN);
+  out.spread = ImageF(w, h, 1, kNaN);
+  out.pairs = Image<std::uint16_t>(w, h, 1, 0);
+  const std::ptrdiff_t cells = static_cast<std::ptrdiff_t>(out.dsm.size());
+  const float added = static_cast<float>(out.offset_added_m);
+#pragma omp parallel
+  {
+    std::vector<float> values;
+#pragma omp for schedule(static)
+    for (std::ptrdiff_t i = 0; i < cells; ++i) {
+      values.clear();
+      for (const ImageF& dsm : dsms)
+        if (std::isfinite(dsm.values()[i])) values.push_back(dsm.values()[i]);
+      out.pairs.values()[i] =
+          static_cast<std::uint16_t>(std::min<std::size_t>(values.size(), 65535));
+      if (values.empty()) continue;
+      float spread = kNaN;
+      const float z = fuse_cell(values, options, spread);
+      out.spread.values()[i] = spread;
+      out.dsm.values()[i] = std::isfinite(z) ? z + added : kNaN;
+    }
+  }
+  return out;
+}
+
+ImageF fuse_median(const std::vector<ImageF>& dsms) {
+  check_same_size(dsms, "fuse_median");
+  ImageF out(dsms[0].width(), dsms[0].height(), 1, kNaN);
   const std::ptrdiff_t cells = static_cast<std::ptrdiff_t>(out.size());
+  const FusionOptions plain{Fusion::Median, 3.0, false, 0};
 #pragma omp parallel
   {
     std::vector<float> values;
@@ -26,11 +188,8 @@ ImageF fuse_median(const std::vector<ImageF>& dsms) {
       for (const ImageF& dsm : dsms)
         if (std::isfinite(dsm.values()[i])) values.push_back(dsm.values()[i]);
       if (values.empty()) continue;
-      std::sort(values.begin(), values.end());
-      const std::size_t n = values.size();
-      out.values()[i] = n % 2
-                            ? values[n / 2]
-                            : static_cast<float>(0.5 * (double(values[n / 2 - 1]) + values[n / 2]));
+      float spread = kNaN;
+      out.values()[i] = fuse_cell(values, plain, spread);
     }
   }
   return out;

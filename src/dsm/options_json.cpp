@@ -4,10 +4,6 @@ namespace diastereo::dsm {
 
 using nlohmann::json;
 
-const char* to_string(Fusion fusion) {
-  return fusion == Fusion::Median ? "median" : "none";
-}
-
 void read_rasterize_keys(io::JsonSection& s, RasterizeJob& job, const std::filesystem::path& base) {
   s.get("resolution", job.resolution);
   s.require(job.resolution > 0, "resolution", "positive (metres)");
@@ -17,10 +13,13 @@ void read_rasterize_keys(io::JsonSection& s, RasterizeJob& job, const std::files
   s.get("aggregation", aggregation);
   s.require_known_name("aggregation", aggregation, parse_aggregation);
   job.accumulate.aggregation = parse_aggregation(aggregation);
-  std::string fusion = to_string(job.fusion);
+  std::string fusion = to_string(job.fusion.method);
   s.get("fusion", fusion);
   s.require_known_name("fusion", fusion, parse_fusion);
-  job.fusion = parse_fusion(fusion);
+  job.fusion.method = parse_fusion(fusion);
+  s.get("fusion_threshold", job.fusion.close_m);
+  s.require(job.fusion.close_m > 0, "fusion_threshold", "positive (metres)");
+  s.get("register_heights", job.fusion.register_heights);
   std::optional<std::array<double, 4>> bounds;
   s.numbers("bounds", bounds);
   if (bounds) {
@@ -37,7 +36,9 @@ void write_rasterize_keys(const RasterizeJob& job, json& section) {
   section["resolution"] = job.resolution;
   section["epsg"] = job.t_srs_epsg ? json(job.t_srs_epsg) : json(nullptr);
   section["aggregation"] = to_string(job.accumulate.aggregation);
-  section["fusion"] = to_string(job.fusion);
+  section["fusion"] = to_string(job.fusion.method);
+  section["fusion_threshold"] = job.fusion.close_m;
+  section["register_heights"] = job.fusion.register_heights;
   section["bounds"] =
       job.bounds
           ? json({job.bounds->x_min, job.bounds->y_min, job.bounds->x_max, job.bounds->y_max})

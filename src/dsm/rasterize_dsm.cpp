@@ -15,12 +15,6 @@ namespace diastereo::dsm {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-Fusion parse_fusion(const std::string& name) {
-  if (name == "none") return Fusion::None;
-  if (name == "median") return Fusion::Median;
-  throw_usage_error("unknown fusion \"", name, "\"; expected none or median");
-}
-
 namespace {
 
 struct SourceStats {
@@ -30,6 +24,7 @@ struct SourceStats {
 struct GroupResult {
   ImageF dsm;
   Image<std::uint32_t> counts;
+  std::optional<FusedDsm> fused;  // with fusion of two groups or more (its dsm moved out)
 };
 
 struct OutputCrs {
@@ -49,6 +44,7 @@ void check_job(const RasterizeJob& job) {
     throw_usage_error("--of must be GTiff or COG, got ", job.format);
   if (job.chunk_points == 0) throw_usage_error("the chunk size must be at least one point");
   check_options(job.accumulate);
+  check_options(job.fusion);
   if (job.fill_holes < 0) throw_usage_error("--fill-holes must be >= 0, got ", job.fill_holes);
 }
 
@@ -115,11 +111,11 @@ void check_memory(const RasterizeJob& job, const Grid& grid,
     std::size_t points = 0;
     for (const CloudSource& source : group) points += source.count;
     largest_group =
-        std::max(largest_group, job.fusion == Fusion::None ? total_points(groups) : points);
+        std::max(largest_group, job.fusion.method == Fusion::None ? total_points(groups) : points);
   }
   const double splat = std::pow(2.0 * job.accumulate.radius + 1, 2);
   bytes += static_cast<double>(largest_group) * splat * bytes_per_point(job.accumulate);
-  if (job.fusion == Fusion::Median) bytes += cells * (4.0 + 4.0) * groups.size();
+  if (job.fusion.method != Fusion::None) bytes += cells * (4.0 * groups.size() + 10.0);
   bytes += static_cast<double>(std::min(job.chunk_points, largest_group + 1)) * 64;
   const double mib = bytes / (1 << 20);
   if (mib > job.memory_limit_mb)
@@ -157,11 +153,11 @@ GroupResult rasterize_all(const RasterizeJob& job,
                           const std::vector<std::vector<CloudSource>>& groups, const Grid& grid,
                           const OutputCrs& crs, std::vector<SourceStats>& stats,
                           ProgressCounter& progress) {
-  std::vector<std::vector<const CloudSource*>> passes(job.fusion == Fusion::None ? 1
-                                                                                 : groups.size());
+  std::vector<std::vector<const CloudSource*>> passes(
+      job.fusion.method == Fusion::None ? 1 : groups.size());
   for (std::size_t g = 0; g < groups.size(); ++g)
     for (const CloudSource& source : groups[g])
-      passes[job.fusion == Fusion::None ? 0 : g].push_back(&source);
+      passes[job.fusion.method == Fusion::None ? 0 : g].push_back(&source);
   std::vector<ImageF> dsms;
   GroupResult total;
   total.counts = Image<std::uint32_t>(grid.width, grid.height, 1, 0);
@@ -173,7 +169,12 @@ GroupResult rasterize_all(const RasterizeJob& job,
       total.counts.values()[i] += one.counts.values()[i];
     dsms.push_back(std::move(one.dsm));
   }
-  total.dsm = dsms.size() == 1 ? std::move(dsms[0]) : fuse_median(dsms);
+  if (dsms.size() == 1) {
+    total.dsm = std::move(dsms[0]);
+    return total;
+  }
+  total.fused = fuse_pairs(std::move(dsms), job.fusion);
+  total.dsm = std::move(total.fused->dsm);
   return total;
 }
 
@@ -191,6 +192,33 @@ json source_json(const fs::path& sidecar, const CloudSource& source, const Sourc
           {"points_outside", s.points - s.invalid - s.in_grid}};
 }
 
+json agreement_json(const std::vector<Agreement>& list) {
+  json out = json::array();
+  auto number = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  for (const Agreement& a : list)
+    out.push_back({{"pairs", {a.a, a.b}},
+                   {"common_cells", a.common_cells},
+                   {"median_m", number(a.median_m)},
+                   {"median_abs_m", number(a.median_abs_m)},
+                   {"p90_abs_m", number(a.p90_abs_m)}});
+  return out;
+}
+
+// Per pair its offset, and the pairwise agreement before and after removing the offsets: what
+// tells a user whether the pairs' RPCs agree (docs/rasterize-dsm.md).
+json registration_json(const FusedDsm& fused) {
+  json offsets = json::array();
+  for (std::size_t g = 0; g < fused.offsets.size(); ++g)
+    offsets.push_back({{"group", g},
+                       {"offset_m", fused.offsets[g].offset_m},
+                       {"common_cells", fused.offsets[g].common_cells},
+                       {"registered", fused.offsets[g].registered}});
+  return {{"offsets", offsets},
+          {"offset_added_m", fused.offset_added_m},
+          {"agreement_before", agreement_json(fused.before)},
+          {"agreement_after", agreement_json(fused.after)}};
+}
+
 json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
   json params = {
       {"resolution", {grid.dx, grid.dy}},
@@ -203,7 +231,9 @@ json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
       {"aggregation", to_string(job.accumulate.aggregation)},
       {"radius", job.accumulate.radius},
       {"sigma", std::isfinite(job.accumulate.sigma) ? json(job.accumulate.sigma) : json(nullptr)},
-      {"fuse", job.fusion == Fusion::Median ? "median" : "none"},
+      {"fuse", to_string(job.fusion.method)},
+      {"fusion_threshold_m", job.fusion.close_m},
+      {"register_heights", job.fusion.register_heights},
       {"fill_holes", job.fill_holes},
       {"crs", job.crs_epsg > 0 ? json(job.crs_epsg) : json(nullptr)},
       {"t_srs", job.t_srs_epsg > 0 ? json(job.t_srs_epsg) : json(nullptr)},
@@ -228,6 +258,14 @@ void write_outputs(const RasterizeJob& job, const Grid& grid, const GroupResult&
     options.band_descriptions = {"points per cell"};
     io::write_raster(job.count, result.counts, options);
   }
+  if (result.fused && !job.pair_count.empty()) {
+    options.band_descriptions = {"pairs with a height per cell"};
+    io::write_raster(job.pair_count, result.fused->pairs, options);
+  }
+  if (result.fused && !job.spread.empty()) {
+    options.band_descriptions = {"spread of the pairs' registered heights (max - min, m)"};
+    io::write_raster(job.spread, result.fused->spread, options);
+  }
   if (!job.quicklook.empty()) write_quicklook(job.quicklook, result.dsm, grid);
 }
 
@@ -240,7 +278,8 @@ json run_rasterize(const RasterizeJob& job, const io::Provenance& provenance,
   std::vector<fs::path> clouds;
   for (const auto& group : job.groups) clouds.insert(clouds.end(), group.begin(), group.end());
   clouds.push_back(job.like);
-  io::refuse_output_over_inputs({job.output, job.count, job.quicklook}, clouds);
+  io::refuse_output_over_inputs({job.output, job.count, job.quicklook, job.pair_count, job.spread},
+                                clouds);
   const std::vector<std::vector<CloudSource>> groups = open_sources(job);
   const std::optional<Grid> like =
       job.like.empty() ? std::nullopt : std::optional(grid_like(job.like));
@@ -288,7 +327,8 @@ json run_rasterize(const RasterizeJob& job, const io::Provenance& provenance,
   doc["crs"] = crs.epsg > 0 ? json("EPSG:" + std::to_string(crs.epsg)) : json(grid.crs_wkt);
   doc["epsg"] = crs.epsg;
   doc["aggregation"] = to_string(job.accumulate.aggregation);
-  doc["fusion"] = job.fusion == Fusion::Median ? "median" : "none";
+  doc["fusion"] = to_string(result.fused ? job.fusion.method : Fusion::None);
+  if (result.fused) doc["registration"] = registration_json(*result.fused);
   doc["pairs"] = groups.size();
   doc["sources"] = sources;
   doc["counts"] = {{"points", points},
@@ -300,11 +340,14 @@ json run_rasterize(const RasterizeJob& job, const io::Provenance& provenance,
                    {"hole_cells_filled", filled}};
   doc["height_range_m"] = {lowest, highest};
   json files = {{"dsm", io::path_for_sidecar(sidecar, fs::absolute(job.output))}};
-  files["count"] = job.count.empty() ? json(nullptr)
-                                     : json(io::path_for_sidecar(sidecar, fs::absolute(job.count)));
-  files["quicklook"] = job.quicklook.empty()
-                           ? json(nullptr)
-                           : json(io::path_for_sidecar(sidecar, fs::absolute(job.quicklook)));
+  auto optional_file = [&](const fs::path& path, bool written) {
+    return path.empty() || !written ? json(nullptr)
+                                    : json(io::path_for_sidecar(sidecar, fs::absolute(path)));
+  };
+  files["count"] = optional_file(job.count, true);
+  files["pair_count"] = optional_file(job.pair_count, result.fused.has_value());
+  files["spread"] = optional_file(job.spread, result.fused.has_value());
+  files["quicklook"] = optional_file(job.quicklook, true);
   doc["files"] = files;
   doc["timings_s"] = {
       {"total", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};

@@ -131,6 +131,7 @@ Config parse_config(const json& doc, const fs::path& base_dir, const std::string
   if (c.altitude_range && ((*c.altitude_range)[0] < -1000 || (*c.altitude_range)[1] > 10000))
     top.fail("altitude_range", "within [-1000, 10000] m above the ellipsoid");
   top.path("dem", c.dem, base);
+  top.get("bundle_adjust", c.bundle_adjust);
   parse_section(top.child("rectification"),
                 [&](Section& s) { rectify::read_rectify_keys(s, c.rectification, base); });
   parse_matcher(top.child("matcher"), c.matcher, base);
@@ -194,6 +195,7 @@ json to_json(const Config& c) {
           {"synchronic_days", c.synchronic_days},
           {"altitude_range", c.altitude_range ? json(*c.altitude_range) : json(nullptr)},
           {"dem", io::optional_path_json(c.dem)},
+          {"bundle_adjust", c.bundle_adjust},
           {"rectification", rectification},
           {"matcher", matcher},
           {"tiles", {{"size", c.tiles.size}, {"margin", c.tiles.margin}}},

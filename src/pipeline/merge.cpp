@@ -27,8 +27,13 @@ dsm::RasterizeJob rasterize_job(const Plan& plan,
   for (const auto& [pair, files] : clouds) job.groups.push_back(files);
   job.output = plan.config.output / "dsm.tif";
   if (plan.config.dsm.quicklook) job.quicklook = plan.config.output / "dsm.png";
+  job.count = plan.config.output / "dsm_count.tif";
+  if (clouds.size() > 1 && job.fusion.method != dsm::Fusion::None) {
+    job.pair_count = plan.config.output / "dsm_pairs.tif";
+    job.spread = plan.config.output / "dsm_spread.tif";
+  }
   if (!job.like.empty()) job.t_srs_epsg = 0;  // the like raster's CRS
-  if (job.groups.size() == 1) job.fusion = dsm::Fusion::None;
+  if (job.groups.size() == 1) job.fusion.method = dsm::Fusion::None;
   return job;
 }
 

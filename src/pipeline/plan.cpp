@@ -6,6 +6,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/match/dates.hpp"
 #include "diastereo/pipeline/images.hpp"
@@ -133,9 +134,16 @@ std::string unit_fingerprint(const Plan& plan, const Unit& unit) {
   for (const char* key : {"output", "threads", "parallel_units", "dsm", "pairs", "schema"})
     c.erase(key);
   const json& img = c["images"];
+  // An RPC file is named by its path; its content counts too, so that a corrected RPC (a
+  // bundle adjustment run again, an edited sidecar) recomputes the units that read it.
+  auto rpc_digest = [&](int image) {
+    const fs::path& rpc = plan.config.images[image].rpc;
+    return rpc.empty() || !fs::exists(rpc) ? json(nullptr) : json(io::sha256_file(rpc));
+  };
   const json subject = {{"unit", unit_json(unit)},
                         {"left", img[unit.left]},
                         {"right", img[unit.right]},
+                        {"rpc_sha256", {rpc_digest(unit.left), rpc_digest(unit.right)}},
                         {"config", c},
                         {"epsg", plan.config.dsm.raster.t_srs_epsg}};
   return stable_hash(subject.dump());

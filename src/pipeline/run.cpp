@@ -47,6 +47,22 @@ json range_summary(const std::vector<UnitReport>& units) {
   return {{"range_sources", sources}, {"retried", retried}};
 }
 
+// The shifts and residuals of bundle.json, for run.json (null without bundle adjustment).
+json bundle_summary(const json& report) {
+  if (report.is_null()) return nullptr;
+  json images = json::array();
+  for (const json& image : report.at("images"))
+    images.push_back({{"rpc", "bundle/" + image.at("rpc").get<std::string>()},
+                      {"dx_px", image.at("dx_px")},
+                      {"dy_px", image.at("dy_px")},
+                      {"observations", image.at("observations")}});
+  return {{"report", "bundle/bundle.json"},
+          {"images", images},
+          {"tracks", report.at("tracks")},
+          {"rms_before_px", report.at("rms_before_px")},
+          {"rms_after_px", report.at("rms_after_px")}};
+}
+
 json stage_totals(const std::vector<UnitReport>& units) {
   json totals = json::object();
   for (const UnitReport& r : units)
@@ -114,7 +130,6 @@ std::vector<int> RunReport::failed() const {
 RunReport run_pipeline(const Config& config, const RunOptions& options,
                        const io::Provenance& provenance, const Execution& execution) {
   const Clock::time_point start = Clock::now();
-  const Plan plan = make_plan(config);
   std::error_code error;
   fs::create_directories(config.output, error);
   if (error || !fs::is_directory(config.output))
@@ -122,6 +137,12 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
                         ": /output: cannot create the folder ", config.output.string(), " (",
                         error ? error.message() : std::string("a file is in the way"),
                         "); give a folder this user can write");
+  const Clock::time_point bundle_start = Clock::now();
+  json bundle_report = nullptr;
+  const Plan plan = make_plan(with_bundle_adjustment(
+      config, options.force || (options.from && *options.from == Stage::Rectify), provenance,
+      execution, &bundle_report));
+  const double bundle_s = std::chrono::duration<double>(Clock::now() - bundle_start).count();
   write_plan(config.output / "plan.json", plan, provenance);
   json resolved = to_json(plan.config);
   io::write_sidecar(config.output / "config.resolved.json", resolved);
@@ -146,13 +167,20 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
   json doc = io::make_sidecar(kRunKind, provenance, {{"config", config.source}}, resolved);
   json units = json::array();
   for (const UnitReport& u : report.units) units.push_back(unit_json(u));
+  doc["bundle_adjustment"] = bundle_summary(bundle_report);
   doc["surveys"] = surveys;
   doc["units"] = units;
   doc["tiles"] = range_summary(report.units);
   doc["failed"] = report.failed();
   doc["dsm"] = report.merge.dsm.is_null() ? json(nullptr) : json("dsm.tif");
+  // The pairs' agreement before and after height registration (dsm.json has the offsets too):
+  // the first thing to read when several pairs disagree.
+  doc["pair_agreement"] = report.merge.dsm.is_object() && report.merge.dsm.contains("registration")
+                              ? report.merge.dsm["registration"]
+                              : json(nullptr);
   doc["merge_error"] = merge_error.empty() ? json(nullptr) : json(merge_error);
-  doc["timings_s"] = {{"survey", survey_s},
+  doc["timings_s"] = {{"bundle_adjustment", bundle_s},
+                      {"survey", survey_s},
                       {"units", units_s},
                       {"stages_summed_over_units", stage_totals(report.units)},
                       {"merge", merge_s},

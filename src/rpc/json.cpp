@@ -143,6 +143,19 @@ std::optional<std::array<int, 2>> dfc_image_size(const json& document, const std
                             positive_int(document["height"], "height", source)};
 }
 
+std::optional<ImageCorrection> sidecar_correction(const json& document, const std::string& source) {
+  const auto it = document.find("correction");
+  if (it == document.end() || it->is_null()) return std::nullopt;
+  if (!it->is_object())
+    throw_input_error(source, ": JSON field correction = ", it->dump(),
+                      "; expected {\"dx_px\", \"dy_px\", \"reference\"}");
+  ImageCorrection c;
+  c.dx_px = number(required(*it, "dx_px", "correction.", source), "correction.dx_px", source);
+  c.dy_px = number(required(*it, "dy_px", "correction.", source), "correction.dy_px", source);
+  c.reference = optional_string(*it, "reference", source).value_or("");
+  return c;
+}
+
 void check_schema(const json& document, const std::string& source) {
   const json& schema = document["schema"];
   if (!schema.is_string() || schema.get<std::string>() != kRpcJsonSchema)
@@ -164,6 +177,7 @@ RpcModel sidecar_from_json(const json& document, const std::string& source) {
   model.format =
       optional_string(document, "source_format", source).value_or(format_name::kDiastereoJson);
   model.image_size = sidecar_image_size(document, source);
+  model.correction = sidecar_correction(document, source);
   return model;
 }
 
@@ -204,6 +218,10 @@ json to_json(const RpcModel& model) {
                    {"sensor", model.sensor},
                    {"source_format", model.format}};
   if (model.image_size) document["image_size"] = *model.image_size;
+  if (model.correction)
+    document["correction"] = {{"dx_px", model.correction->dx_px},
+                              {"dy_px", model.correction->dy_px},
+                              {"reference", model.correction->reference}};
   document["rpc"] = std::move(rpc);
   return document;
 }

@@ -82,6 +82,10 @@ nlohmann::json summary_json(const RpcModel& m, const std::string& file) {
                 {"from_image_size", d.from_image_size}}},
               {"rpc", to_json(m)["rpc"]}};
   if (m.image_size) out["image_size"] = *m.image_size;
+  out["correction"] = m.correction ? json{{"dx_px", m.correction->dx_px},
+                                          {"dy_px", m.correction->dy_px},
+                                          {"reference", m.correction->reference}}
+                                   : json(nullptr);
   try {
     const GroundSampling gsd = ground_sampling_distance(m, m.alt_offset);
     out["gsd_m"] = {

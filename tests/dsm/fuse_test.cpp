@@ -32,6 +32,90 @@ TEST(FuseMedian, PerCellMedianOfTheFiniteValues) {
             ErrorKind::Usage);
 }
 
+// A terrain of 40×40 cells (a slope with a bump, so that the pairs' heights vary), seen by a
+// pair with a vertical offset, noise of a few centimetres and a hole of its own.
+ImageF pair_dsm(float offset, std::uint32_t seed, int hole_x) {
+  ImageF dsm(40, 40);
+  std::uint32_t state = seed;
+  for (int y = 0; y < 40; ++y)
+    for (int x = 0; x < 40; ++x) {
+      state = state * 1664525u + 1013904223u;
+      const float noise = (static_cast<int>((state >> 8) % 1000) - 500) * 1e-4f;  // ±5 cm
+      dsm(x, y) =
+          100 + 0.5f * x + (std::abs(x - 20) + std::abs(y - 20) < 6 ? 8.f : 0.f) + offset + noise;
+    }
+  for (int y = 0; y < 10; ++y)
+    for (int x = hole_x; x < hole_x + 10; ++x) dsm(x, y) = kNaN;
+  return dsm;
+}
+
+TEST(FusePairs, RegistrationRemovesEachPairsOffsetAndPutsTheMeanBack) {
+  // Offsets +2.35 and −2.37 m around the first pair (the Pléiades triplet of issue 16).
+  const std::vector<ImageF> dsms = {pair_dsm(0, 1, 0), pair_dsm(2.35f, 2, 10),
+                                    pair_dsm(-2.37f, 3, 20)};
+  FusionOptions options;
+  options.method = Fusion::Median;
+  const FusedDsm fused = fuse_pairs(dsms, options);
+  ASSERT_EQ(fused.offsets.size(), 3u);
+  EXPECT_FALSE(fused.offsets[0].registered);
+  EXPECT_NEAR(fused.offsets[1].offset_m, 2.35, 0.01);
+  EXPECT_NEAR(fused.offsets[2].offset_m, -2.37, 0.01);
+  EXPECT_TRUE(fused.offsets[2].registered);
+  EXPECT_EQ(fused.offsets[1].common_cells, 40u * 40 - 200);
+  EXPECT_NEAR(fused.offset_added_m, (2.35 - 2.37) / 3, 0.01);
+  ASSERT_EQ(fused.before.size(), 3u);
+  EXPECT_EQ(fused.before[2].a, 1);
+  EXPECT_EQ(fused.before[2].b, 2);
+  EXPECT_NEAR(fused.before[2].median_m, -4.72, 0.02);
+  EXPECT_NEAR(fused.before[0].median_abs_m, 2.35, 0.02);
+  EXPECT_LT(fused.after[2].p90_abs_m, 0.1);
+  // Where the three overlap, the fused height is the terrain plus the mean offset; in the
+  // first pair's hole, the other two (registered) still give it.
+  EXPECT_NEAR(fused.dsm(30, 30), 100 + 15 - 0.0067, 0.06);
+  EXPECT_NEAR(fused.dsm(5, 5), 100 + 2.5 - 0.0067, 0.06);
+  EXPECT_EQ(fused.pairs(5, 5), 2);
+  EXPECT_EQ(fused.pairs(30, 30), 3);
+  EXPECT_LT(fused.spread(30, 30), 0.11);
+
+  options.register_heights = false;  // without it the cell is the middle pair's, 0.2 m off
+  const FusedDsm raw = fuse_pairs(dsms, options);
+  EXPECT_EQ(raw.offsets[1].offset_m, 0);
+  EXPECT_NEAR(raw.dsm(5, 5), 100 + 2.5 - 0.01, 0.06);  // the mean of +2.35 and −2.37
+  EXPECT_GT(raw.spread(30, 30), 4.6);
+}
+
+TEST(FusePairs, AverageIfCloseDropsCellsWherePairsSpreadBeyondTheThreshold) {
+  ImageF a = pair_dsm(0, 1, 0), b = pair_dsm(0, 2, 0), c = pair_dsm(0, 3, 0);
+  c(30, 30) += 3.5f;  // one pair wrong at one cell: spread 3.5 m > 3
+  b(31, 30) += 2.5f;  // spread 2.5 m: kept, the median ignores it
+  FusionOptions options;
+  options.method = Fusion::AverageIfClose;
+  const FusedDsm fused = fuse_pairs({a, b, c}, options);
+  EXPECT_TRUE(std::isnan(fused.dsm(30, 30)));
+  EXPECT_NEAR(fused.dsm(31, 30), a(31, 30), 0.11);
+  EXPECT_NEAR(fused.spread(30, 30), 3.5, 0.11);
+  EXPECT_EQ(fused.pairs(30, 30), 3);
+  options.method = Fusion::Median;  // the median keeps it
+  EXPECT_NEAR(fuse_pairs({a, b, c}, options).dsm(30, 30), a(30, 30), 0.11);
+  options.close_m = 0;
+  EXPECT_EQ(test::error_from([&] { fuse_pairs({a, b}, options); }).kind(), ErrorKind::Usage);
+}
+
+TEST(FusePairs, PairsWithTooFewCommonCellsStayUnregistered) {
+  ImageF a(40, 40, 1, kNaN), b(40, 40, 1, 7.f);
+  for (int x = 0; x < 5; ++x) a(x, 0) = 1.f;  // 5 common cells < 100
+  FusionOptions options;
+  options.method = Fusion::Median;
+  const FusedDsm fused = fuse_pairs({a, b}, options);
+  EXPECT_FALSE(fused.offsets[1].registered);
+  EXPECT_EQ(fused.offsets[1].common_cells, 5u);
+  EXPECT_EQ(fused.offset_added_m, 0);
+  EXPECT_FLOAT_EQ(fused.dsm(10, 10), 7.f);
+  EXPECT_EQ(parse_fusion("average_if_close"), Fusion::AverageIfClose);
+  EXPECT_STREQ(to_string(Fusion::AverageIfClose), "average_if_close");
+  EXPECT_EQ(test::error_from([] { parse_fusion("mean"); }).kind(), ErrorKind::Usage);
+}
+
 ImageF square(int size, float value) {
   return ImageF(size, size, 1, value);
 }

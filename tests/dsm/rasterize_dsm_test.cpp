@@ -122,7 +122,8 @@ TEST(RasterizeDsm, FusesPairsByTheMedianOfTheirDsms) {
   io::write_ply(dir / "p3.ply", cloud_at({{0, 0, 10}}));
   RasterizeJob job =
       job_for(dir, {{dir / "p1.ply"}, {dir / "p2a.ply", dir / "p2b.ply"}, {dir / "p3.ply"}});
-  job.fusion = Fusion::Median;
+  job.fusion.method = Fusion::Median;
+  job.fusion.register_heights = false;
   job.count = dir / "count.tif";
   const nlohmann::json doc = run_rasterize(job, kProvenance);
   const ImageF dsm = io::read_raster(dir / "dsm.tif");
@@ -132,7 +133,7 @@ TEST(RasterizeDsm, FusesPairsByTheMedianOfTheirDsms) {
   EXPECT_EQ(doc["sources"][2]["group"], 1);
   EXPECT_EQ(io::read_raster_as<std::uint32_t>(dir / "count.tif").values(),
             (std::vector<std::uint32_t>{4, 2, 0, 0}));
-  job.fusion = Fusion::None;  // one raster of every point instead
+  job.fusion.method = Fusion::None;  // one raster of every point instead
   run_rasterize(job, kProvenance);
   EXPECT_EQ(io::read_raster(dir / "dsm.tif")(0, 0), 10.f);
 }

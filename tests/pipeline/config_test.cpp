@@ -141,10 +141,10 @@ TEST(PipelineConfig, StagesCheckTheirOwnKeysAtLoad) {
   EXPECT_EQ(c.rectification.matcher, "akaze");
   EXPECT_EQ(c.matcher.monster.device, "cpu");
   EXPECT_EQ(c.dsm.raster.t_srs_epsg, 32631);
-  EXPECT_EQ(c.dsm.raster.fusion, dsm::Fusion::None);
+  EXPECT_EQ(c.dsm.raster.fusion.method, dsm::Fusion::None);
   ASSERT_TRUE(c.dsm.raster.bounds.has_value());
   EXPECT_EQ(c.dsm.raster.bounds->y_max, 3);
-  EXPECT_EQ(parse({{"images", {"a", "b"}}}).dsm.raster.fusion, dsm::Fusion::Median);
+  EXPECT_EQ(parse({{"images", {"a", "b"}}}).dsm.raster.fusion.method, dsm::Fusion::Median);
 }
 
 TEST(PipelineConfig, PairSelections) {

@@ -1,13 +1,64 @@
 #pragma once
-// Post-processing of DSM grids: fusion of per-pair DSMs and hole filling (S2P_REFERENCE.md
-// §5.5, §6.5).
+// Post-processing of DSM grids: height registration and fusion of per-pair DSMs, and hole
+// filling (docs/design/multi-pair-fusion.md; S2P_REFERENCE.md §5.5, §6.5).
 
 #include <cstddef>
+#include <cstdint>
+#include <string>
 #include <vector>
 
 #include "diastereo/core/image.hpp"
 
 namespace diastereo::dsm {
+
+// none: every cloud in one grid (no per-pair DSM, no registration); median: per-cell median of
+// the pair DSMs; average_if_close: that median where the pairs' spread is at most
+// `close_m`, else no data (s2p's fusion_operator).
+enum class Fusion { None, Median, AverageIfClose };
+Fusion parse_fusion(const std::string& name);  // Error(Usage) naming the choices otherwise
+const char* to_string(Fusion fusion);
+
+struct FusionOptions {
+  Fusion method = Fusion::None;
+  double close_m = 3.0;  // average_if_close: the largest max − min kept (s2p's fusion_thresh)
+  // Before fusing, remove each pair's vertical offset to pair 0 (the median of their per-cell
+  // differences over the common cells), then add the mean offset back, so that a relative
+  // pointing error of one pair shifts nothing but itself.
+  bool register_heights = true;
+  // Fewer common cells than this and a pair keeps offset 0 (reported as not registered).
+  std::size_t min_common_cells = 100;
+};
+void check_options(const FusionOptions& options);  // Error(Usage)
+
+struct PairOffset {
+  double offset_m = 0;  // removed from the pair's heights before fusion
+  std::size_t common_cells = 0;
+  bool registered = false;  // false for pair 0 (the reference) and pairs with too few cells
+};
+
+// Pairwise agreement of two DSMs over the cells both have: |Δh| statistics. NaN without any
+// common cell. Large grids are sampled on a regular lattice of at most `kAgreementSamples`.
+struct Agreement {
+  int a = 0, b = 0;
+  std::size_t common_cells = 0;
+  double median_m = 0;  // signed median of b − a
+  double median_abs_m = 0, p90_abs_m = 0;
+};
+inline constexpr std::size_t kAgreementSamples = std::size_t{1} << 20;
+Agreement agreement(const ImageF& a, const ImageF& b);
+
+struct FusedDsm {
+  ImageF dsm;
+  Image<std::uint16_t> pairs;  // per cell: how many pairs have a height there
+  ImageF spread;               // per cell: max − min of the registered heights (NaN below 2)
+  std::vector<PairOffset> offsets;
+  double offset_added_m = 0;             // the mean offset, put back after fusion
+  std::vector<Agreement> before, after;  // every pair of pairs, before and after registration
+};
+
+// Registers (when asked) and fuses DSMs of one grid. Error(Usage) for different sizes or
+// method none (the caller rasterizes all clouds into one grid instead).
+FusedDsm fuse_pairs(std::vector<ImageF> dsms, const FusionOptions& options);
 
 // Per cell, the median of the finite values of the DSMs (the mean of the two middle ones for
 // an even count); NaN where none is finite. All DSMs must have the same size (Error(Usage)).

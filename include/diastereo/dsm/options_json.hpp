@@ -1,6 +1,6 @@
 #pragma once
 // The rasterization options a configuration may set (docs/config.md, /dsm): resolution, epsg,
-// aggregation, fusion, bounds ([xmin, ymin, xmax, ymax] in the DSM CRS), like and fill_holes.
+// aggregation, fusion, fusion_threshold, register_heights, bounds ([xmin, ymin, xmax, ymax] in the DSM CRS), like and fill_holes.
 // This stage owns their names, defaults and checks; they are read into the job a merge starts
 // from.
 
@@ -11,8 +11,6 @@
 #include "diastereo/io/json_section.hpp"
 
 namespace diastereo::dsm {
-
-const char* to_string(Fusion fusion);
 
 // `like` is taken relative to `base`.
 void read_rasterize_keys(io::JsonSection& section, RasterizeJob& job,

@@ -12,6 +12,7 @@
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/dsm/accumulate.hpp"
+#include "diastereo/dsm/fuse.hpp"
 #include "diastereo/dsm/grid.hpp"
 #include "diastereo/io/sidecar.hpp"
 
@@ -19,16 +20,17 @@ namespace diastereo::dsm {
 
 inline constexpr const char* kDsmKind = "dsm";
 
-enum class Fusion { None, Median };
-Fusion parse_fusion(const std::string& name);  // "none" or "median"; Error(Usage) otherwise
-
 struct RasterizeJob {
   // The clouds, grouped by stereo pair. Without fusion every cloud goes into one DSM; with
-  // Fusion::Median each group gives its own DSM on the common grid, fused by the per-cell median.
+  // median or average_if_close each group gives its own DSM on the common grid; they are
+  // registered in height to group 0 and fused per cell (fuse.hpp).
   std::vector<std::vector<std::filesystem::path>> groups;
   std::filesystem::path output;     // dsm.tif; its sidecar is dsm.json
   std::filesystem::path count;      // optional uint32 raster: points per cell
   std::filesystem::path quicklook;  // optional PNG
+  // With fusion (two groups or more): optional uint16 raster of the pairs with a height per
+  // cell, and float32 raster of their spread (max − min after registration).
+  std::filesystem::path pair_count, spread;
   // The grid: `like` (that raster's grid and CRS), else `bounds` (moved outward to multiples of
   // the resolution), else the union of the clouds' bounds (s2p's rule).
   double resolution = 0.5;
@@ -37,7 +39,7 @@ struct RasterizeJob {
   int crs_epsg = 0;    // CRS of clouds whose PLY has no CRS comment (0: such clouds are refused)
   int t_srs_epsg = 0;  // output CRS (0: --like's, else the first cloud's)
   AccumulateOptions accumulate;
-  Fusion fusion = Fusion::None;
+  FusionOptions fusion;
   int fill_holes = 0;            // fill NaN holes of at most this many cells (0: off)
   std::string format = "GTiff";  // or "COG"
   std::vector<std::string> creation_options;

@@ -41,6 +41,9 @@ struct Config {
   double synchronic_days = 30;
   std::optional<std::array<double, 2>> altitude_range;
   std::filesystem::path dem;
+  // Make the RPCs agree before anything else (bundle/run.hpp): one image-space shift per image
+  // against image 0, from tie points over the ROI; every stage then reads the corrected RPCs.
+  bool bundle_adjust = false;
 
   // Each stage's section is read by that stage (its options_json.hpp), into the options or the
   // job its runs start from: the stage owns the names, defaults and checks, the config none.
@@ -75,7 +78,7 @@ struct Config {
     static dsm::RasterizeJob merge_defaults() {
       dsm::RasterizeJob job;
       job.accumulate.aggregation = dsm::Aggregation::Mean;
-      job.fusion = dsm::Fusion::Median;
+      job.fusion.method = dsm::Fusion::Median;
       return job;
     }
   } dsm;

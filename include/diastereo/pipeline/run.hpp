@@ -58,6 +58,15 @@ struct UnitReport {
 std::filesystem::path unit_folder(const Plan& plan, const Unit& unit);
 bool unit_complete(const Plan& plan, const Unit& unit);
 
+// With config.bundle_adjust, the images' RPCs corrected so that they agree (bundle/run.hpp),
+// in <output>/bundle and reused while its bundle.json matches the job (unless `recompute`).
+// Returns the config whose images read the corrected RPC sidecars, bundle_adjust then false
+// (the correction is in the files, so a rerun of the resolved config does not add it twice);
+// `report` gets bundle.json. Without bundle_adjust: the config as it is.
+Config with_bundle_adjustment(const Config& config, bool recompute,
+                              const io::Provenance& provenance, const Execution& execution,
+                              nlohmann::json* report = nullptr);
+
 // Runs one unit (never throws for the unit's own failure: the report says it, and unit.json in
 // its folder too). Writes unit.json last.
 UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,

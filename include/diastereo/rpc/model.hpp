@@ -26,6 +26,15 @@ struct InverseCoefficients {
   friend bool operator==(const InverseCoefficients&, const InverseCoefficients&) = default;
 };
 
+// The image-space shift that bundle-adjust added to a model (its row and column offsets already
+// include it): kept so that rpc-info and the sidecars can say the model was corrected, and by
+// how much against which reference image (docs/bundle-adjust.md).
+struct ImageCorrection {
+  double dx_px = 0, dy_px = 0;
+  std::string reference;  // the image held fixed
+  friend bool operator==(const ImageCorrection&, const ImageCorrection&) = default;
+};
+
 struct RpcModel {
   double row_offset = 0, col_offset = 0, lat_offset = 0, lon_offset = 0, alt_offset = 0;
   double row_scale = 1, col_scale = 1, lat_scale = 1, lon_scale = 1, alt_scale = 1;
@@ -36,6 +45,7 @@ struct RpcModel {
   std::string sensor;  // e.g. "WV02", "PHR1A"; empty when the file does not say
   std::string format;  // the format it was read from, e.g. "DigitalGlobe XML"
   std::optional<std::array<int, 2>> image_size;  // [width, height] when the source knows it
+  std::optional<ImageCorrection> correction;     // set by bundle-adjust (bundle/bundle.hpp)
 
   friend bool operator==(const RpcModel&, const RpcModel&) = default;
 

@@ -1,0 +1,30 @@
+// The pipeline's bundle-adjustment step: before planning, so that the plan, the surveys and
+// every unit read the corrected RPCs (docs/diastereo.md, "Several images").
+
+#include "diastereo/bundle/run.hpp"
+#include "diastereo/pipeline/images.hpp"
+#include "diastereo/pipeline/run.hpp"
+
+namespace diastereo::pipeline {
+
+Config with_bundle_adjustment(const Config& config, bool recompute,
+                              const io::Provenance& provenance, const Execution& execution,
+                              nlohmann::json* report) {
+  if (!config.bundle_adjust) return config;
+  bundle::BundleJob job;
+  for (const ImageEntry& e : config.images) job.images.push_back({e.image, e.rpc});
+  const Tile roi = SceneImages(config).roi_in(0);
+  job.roi = Window{roi.x, roi.y, roi.w, roi.h};
+  job.altitude_range = config.altitude_range;
+  job.output_dir = config.output / "bundle";
+  std::optional<bundle::BundleResult> result;
+  if (!recompute) result = bundle::reusable_result(job);
+  if (!result) result = bundle::run_bundle_adjust(job, provenance, execution);
+  Config out = config;
+  for (std::size_t k = 0; k < out.images.size(); ++k) out.images[k].rpc = result->rpc_files[k];
+  out.bundle_adjust = false;
+  if (report) *report = result->report;
+  return out;
+}
+
+}  // namespace diastereo::pipeline

@@ -1,0 +1,132 @@
+// Several images with their own pointing errors (issue 16): a synthetic multidate stack of four
+// views, each view but the first with an RPC bias of 0.5–0.8 px, every pair run. Without a
+// correction the pairs disagree by about a metre; bundle adjustment makes them agree, and the
+// fused DSM beats the best single pair on that pair's own cells. bench/multi_pair.sh measures
+// the same stack (docs/bundle-adjust.md, "Measured").
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "diastereo/io/raster.hpp"
+#include "diastereo/io/sidecar.hpp"
+#include "support/test_support.hpp"
+
+namespace diastereo::test {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+constexpr double kBiases[4][2] = {{0, 0}, {0.6, -0.4}, {-0.5, 0.5}, {0.3, 0.7}};
+
+fs::path biased_stack(const ScratchDir& scratch) {
+  const fs::path plain = scratch.path() / "plain", scene = scratch.path() / "scene";
+  CommandResult r = run_tool(
+      "synth-scene", "--preset multidate --views 4 --seed 2 --quiet -o " + shell_quoted(plain));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  json spec = json::parse(read_text(plain / "scene.json"))["params"];
+  for (int k = 0; k < 4; ++k) {
+    spec["views"][k]["rpc_bias_x_px"] = kBiases[k][0];
+    spec["views"][k]["rpc_bias_y_px"] = kBiases[k][1];
+  }
+  write_text(scratch / "spec.json", spec.dump());
+  r = run_tool("synth-scene", "--scene " + shell_quoted(scratch / "spec.json") + " --quiet -o " +
+                                  shell_quoted(scene));
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return scene;
+}
+
+json run_all_pairs(const ScratchDir& scratch, const fs::path& scene, const std::string& name,
+                   bool bundle, bool reg, int* exit_code) {
+  json images = json::array();
+  for (int k = 1; k <= 4; ++k)
+    images.push_back((scene / ("view_0" + std::to_string(k) + ".tif")).string());
+  const json doc = {{"images", images},
+                    {"pairs", "all"},
+                    {"bundle_adjust", bundle},
+                    {"dsm", {{"like", (scene / "gt_dsm.tif").string()}, {"register_heights", reg}}},
+                    {"output", (scratch.path() / name).string()}};
+  write_text(scratch / (name + ".json"), doc.dump());
+  const CommandResult r =
+      run_tool("diastereo", "run " + shell_quoted(scratch / (name + ".json")) + " --quiet");
+  *exit_code = r.exit_code;
+  return json::parse(read_text(scratch.path() / name / "run.json"));
+}
+
+// Median and largest |median Δh| over every pair of pairs, before registration.
+std::array<double, 2> disagreement(const json& run) {
+  std::vector<double> d;
+  for (const json& a : run["pair_agreement"]["agreement_before"])
+    d.push_back(std::abs(a["median_m"].get<double>()));
+  std::sort(d.begin(), d.end());
+  return {d[d.size() / 2], d.back()};
+}
+
+double mae_on(const ImageF& pred, const ImageF& gt, const ImageF& mask) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < gt.size(); ++i)
+    if (std::isfinite(pred.values()[i]) && std::isfinite(gt.values()[i]) &&
+        std::isfinite(mask.values()[i]))
+      sum += std::abs(pred.values()[i] - gt.values()[i]), ++n;
+  return n ? sum / n : INFINITY;
+}
+
+TEST(MultiPair, BundleAdjustmentMakesThePairsAgreeAndTheFusionBeatsTheBestPair) {
+  ScratchDir scratch;
+  const fs::path scene = biased_stack(scratch);
+  int code = 0;
+  const json raw = run_all_pairs(scratch, scene, "raw", false, false, &code);
+  EXPECT_TRUE(code == 0 || code == 5) << code;  // a pair may fail: its RPCs disagree too much
+  const auto [raw_median, raw_max] = disagreement(raw);
+  std::cout << "no correction: median |median dh| " << raw_median << " m, largest " << raw_max
+            << " m\n";
+  EXPECT_GT(raw_median, 0.5);  // measured 1.03 m
+
+  const json ba = run_all_pairs(scratch, scene, "ba", true, true, &code);
+  ASSERT_EQ(code, 0);
+  const auto [ba_median, ba_max] = disagreement(ba);
+  std::cout << "bundle adjusted: median |median dh| " << ba_median << " m, largest " << ba_max
+            << " m\n";
+  EXPECT_LT(ba_median, 0.1);  // measured 0.070 m
+  EXPECT_LT(ba_max, 0.2);     // measured 0.171 m
+  ASSERT_EQ(ba["bundle_adjustment"]["images"].size(), 4u);
+  EXPECT_EQ(ba["bundle_adjustment"]["images"][0]["dx_px"], 0.0);
+  const json resolved = json::parse(read_text(scratch.path() / "ba" / "config.resolved.json"));
+  EXPECT_EQ(resolved["bundle_adjust"], false);  // the correction is in the RPCs it names
+  EXPECT_NE(resolved["images"][3]["rpc"].get<std::string>().find("bundle/03_view_04.rpc.json"),
+            std::string::npos);
+
+  // Each pair alone, from its own units' clouds: the best one, and the fused DSM on its cells.
+  const ImageF gt = io::read_raster(scene / "gt_dsm.tif");
+  double best = INFINITY;
+  ImageF best_dsm;
+  for (const fs::directory_entry& pair : fs::directory_iterator(scratch.path() / "ba" / "pairs")) {
+    std::string clouds;
+    for (const fs::directory_entry& unit : fs::directory_iterator(pair.path()))
+      if (fs::exists(unit.path() / "cloud.json"))
+        clouds += (clouds.empty() ? "" : ",") + (unit.path() / "cloud.json").string();
+    const fs::path out = scratch.path() / (pair.path().filename().string() + ".tif");
+    const CommandResult r =
+        run_tool("rasterize-dsm", shell_quoted(clouds) + " -o " + shell_quoted(out) +
+                                      " --aggregation mean --like " +
+                                      shell_quoted(scene / "gt_dsm.tif") + " -q");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const ImageF dsm = io::read_raster(out);
+    const double mae = mae_on(dsm, gt, dsm);
+    if (mae < best) best = mae, best_dsm = dsm;
+  }
+  const double fused = mae_on(io::read_raster(scratch.path() / "ba" / "dsm.tif"), gt, best_dsm);
+  const double unregistered =
+      mae_on(io::read_raster(scratch.path() / "raw" / "dsm.tif"), gt, best_dsm);
+  std::cout << "best pair MAE " << best << " m; on its cells: fused " << fused
+            << " m, fused without correction " << unregistered << " m\n";
+  EXPECT_LT(fused, best);
+  EXPECT_GT(unregistered, fused);
+}
+
+}  // namespace
+}  // namespace diastereo::test
