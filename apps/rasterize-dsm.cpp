@@ -17,6 +17,7 @@ struct Options {
   std::vector<std::string> inputs;
   std::vector<double> bounds;
   std::string aggregation = "max", sigma = "inf", fuse = "none", crs, t_srs;
+  std::string level = "first";
   bool no_register = false;
 };
 
@@ -53,6 +54,7 @@ int run(Options& opt, const cli::Context& ctx) {
   job.accumulate.sigma = parse_sigma(opt.sigma);
   job.fusion.method = dsm::parse_fusion(opt.fuse);
   job.fusion.register_heights = !opt.no_register;
+  job.fusion.level = dsm::parse_level(opt.level);
   if (!opt.crs.empty()) job.crs_epsg = dsm::parse_epsg(opt.crs, "--crs");
   if (!opt.t_srs.empty()) job.t_srs_epsg = dsm::parse_epsg(opt.t_srs, "--t-srs");
   const auto progress = ctx.progress("rasterize-dsm");
@@ -119,6 +121,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--fusion-threshold", job.fusion.close_m,
                  "average_if_close: the largest spread of the pairs kept, in metres")
+      ->capture_default_str();
+  app.add_option("--register-level", opt.level,
+                 "Level of the fused DSM: first (the first pair's) or mean (s2p: the pairs' mean)")
+      ->check(CLI::IsMember({"first", "mean"}))
       ->capture_default_str();
   app.add_flag("--no-register", opt.no_register,
                "Fuse the pairs as they are, without removing their height offsets");

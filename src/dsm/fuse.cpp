@@ -105,6 +105,16 @@ const char* to_string(Fusion fusion) {
   return "none";
 }
 
+Level parse_level(const std::string& name) {
+  if (name == "first") return Level::First;
+  if (name == "mean") return Level::Mean;
+  throw_usage_error("unknown registration level \"", name, "\"; expected first or mean");
+}
+
+const char* to_string(Level level) {
+  return level == Level::Mean ? "mean" : "first";
+}
+
 void check_options(const FusionOptions& options) {
   if (!(options.close_m > 0) || !std::isfinite(options.close_m))
     throw_usage_error("the fusion threshold must be a positive number of metres, got ",
@@ -142,7 +152,7 @@ FusedDsm fuse_pairs(std::vector<ImageF> dsms, const FusionOptions& options) {
   int registered = 1;  // pair 0, offset 0
   for (const PairOffset& o : out.offsets)
     if (o.registered) sum += o.offset_m, ++registered;
-  out.offset_added_m = sum / registered;
+  out.offset_added_m = options.level == Level::Mean ? sum / registered : 0.0;
   for (std::size_t g = 0; g < dsms.size(); ++g)
     if (out.offsets[g].offset_m != 0)
       for (float& v : dsms[g].values()) v = static_cast<float>(v - out.offsets[g].offset_m);
@@ -178,7 +188,9 @@ ImageF fuse_median(const std::vector<ImageF>& dsms) {
   check_same_size(dsms, "fuse_median");
   ImageF out(dsms[0].width(), dsms[0].height(), 1, kNaN);
   const std::ptrdiff_t cells = static_cast<std::ptrdiff_t>(out.size());
-  const FusionOptions plain{Fusion::Median, 3.0, false, 0};
+  FusionOptions plain;
+  plain.method = Fusion::Median;
+  plain.register_heights = false;
 #pragma omp parallel
   {
     std::vector<float> values;

@@ -20,6 +20,10 @@ void read_rasterize_keys(io::JsonSection& s, RasterizeJob& job, const std::files
   s.get("fusion_threshold", job.fusion.close_m);
   s.require(job.fusion.close_m > 0, "fusion_threshold", "positive (metres)");
   s.get("register_heights", job.fusion.register_heights);
+  std::string level = to_string(job.fusion.level);
+  s.get("register_level", level);
+  s.require_known_name("register_level", level, parse_level);
+  job.fusion.level = parse_level(level);
   std::optional<std::array<double, 4>> bounds;
   s.numbers("bounds", bounds);
   if (bounds) {
@@ -39,6 +43,7 @@ void write_rasterize_keys(const RasterizeJob& job, json& section) {
   section["fusion"] = to_string(job.fusion.method);
   section["fusion_threshold"] = job.fusion.close_m;
   section["register_heights"] = job.fusion.register_heights;
+  section["register_level"] = to_string(job.fusion.level);
   section["bounds"] =
       job.bounds
           ? json({job.bounds->x_min, job.bounds->y_min, job.bounds->x_max, job.bounds->y_max})

@@ -234,6 +234,7 @@ json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
       {"fuse", to_string(job.fusion.method)},
       {"fusion_threshold_m", job.fusion.close_m},
       {"register_heights", job.fusion.register_heights},
+      {"register_level", to_string(job.fusion.level)},
       {"fill_holes", job.fill_holes},
       {"crs", job.crs_epsg > 0 ? json(job.crs_epsg) : json(nullptr)},
       {"t_srs", job.t_srs_epsg > 0 ? json(job.t_srs_epsg) : json(nullptr)},

@@ -55,6 +55,7 @@ TEST(FusePairs, RegistrationRemovesEachPairsOffsetAndPutsTheMeanBack) {
                                     pair_dsm(-2.37f, 3, 20)};
   FusionOptions options;
   options.method = Fusion::Median;
+  options.level = Level::Mean;  // s2p's
   const FusedDsm fused = fuse_pairs(dsms, options);
   ASSERT_EQ(fused.offsets.size(), 3u);
   EXPECT_FALSE(fused.offsets[0].registered);
@@ -76,6 +77,12 @@ TEST(FusePairs, RegistrationRemovesEachPairsOffsetAndPutsTheMeanBack) {
   EXPECT_EQ(fused.pairs(5, 5), 2);
   EXPECT_EQ(fused.pairs(30, 30), 3);
   EXPECT_LT(fused.spread(30, 30), 0.11);
+
+  options.level = Level::First;  // the first pair's level: nothing added back
+  const FusedDsm first = fuse_pairs(dsms, options);
+  EXPECT_EQ(first.offset_added_m, 0);
+  EXPECT_NEAR(first.dsm(5, 5), 100 + 2.5, 0.06);
+  EXPECT_NEAR(first.dsm(30, 30), 100 + 15, 0.06);
 
   options.register_heights = false;  // without it the cell is the middle pair's, 0.2 m off
   const FusedDsm raw = fuse_pairs(dsms, options);

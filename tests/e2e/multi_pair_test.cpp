@@ -12,6 +12,8 @@
 
 #include "diastereo/io/raster.hpp"
 #include "diastereo/io/sidecar.hpp"
+#include "diastereo/rpc/json.hpp"
+#include "diastereo/rpc/read.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::test {
@@ -126,6 +128,90 @@ TEST(MultiPair, BundleAdjustmentMakesThePairsAgreeAndTheFusionBeatsTheBestPair) 
             << " m, fused without correction " << unregistered << " m\n";
   EXPECT_LT(fused, best);
   EXPECT_GT(unregistered, fused);
+}
+
+// img_02's RPC with its image coordinates moved by (dx, dy): a third "image" of the real
+// Pléiades pair with a known pointing error.
+fs::path shifted_rpc(const ScratchDir& scratch, const fs::path& image, double dx, double dy) {
+  rpc::RpcModel m = rpc::read_rpc_from_raster(image);
+  m.col_offset += dx, m.row_offset += dy;
+  const fs::path path = scratch.path() / "img_02_shifted.rpc.json";
+  write_text(path, rpc::to_json(m).dump());
+  return path;
+}
+
+TEST(MultiPairPleiades, BundleAdjustmentRecoversAHalfPixelPointingError) {
+  DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
+  DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
+  ScratchDir scratch;
+  const fs::path biased = shifted_rpc(scratch, right, 0.5, 0);
+  const CommandResult r = run_tool(
+      "bundle-adjust", shell_quoted(left) + " " + shell_quoted(right) + " " + shell_quoted(right) +
+                           " --rpc - - " + shell_quoted(biased) + " --roi 150 150 700 700 -o " +
+                           shell_quoted(scratch / "ba") + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json report = io::read_sidecar(scratch / "ba" / "bundle.json", "bundle");
+  const json& images = report["images"];
+  // The shifted copy must move 0.5 px less than the real img_02 (measured: −1.224 and −0.724;
+  // the pair itself has a 0.72 px relative pointing error across the track).
+  const double ddx = images[2]["dx_px"].get<double>() - images[1]["dx_px"].get<double>();
+  const double ddy = images[2]["dy_px"].get<double>() - images[1]["dy_px"].get<double>();
+  std::cout << "img_02 shift " << images[1]["dx_px"] << ", " << images[1]["dy_px"]
+            << "; the copy moved by " << ddx << ", " << ddy << " more\n";
+  EXPECT_NEAR(ddx, -0.5, 0.05);
+  EXPECT_NEAR(ddy, 0.0, 0.05);
+  EXPECT_LT(report["rms_after_px"].get<double>(), 0.1);  // measured 0.048 (0.357 before)
+  EXPECT_GT(report["tracks"]["three_images_or_more"].get<int>(), 500);
+  const CommandResult info =
+      run_tool("rpc-info", shell_quoted(scratch / "ba" / "02_img_02.rpc.json"));
+  EXPECT_NE(info.out.find("Correction:"), std::string::npos) << info.out;
+}
+
+// The copy's RPC 0.5 px off along the track puts its pair 0.94 m above the real one; registration
+// brings the fused DSM back to the single pair's agreement with s2p's DSM (−0.04 m, MAE 0.285 m
+// on the ROI); without it the fused DSM is 0.42 m high.
+TEST(MultiPairPleiades, RegistrationRemovesTheHeightOffsetOfAPair) {
+  DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
+  DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
+  DIASTEREO_REQUIRE_DATA(s2p, "pleiades_pair/s2p_dsm.tif");
+  ScratchDir scratch;
+  const fs::path biased = shifted_rpc(scratch, right, 0, 0.5);
+  const ImageF theirs = io::read_raster(s2p);
+  auto run = [&](bool reg) {
+    const json doc = {
+        {"images",
+         {left.string(), right.string(), {{"image", right.string()}, {"rpc", biased.string()}}}},
+        {"roi", {{"x", 150}, {"y", 150}, {"w", 700}, {"h", 700}}},
+        {"dsm", {{"like", s2p.string()}, {"register_heights", reg}}},
+        {"output", "out"}};
+    write_text(scratch / "config.json", doc.dump());
+    const CommandResult r =
+        run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return json::parse(read_text(scratch.path() / "out" / "run.json"));
+  };
+  const json registered = run(true);
+  const double offset = registered["pair_agreement"]["offsets"][1]["offset_m"].get<double>();
+  ImageF ours = io::read_raster(scratch.path() / "out" / "dsm.tif");
+  double sum = 0, sum_abs = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < ours.size(); ++i)
+    if (std::isfinite(ours.values()[i]) && std::isfinite(theirs.values()[i])) {
+      const double d = ours.values()[i] - theirs.values()[i];
+      sum += d, sum_abs += std::abs(d), ++n;
+    }
+  std::cout << "pair offset " << offset << " m; fused vs s2p: mean " << sum / n << " m, MAE "
+            << sum_abs / n << " m\n";
+  EXPECT_NEAR(offset, 0.94, 0.15);
+  EXPECT_LT(std::abs(sum / n), 0.1);  // measured -0.044 m
+  EXPECT_LT(sum_abs / n, 0.32);
+  run(false);  // the units are reused: only the merge changes
+  ours = io::read_raster(scratch.path() / "out" / "dsm.tif");
+  sum = 0, n = 0;
+  for (std::size_t i = 0; i < ours.size(); ++i)
+    if (std::isfinite(ours.values()[i]) && std::isfinite(theirs.values()[i]))
+      sum += ours.values()[i] - theirs.values()[i], ++n;
+  EXPECT_GT(sum / n, 0.3);  // measured 0.42 m
 }
 
 }  // namespace

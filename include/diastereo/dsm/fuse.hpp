@@ -17,14 +17,20 @@ namespace diastereo::dsm {
 enum class Fusion { None, Median, AverageIfClose };
 Fusion parse_fusion(const std::string& name);  // Error(Usage) naming the choices otherwise
 const char* to_string(Fusion fusion);
+// The level of the fused DSM: pair 0's (First: adding pairs never moves it, as bundle-adjust
+// keeps the first pair's heights) or the pairs' mean (Mean: s2p adds the mean offset back).
+enum class Level { First, Mean };
+Level parse_level(const std::string& name);  // "first" or "mean"; Error(Usage) otherwise
+const char* to_string(Level level);
 
 struct FusionOptions {
   Fusion method = Fusion::None;
   double close_m = 3.0;  // average_if_close: the largest max − min kept (s2p's fusion_thresh)
   // Before fusing, remove each pair's vertical offset to pair 0 (the median of their per-cell
-  // differences over the common cells), then add the mean offset back, so that a relative
-  // pointing error of one pair shifts nothing but itself.
+  // differences over the common cells), so that a relative pointing error of one pair shifts
+  // nothing but itself.
   bool register_heights = true;
+  Level level = Level::First;
   // Fewer common cells than this and a pair keeps offset 0 (reported as not registered).
   std::size_t min_common_cells = 100;
 };
