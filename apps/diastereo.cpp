@@ -14,7 +14,7 @@ namespace {
 using namespace diastereo;
 namespace fs = std::filesystem;
 
-constexpr int kPartialSuccess = 5;  // ARCHITECTURE.md §7: some units failed
+constexpr int kPartialSuccess = 5;  // docs/architecture.md §7: some units failed
 
 struct Options {
   std::string config, plan, out, from;

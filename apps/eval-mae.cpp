@@ -1,4 +1,5 @@
-// eval-mae: a predicted DSM against the GT DSM as the paper evaluates it (EVALUATION.md §6).
+// eval-mae: a predicted DSM against the GT DSM as the paper evaluates it
+// (docs/design/evaluation.md §6).
 
 #include <iomanip>
 #include <iostream>

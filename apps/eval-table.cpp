@@ -1,4 +1,4 @@
-// eval-table: the paper's table from many eval-mae reports (EVALUATION.md §7.2).
+// eval-table: the paper's table from many eval-mae reports (docs/design/evaluation.md §7.2).
 
 #include <iostream>
 

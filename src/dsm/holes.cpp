@@ -1,4 +1,5 @@
-// Small-hole filling from the lower rim (s2p-hd's descending Neumann interpolation, §6.5).
+// Small-hole filling from the lower rim (s2p-hd's descending Neumann interpolation,
+// docs/design/s2p-behaviour.md §6.5).
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>

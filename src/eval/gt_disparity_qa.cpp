@@ -1,4 +1,4 @@
-// QA figures of a GT disparity (RECTIFICATION.md §8.2).
+// QA figures of a GT disparity (docs/design/rectification.md §8.2).
 
 #include <algorithm>
 #include <cmath>

@@ -112,7 +112,7 @@ std::string trimmed(const std::string& s) {
   return s.substr(first, s.find_last_not_of(" \t\r\n\"") - first + 1);
 }
 
-// The first `firstLineTime = <ISO 8601>;` of a DigitalGlobe IMD (EVALUATION.md §2.1).
+// The first `firstLineTime = <ISO 8601>;` of a DigitalGlobe IMD (docs/design/evaluation.md §2.1).
 std::optional<AcquisitionDate> date_from_imd(const fs::path& imd) {
   static const std::regex key(R"(firstLineTime\s*=\s*([^;\s]+)\s*;)");
   const std::string text = io::read_file(imd);

@@ -28,7 +28,7 @@ ErrorKind error_kind(net::NetErrorKind kind) {
 }
 
 // The network sees one band replicated to its channel count by the runner, in the image's
-// own range (the stretch is robust, as for SIFT; ARCHITECTURE.md §5 metadata says the rest).
+// own range (the stretch is robust, as for SIFT; docs/architecture.md §5 metadata says the rest).
 match_net::ImageBuffer to_buffer(const ImageF& image) {
   const ImageF band = matching_band(image);
   const ImageU8 bytes = io::stretch_to_u8(band);

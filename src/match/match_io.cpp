@@ -37,7 +37,7 @@ json stored_path(const fs::path& file, const fs::path& image) {
   return image.empty() ? json() : json(io::path_for_sidecar(file, image));
 }
 
-// Everything of the file but the match list: the sidecar of ARCHITECTURE.md §4.
+// Everything of the file but the match list: the sidecar of docs/architecture.md §4.
 json header(const fs::path& file, const MatchSet& set, const MatchFileInfo& info) {
   const json inputs = {{"left", stored_path(file, set.left)},
                        {"right", stored_path(file, set.right)}};

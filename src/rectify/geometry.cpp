@@ -21,8 +21,8 @@ std::array<Point2, 4> corners(const Box& b) {
           {b.x, b.y + b.height}};
 }
 
-// de Franchis et al. 2014, Alg. 1 (RECTIFICATION.md §3.2): y'1 − y'2 is then the epipolar
-// constraint divided by √(rs), so rows match on the epipolar manifold.
+// de Franchis et al. 2014, Alg. 1 (docs/design/rectification.md §3.2): y'1 − y'2 is then the
+// epipolar constraint divided by √(rs), so rows match on the epipolar manifold.
 std::pair<Homography, Homography> rectifying_similarities(const AffineFundamental& f) {
   const double r = std::hypot(f.c, f.d), s = std::hypot(f.a, f.b);
   const double zoom = std::sqrt(r / s), t = 0.5 * f.e / std::sqrt(r * s);

@@ -149,7 +149,7 @@ std::vector<Polynomial> ground_terms(const RpcModel& m, const std::vector<GeoPoi
 }
 
 // The inverse polynomials take normalised (row, col, alt) with col as L and row as P
-// (RECTIFICATION.md §1.3).
+// (docs/design/rectification.md §1.3).
 std::vector<Polynomial> image_terms(const RpcModel& m, const std::vector<Point2>& pixels,
                                     const std::vector<GeoPoint>& ground) {
   std::vector<Polynomial> terms;

@@ -147,7 +147,7 @@ bool evaluate_inverse(const RpcModel& model, const Point2& pixel, double h, doub
   const double row = (pixel.y - model.row_offset) / model.row_scale;
   const double col = (pixel.x - model.col_offset) / model.col_scale;
   const double H = (h - model.alt_offset) / model.alt_scale;
-  // Column plays L and row plays P in these polynomials (RECTIFICATION.md §1.3).
+  // Column plays L and row plays P in these polynomials (docs/design/rectification.md §1.3).
   const Polynomial m = monomials(col, row, H);
   const double lon_den = dot(inv.lon_den, m), lat_den = dot(inv.lat_den, m);
   if (lon_den == 0.0 || lat_den == 0.0) return false;

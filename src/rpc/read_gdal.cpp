@@ -1,5 +1,5 @@
 // RPCs as GDAL sees them: the "RPC" metadata domain of a raster. GDAL is only a reader here
-// (ARCHITECTURE.md §3): its RPC transformer uses another pixel convention and is never called.
+// (docs/architecture.md §3): its RPC transformer uses another pixel convention and is never called.
 // GDAL hands values over as text: sidecar strings verbatim, but GeoTIFF RPC tag doubles printed
 // with %.15g (GDAL 3.6), so a tag value needing 16-17 digits arrives rounded by up to 5e-15
 // relative. That is invisible geometrically, but it is why a model read through GDAL may differ

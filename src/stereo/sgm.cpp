@@ -49,9 +49,10 @@ std::size_t apply_rejections(const ImageF& checked, ImageF& left) {
   return n;
 }
 
-// s2p's order (S2P_REFERENCE.md §4.2 step 6): median on both maps, left-right check, speckles;
-// then matches into no-data are dropped (§4.3). With the fit on the costs the check compares
-// the S-refined left map with the (S-refined) right one, and its verdict goes to the output.
+// s2p's order (docs/design/s2p-behaviour.md §4.2 step 6): median on both maps, left-right check,
+// speckles; then matches into no-data are dropped (§4.3). With the fit on the costs the check
+// compares the S-refined left map with the (S-refined) right one, and its verdict goes to the
+// output.
 void post_process(Selection& maps, const ImageU8& right_valid, const SgmOptions& o, int threads,
                   SgmStats& stats) {
   const bool two_maps = !maps.left_for_check.empty();

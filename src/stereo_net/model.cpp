@@ -195,7 +195,8 @@ StereoModel::StereoModel(const std::string& path, const ModelRequest& request) {
   const torch::Device device =
       diastereo::net::resolve_device(request.device, metadata.device, path);
   check_precision(request.precision, device, metadata, path);
-  // The paper's evaluation keeps TF32 off (MONSTER.md §2.6); LibTorch allows it for cuDNN.
+  // The paper's evaluation keeps TF32 off (docs/design/monster-contract.md §2.6); LibTorch allows
+  // it for cuDNN.
   if (device.is_cuda()) at::globalContext().setAllowTF32CuDNN(false);
   auto network = guarded(path, [&] { return std::make_unique<Network>(path, metadata, device); });
   impl_ = std::make_unique<Impl>(
@@ -269,7 +270,8 @@ StereoResult StereoModel::run(const PlanarImage& left, const PlanarImage& right,
   auto start = Clock::now();
   StereoResult result;
   result.width = left.width, result.height = left.height;
-  // Statistics of the whole image first (MONSTER.md §2.2), then the crop and the tiles.
+  // Statistics of the whole image first (docs/design/monster-contract.md §2.2), then the crop and
+  // the tiles.
   const PlanarImage left_full =
       prepare_image(left, m.metadata, options.normalization, &result.left_stats);
   const PlanarImage right_full =

@@ -1,4 +1,5 @@
-// MonSter's input preparation (MONSTER.md §2.2) and the centred replicate padding.
+// MonSter's input preparation (docs/design/monster-contract.md §2.2) and the centred replicate
+// padding.
 #include "diastereo/stereo_net/prepare.hpp"
 
 #include <algorithm>

@@ -134,8 +134,8 @@ TEST_F(DsmToDisparity, AgreesWithTheExactDisparitiesOnVisibleNonEdgePixels) {
   EXPECT_TRUE(fs::exists(dir() / "gt_disp.dv.tif"));
 }
 
-// The .iio/NPY layout of MONSTER.md §5.1: NPY v1.0 float32 H×W×C, npz with Hleft/Hright, and
-// the pair listed once in its CSV however often the command runs.
+// The .iio/NPY layout of docs/design/monster-contract.md §5.1: NPY v1.0 float32 H×W×C, npz with
+// Hleft/Hright, and the pair listed once in its CSV however often the command runs.
 TEST_F(DsmToDisparity, WritesTheTrainingLayout) {
   const fs::path root = dir() / "train";
   for (int i = 0; i < 2; ++i) {

@@ -1,8 +1,8 @@
 // s2p's triangulation fixture (one tile of the Pléiades pair as s2p rectified and matched it)
 // through triangulate and rasterize-dsm, compared with the DSM s2p made of the whole pair.
-// The fixture's conventions are turned into ours (S2P_REFERENCE.md §0, §3.3): s2p's secondary
-// pixel is H_sec⁻¹(x + d, y) followed by the pointing matrix A, so our disparity is −d and our
-// H_right is H_sec·A⁻¹ (then H_right⁻¹(u − d, v) = A·H_sec⁻¹(x + d_s2p, y)).
+// The fixture's conventions are turned into ours (docs/design/s2p-behaviour.md §0, §3.3): s2p's
+// secondary pixel is H_sec⁻¹(x + d, y) followed by the pointing matrix A, so our disparity is −d
+// and our H_right is H_sec·A⁻¹ (then H_right⁻¹(u − d, v) = A·H_sec⁻¹(x + d_s2p, y)).
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// eval-disparity's metrics (EVALUATION.md §8) and the NPY files of the training layout.
+// eval-disparity's metrics (docs/design/evaluation.md §8) and the NPY files of the training layout.
 
 #include "diastereo/eval/disparity_metrics.hpp"
 

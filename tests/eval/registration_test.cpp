@@ -1,4 +1,5 @@
-// Multiscale NCC registration (EVALUATION.md §6.2) and the metrics over the aligned DSM.
+// Multiscale NCC registration (docs/design/evaluation.md §6.2) and the metrics over the aligned
+// DSM.
 
 #include "diastereo/eval/registration.hpp"
 

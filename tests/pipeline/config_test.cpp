@@ -161,7 +161,7 @@ TEST(PipelineConfig, PairSelections) {
   EXPECT_EQ(select_pairs(c), (std::vector<std::array<int, 2>>{{0, 2}, {1, 2}}));
 }
 
-// S2P_REFERENCE.md §1.2: 700 px with tile size 300 gives round(2.33) = 2 tiles of 350.
+// docs/design/s2p-behaviour.md §1.2: 700 px with tile size 300 gives round(2.33) = 2 tiles of 350.
 TEST(PipelineConfig, TilingFollowsS2p) {
   const std::vector<Tile> tiles = tile_region({150, 150, 700, 700}, 300);
   ASSERT_EQ(tiles.size(), 4u);

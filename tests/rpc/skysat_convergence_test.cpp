@@ -12,8 +12,8 @@ namespace {
 
 constexpr const char* kSkySat = "rpc/20191015_073816_ssc1d3_0011_basic_l1a_panchromatic_dn_RPC.TXT";
 
-// rpcm's localization_iterative (RECTIFICATION.md §1.3), restated from its description to
-// show what it does on this file: start at normalised (−1, −1), project the point and two
+// rpcm's localization_iterative (docs/design/rectification.md §1.3), restated from its description
+// to show what it does on this file: start at normalised (−1, −1), project the point and two
 // neighbours at ±ε, and move each coordinate along its own basis vector as if they were
 // orthogonal (ε = 2 on the first step, 0.1 after), until |r| < 1e-9 or 100 iterations.
 bool rpcm_scheme_converges(const RpcModel& m, const Point2& pixel, double h) {

@@ -1,5 +1,6 @@
-// The LibTorch-free parts of the stereo runner: MonSter's input preparation (MONSTER.md §2.2),
-// the centred replicate padding, the tile plan and its blending weights, the centre crop.
+// The LibTorch-free parts of the stereo runner: MonSter's input preparation
+// (docs/design/monster-contract.md §2.2), the centred replicate padding, the tile plan and its
+// blending weights, the centre crop.
 #include "diastereo/stereo_net/prepare.hpp"
 
 #include <gtest/gtest.h>

@@ -2,7 +2,7 @@
 // The command-line layer every executable shares (GDAL's *_bin.cpp role): common options,
 // --help with a description and an example, --version with dependency versions, progress on
 // stderr, and the single catch that turns errors into `error: …` and the exit codes of
-// ARCHITECTURE.md §7. Executables declare their own options on app() and do their work in
+// docs/architecture.md §7. Executables declare their own options on app() and do their work in
 // the body passed to run(); the options live in the executable's main, never in globals.
 
 #include <CLI/CLI.hpp>

@@ -1,6 +1,6 @@
 #pragma once
 // The one exception type of the library. Its category decides the exit code of an executable
-// (ARCHITECTURE.md §7), so a library function says *what kind* of failure happened and the
+// (docs/architecture.md §7), so a library function says *what kind* of failure happened and the
 // command-line boundary alone turns it into a process status.
 
 #include <sstream>

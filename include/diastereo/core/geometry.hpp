@@ -1,5 +1,5 @@
 #pragma once
-// Small value types shared by every stage. Image points follow ARCHITECTURE.md §3: (x, y) =
+// Small value types shared by every stage. Image points follow docs/architecture.md §3: (x, y) =
 // (column, row), 0-based, integer coordinates at pixel centres.
 
 #include <array>

@@ -1,5 +1,5 @@
 #pragma once
-// Plane projective transforms (ARCHITECTURE.md §3): 3×3, row-major, acting on column vectors
+// Plane projective transforms (docs/architecture.md §3): 3×3, row-major, acting on column vectors
 // (x, y, 1). H_left / H_right map full source-image coordinates to rectified coordinates, and
 // a rectified image is out(p) = in(H⁻¹ p). `a * b` applies b first, then a.
 

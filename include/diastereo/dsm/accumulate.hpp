@@ -1,7 +1,7 @@
 #pragma once
-// Per-cell aggregation of points onto a Grid (plyflatten's rasterize_cloud, S2P_REFERENCE.md
-// §6.2), streaming: points are added chunk by chunk, memory is bounded by the grid (and, for the
-// median only, by 12 bytes per point that reaches the grid).
+// Per-cell aggregation of points onto a Grid (plyflatten's rasterize_cloud,
+// docs/design/s2p-behaviour.md §6.2), streaming: points are added chunk by chunk, memory is bounded
+// by the grid (and, for the median only, by 12 bytes per point that reaches the grid).
 
 #include <cstdint>
 #include <limits>

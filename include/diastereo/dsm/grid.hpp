@@ -57,7 +57,7 @@ struct Bounds {
   bool empty() const { return !(x_min <= x_max && y_min <= y_max); }
 };
 
-// s2p's rule for the grid of a cloud (S2P_REFERENCE.md §6.1): x_min = ⌊xmin/r⌋·r,
+// s2p's rule for the grid of a cloud (docs/design/s2p-behaviour.md §6.1): x_min = ⌊xmin/r⌋·r,
 // width = 1 + ⌊(xmax − x_min)/r⌋, y_max = ⌈ymax/r⌉·r, height = 1 − ⌊(ymin − y_max)/r⌋, so grids
 // of different clouds at the same resolution share their cell edges. Error(Input) when empty.
 Grid grid_for_points(const Bounds& points, double resolution, int epsg);

@@ -2,7 +2,7 @@
 // rasterize-dsm as a library call (the executable and the pipeline driver both use it): point
 // clouds (PLY or triangulate's "pointcloud" sidecars) → a float32 GeoTIFF DSM with CRS,
 // geotransform and NaN nodata, an optional per-cell count raster and quicklook, and the "dsm"
-// sidecar; data first, sidecar last (ARCHITECTURE.md §4, §7).
+// sidecar; data first, sidecar last (docs/architecture.md §4, §7).
 
 #include <filesystem>
 #include <nlohmann/json.hpp>

@@ -1,6 +1,6 @@
 #pragma once
-// eval-disparity as a library: the paper's aerial benchmark protocol (EVALUATION.md §8).
-// GT: KITTI-style 16-bit PNG (value / 256, 0 = invalid) or a float raster (NaN = invalid).
+// eval-disparity as a library: the paper's aerial benchmark protocol (docs/design/evaluation.md
+// §8). GT: KITTI-style 16-bit PNG (value / 256, 0 = invalid) or a float raster (NaN = invalid).
 // Per pair over the valid GT pixels, e = pred − gt: EPE = mean |e|, RMSE, good@τ = share with
 // |e| ≤ τ for τ = 1, 3, 5 px. A prediction that is NaN on a valid GT pixel counts as not good
 // and is left out of EPE and RMSE (the reference's network is dense, so it never has any);

@@ -2,7 +2,8 @@
 // dsm-to-disparity as a library call: the GT disparity of a rectified pair (rect.json) from a
 // DSM (gt_disparity.hpp), written as gt_disp.tif (float32, NaN invalid) with the vertical
 // component Dv beside it and the sidecar kind "gt_disparity" holding the QA statistics. With
-// NPY output it also fills the layout the paper's MonSter fine-tuning reads (MONSTER.md §5.1).
+// NPY output it also fills the layout the paper's MonSter fine-tuning reads
+// (docs/design/monster-contract.md §5.1).
 
 #include <filesystem>
 #include <nlohmann/json.hpp>

@@ -1,9 +1,9 @@
 #pragma once
-// eval-mae as a library call: a predicted DSM against the GT DSM the paper's way (EVALUATION.md
-// §6): prediction brought onto the GT grid, three variants of the GT (raw; without trees and
-// water, CLS 5 and 9: the paper's "filtered"; without water), each registered on its own
-// (integer NCC shift + mean vertical offset) and scored. Writes report.json, sidecar kind
-// "evaluation", and optionally the signed error map and its picture.
+// eval-mae as a library call: a predicted DSM against the GT DSM the paper's way
+// (docs/design/evaluation.md §6): prediction brought onto the GT grid, three variants of the GT
+// (raw; without trees and water, CLS 5 and 9: the paper's "filtered"; without water), each
+// registered on its own (integer NCC shift + mean vertical offset) and scored. Writes
+// report.json, sidecar kind "evaluation", and optionally the signed error map and its picture.
 
 #include <filesystem>
 #include <nlohmann/json.hpp>

@@ -1,6 +1,6 @@
 #pragma once
 // A georeferenced raster grid (size, GDAL geotransform, CRS) and the DSMs that live on it: the
-// ground truth of EVALUATION.md §1, the predictions brought onto it (§6.2 step 1).
+// ground truth of docs/design/evaluation.md §1, the predictions brought onto it (§6.2 step 1).
 
 #include <array>
 #include <filesystem>
@@ -29,8 +29,9 @@ struct Grid {
 // geotransform nor a CRS (pass `fallback_epsg` to accept a geotransform without CRS).
 Grid read_grid(const std::filesystem::path& path, std::optional<int> fallback_epsg = {});
 
-// DFC2019 Track-3 `<AOI>_DSM.txt` (EVALUATION.md §1.2): easting and northing of the lower-left
-// corner, size in cells (square), GSD: north-up grid, upper-left corner at (xoff, yoff + size·res).
+// DFC2019 Track-3 `<AOI>_DSM.txt` (docs/design/evaluation.md §1.2): easting and northing of the
+// lower-left corner, size in cells (square), GSD: north-up grid, upper-left corner at
+// (xoff, yoff + size·res).
 Grid grid_from_dfc_txt(const std::filesystem::path& txt, int epsg);
 
 // The DFC city EPSG from a file name: JAX → 32617, OMA → 32615 (georef_dsm_from_txt.py); none

@@ -1,7 +1,7 @@
 #pragma once
-// The ground truth of a DSM evaluation (EVALUATION.md §1, §6.1): the GT DSM with its nodata
-// made NaN and counted, its grid (from the GeoTIFF, or DFC2019's <AOI>_DSM.txt and the city's
-// EPSG when the TIFF has no georeferencing), and the LAS classes resized to it when needed.
+// The ground truth of a DSM evaluation (docs/design/evaluation.md §1, §6.1): the GT DSM with its
+// nodata made NaN and counted, its grid (from the GeoTIFF, or DFC2019's <AOI>_DSM.txt and the
+// city's EPSG when the TIFF has no georeferencing), and the LAS classes resized to it when needed.
 
 #include <cstdint>
 #include <filesystem>

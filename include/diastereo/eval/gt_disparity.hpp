@@ -1,14 +1,14 @@
 #pragma once
 // Ground-truth disparities of a rectified pair from a DSM: the paper's Algorithm 2 as
-// RECTIFICATION.md §7.1–7.2 gives it.
+// docs/design/rectification.md §7.1–7.2 gives it.
 //   ProjectDSM: the DSM upsampled ×4 (bilinear between cell centres, edge-clamped; NaN where a
 //   contributing cell is NaN), every sample projected into the raw left image with the left RPC
 //   at its own height, rounded to the nearest pixel, highest sample kept (z-buffer max), NaN
 //   where none landed.
 //   Per rectified left pixel (u, v): (x, y) = H_L⁻¹(u, v) inside the raw left image; z = the
 //   projected DSM there (bilinear, NaN if any of the 4 pixels is NaN); localise with the left
-//   RPC at z, project with the right RPC, (u_R, v_R) = H_R(x_R, y_R); D = u − u_R (ARCHITECTURE.md
-//   §3: left (u, v) matches right (u − D, v)) and Dv = v − v_R.
+//   RPC at z, project with the right RPC, (u_R, v_R) = H_R(x_R, y_R); D = u − u_R
+//   (docs/architecture.md §3: left (u, v) matches right (u − D, v)) and Dv = v − v_R.
 
 #include <nlohmann/json.hpp>
 
@@ -45,7 +45,7 @@ struct GtDisparity {
 GtDisparity gt_disparity(const ProjectedDsm& projected, const rectify::PairInputs& pair,
                          const rectify::Rectification& r, const Execution& execution = {});
 
-// QA of RECTIFICATION.md §8.2 (c)–(f): valid share, range against [d_min, d_max], Dv
+// QA of docs/design/rectification.md §8.2 (c)–(f): valid share, range against [d_min, d_max], Dv
 // statistics, right-frame coverage.
 nlohmann::json gt_disparity_qa(const GtDisparity& gt, const rectify::Rectification& r);
 

@@ -1,8 +1,8 @@
 #pragma once
-// Per-pair DSM metrics (EVALUATION.md §6.3) over the cells where both the (masked) GT and the
-// aligned prediction are finite, e = aligned − gt: MAE (the paper's only metric), and as extras
-// RMSE, median |e|, NMAD = 1.4826·median(|e − median(e)|), and the DFC2019 completeness (share
-// of valid GT cells whose aligned prediction is within 1 m).
+// Per-pair DSM metrics (docs/design/evaluation.md §6.3) over the cells where both the (masked) GT
+// and the aligned prediction are finite, e = aligned − gt: MAE (the paper's only metric), and as
+// extras RMSE, median |e|, NMAD = 1.4826·median(|e − median(e)|), and the DFC2019 completeness
+// (share of valid GT cells whose aligned prediction is within 1 m).
 
 #include <optional>
 

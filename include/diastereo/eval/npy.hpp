@@ -1,7 +1,7 @@
 #pragma once
-// NumPy files, as the paper's training code reads them (MONSTER.md §5.1): `.iio` = NPY v1.0,
-// little-endian float32, C order, H × W × C; `.npz` = an uncompressed zip of NPY members
-// (np.load reads stored archives). Written atomically.
+// NumPy files, as the paper's training code reads them (docs/design/monster-contract.md §5.1):
+// `.iio` = NPY v1.0, little-endian float32, C order, H × W × C; `.npz` = an uncompressed zip of
+// NPY members (np.load reads stored archives). Written atomically.
 
 #include <array>
 #include <filesystem>

@@ -1,8 +1,9 @@
 #pragma once
-// Registration of a predicted DSM to the GT (EVALUATION.md §6.2, the paper's dsmr.compute_shift):
-// an integer horizontal shift found by multiscale NCC — halve both rasters while their smaller
-// side exceeds `min_side`, search ±`radius` cells around twice the coarser level's shift — then
-// the mean vertical offset over the co-valid cells at that shift. No sub-pixel shift, no tilt.
+// Registration of a predicted DSM to the GT (docs/design/evaluation.md §6.2, the paper's
+// dsmr.compute_shift): an integer horizontal shift found by multiscale NCC — halve both rasters
+// while their smaller side exceeds `min_side`, search ±`radius` cells around twice the coarser
+// level's shift — then the mean vertical offset over the co-valid cells at that shift. No
+// sub-pixel shift, no tilt.
 //
 // Convention: aligned(x, y) = pred(x + dx, y + dy) + dz, NaN where (x + dx, y + dy) is outside.
 

@@ -1,6 +1,6 @@
 #pragma once
-// Bringing a predicted DSM onto the GT grid (EVALUATION.md §6.2 step 1, misc.crop_dsm): the
-// identity when the grids agree (the paper's case: the DSM was rasterised on the GT grid);
+// Bringing a predicted DSM onto the GT grid (docs/design/evaluation.md §6.2 step 1, misc.crop_dsm):
+// the identity when the grids agree (the paper's case: the DSM was rasterised on the GT grid);
 // nearest neighbour at each GT cell centre when only the extent or resolution differs (what
 // gdal_translate -projwin -tr does by default); bilinear when the CRS differs (the paper's
 // gdalwarp), NaN wherever a contributing cell is NaN.

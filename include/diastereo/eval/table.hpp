@@ -1,6 +1,6 @@
 #pragma once
-// eval-table as a library: the paper's aggregation of per-pair DSM MAEs (EVALUATION.md §7.2).
-// Per method, dataset, split and AOI: the median MAE over its pairs; per method, dataset and
+// eval-table as a library: the paper's aggregation of per-pair DSM MAEs (docs/design/evaluation.md
+// §7.2). Per method, dataset, split and AOI: the median MAE over its pairs; per method, dataset and
 // split: the mean ± standard deviation of those AOI medians (ddof 0 by default, numpy's
 // np.std; 1 gives the sample std). Pairs whose variant status is not "ok" or whose MAE is
 // missing are left out and counted. One table per MAE variant: rows = methods, columns =

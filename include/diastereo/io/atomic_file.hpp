@@ -1,6 +1,6 @@
 #pragma once
 // Outputs are written under a temporary name (`X.tmp-<pid>`) and renamed when complete
-// (ARCHITECTURE.md §7), so a killed run never leaves a file that looks finished. Write to
+// (docs/architecture.md §7), so a killed run never leaves a file that looks finished. Write to
 // temp_path(), then commit(); an AtomicFile destroyed without commit removes its temporary.
 
 #include <filesystem>

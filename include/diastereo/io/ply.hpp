@@ -1,5 +1,5 @@
 #pragma once
-// Point clouds as PLY files (ARCHITECTURE.md §4): we write binary little-endian PLY with
+// Point clouds as PLY files (docs/architecture.md §4): we write binary little-endian PLY with
 // `double x, y, z`, optional `uchar red, green, blue` and `float` extras, and the header comment
 // `crs EPSG:<code>`. The reader streams by chunks (memory bounded by the chunk, not the file) and
 // also takes what other tools write: s2p's "projection: CRS epsg:XXXXX" comment, big-endian and

@@ -1,5 +1,5 @@
 #pragma once
-// Raster files through GDAL (ARCHITECTURE.md §4, §6): information, windowed reads into
+// Raster files through GDAL (docs/architecture.md §4, §6): information, windowed reads into
 // band-sequential Image<T>, and atomic GeoTIFF / COG writes. Every failure is a diastereo::Error
 // whose message names the file; GDAL's own messages are folded into it, never printed.
 
@@ -92,7 +92,7 @@ struct WriteOptions {
   // "KEY=VALUE" creation options of the driver; they override our defaults. Validated against
   // the driver first, so a typo is an Error(Usage) instead of a GDAL warning.
   std::vector<std::string> creation_options{};
-  // Declared on every band. Float images default to NaN (ARCHITECTURE.md §3); integer images
+  // Declared on every band. Float images default to NaN (docs/architecture.md §3); integer images
   // have none unless given, and the value must be representable in the pixel type.
   std::optional<double> nodata{};
   // "RPC" must hold a complete RPC00B set (GDAL writes it as the GeoTIFF RPC tag). Default-domain

@@ -1,5 +1,5 @@
 #pragma once
-// Sidecar JSON (ARCHITECTURE.md §4): every primary output X.tif has X.json beside it, saying
+// Sidecar JSON (docs/architecture.md §4): every primary output X.tif has X.json beside it, saying
 // what it is (schema, schema_version), who made it (provenance), from what (inputs, with paths
 // relative to the sidecar's folder) and how (params). Readers refuse what they do not know.
 

@@ -1,6 +1,6 @@
 #pragma once
 // Acquisition dates of images and the season distance that labels pairs synchronic or
-// diachronic (EVALUATION.md §2.1-2.2).
+// diachronic (docs/design/evaluation.md §2.1-2.2).
 
 #include <filesystem>
 #include <optional>
@@ -29,7 +29,7 @@ CalendarDate parse_acquisition_date(const std::string& text, const std::string& 
 int day_of_year_ignoring_leap(const CalendarDate& date);
 
 // Circular day-of-year distance min(|a − b|, 365 − |a − b|): the year is ignored, only the
-// season counts (EVALUATION.md §2.2). 0 … 182.
+// season counts (docs/design/evaluation.md §2.2). 0 … 182.
 int circular_day_distance(const CalendarDate& a, const CalendarDate& b);
 
 struct AcquisitionDate {

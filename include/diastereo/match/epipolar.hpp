@@ -1,6 +1,6 @@
 #pragma once
 // Affine epipolar geometry of a pair of RPC images: virtual correspondences from the RPCs
-// (RECTIFICATION.md §2) and the affine fundamental matrix fitted to them (§3.1).
+// (docs/design/rectification.md §2) and the affine fundamental matrix fitted to them (§3.1).
 
 #include <span>
 
@@ -21,8 +21,8 @@ struct AffineFundamental {
 };
 
 // Gold-standard fit (Hartley & Zisserman Alg. 14.1) with the sign fixed so that d ≥ 0 (then
-// c if d = 0), for deterministic rectifications (RECTIFICATION.md F13). Throws Error(Input)
-// with fewer than 4 matches or a degenerate configuration.
+// c if d = 0), for deterministic rectifications (docs/design/rectification.md F13). Throws
+// Error(Input) with fewer than 4 matches or a degenerate configuration.
 AffineFundamental fit_affine_fundamental(std::span<const Match> matches);
 
 // Distance in right-image pixels from the right point to the epipolar line of the left point.

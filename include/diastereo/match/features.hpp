@@ -1,6 +1,6 @@
 #pragma once
 // Keypoints and descriptors with OpenCV (SIFT, AKAZE) on images of any dtype, in full-image
-// coordinates under ARCHITECTURE.md §3 (integers at pixel centres).
+// coordinates under docs/architecture.md §3 (integers at pixel centres).
 
 #include <opencv2/core.hpp>
 #include <optional>

@@ -1,7 +1,7 @@
 #pragma once
 // Geometric filters of a match list: the fundamental-matrix RANSAC of the paper's code
-// (RECTIFICATION.md §5.3) and the band around the epipolar lines that the two RPCs predict
-// (s2p's epipolar pre-filter), plus the image regions that the RPCs say two images share.
+// (docs/design/rectification.md §5.3) and the band around the epipolar lines that the two RPCs
+// predict (s2p's epipolar pre-filter), plus the image regions that the RPCs say two images share.
 
 #include <array>
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// Match files (ARCHITECTURE.md §4): JSON that is its own sidecar, or CSV with a sidecar beside
+// Match files (docs/architecture.md §4): JSON that is its own sidecar, or CSV with a sidecar beside
 // it (X.csv → X.json). Coordinates are full-image pixels, integers at pixel centres.
 //
 // JSON: {"schema": "diastereo.matches", "schema_version": 1, ...provenance, "inputs", "params",

@@ -1,7 +1,7 @@
 #pragma once
 // Matching a pair of images end to end: features, descriptor matching (ratio, mutual), the RPC
 // epipolar band, F-RANSAC; with the counts after every stage. Matches are in full-image
-// coordinates (ARCHITECTURE.md §3) and in the canonical order of sort_matches.
+// coordinates (docs/architecture.md §3) and in the canonical order of sort_matches.
 
 #include <array>
 #include <filesystem>

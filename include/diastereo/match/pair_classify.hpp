@@ -1,9 +1,9 @@
 #pragma once
-// Pair labelling as in the paper's data preparation (EVALUATION.md §2, RECTIFICATION.md §5.5):
-// the label comes from the acquisition dates (circular day-of-year distance > 30 days:
-// diachronic), and the OpenCV SIFT inlier count is the hard-pair screen (diachronic test
-// pairs need < 40 matches, synchronic ones >= 40); a pair that fails its screen is discarded,
-// not relabelled.
+// Pair labelling as in the paper's data preparation (docs/design/evaluation.md §2,
+// docs/design/rectification.md §5.5): the label comes from the acquisition dates (circular
+// day-of-year distance > 30 days: diachronic), and the OpenCV SIFT inlier count is the hard-pair
+// screen (diachronic test pairs need < 40 matches, synchronic ones >= 40); a pair that fails its
+// screen is discarded, not relabelled.
 
 #include <filesystem>
 #include <string>
@@ -16,7 +16,7 @@
 
 namespace diastereo::match {
 
-// Which screen the match count applies (EVALUATION.md §2.3).
+// Which screen the match count applies (docs/design/evaluation.md §2.3).
 enum class ScreenRule {
   Test,   // synchronic: d <= max_days and matches >= min; diachronic: d > max_days and < min
   Train,  // synchronic: d <= max_days; diachronic: d > max_days and matches < min

@@ -1,5 +1,5 @@
 #pragma once
-// A correspondence between two images, in full-image pixel coordinates (ARCHITECTURE.md §3:
+// A correspondence between two images, in full-image pixel coordinates (docs/architecture.md §3:
 // integers at pixel centres).
 
 #include <vector>

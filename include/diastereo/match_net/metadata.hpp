@@ -1,6 +1,6 @@
 #pragma once
-// The metadata every learned model carries (ARCHITECTURE.md §5): `diastereo.json`, stored as the
-// extra file of a TorchScript archive, or as `X.json` beside an AOTInductor package `X.pt2`.
+// The metadata every learned model carries (docs/architecture.md §5): `diastereo.json`, stored as
+// the extra file of a TorchScript archive, or as `X.json` beside an AOTInductor package `X.pt2`.
 // The runners read it first and refuse a model that does not fit the request, so a wrong file
 // fails with a message instead of producing garbage matches. docs/learned-matching.md lists
 // the fields.

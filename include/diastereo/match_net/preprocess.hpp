@@ -1,8 +1,8 @@
 #pragma once
 // The geometry of a keypoint model's input: how a full image becomes the network input (resize
 // so the long side has the model's length, then pad right and bottom to its stride) and how
-// keypoints come back. All coordinates follow ARCHITECTURE.md §3: an integer is a pixel centre.
-// This part needs no LibTorch, so callers can plan memory and tiles with it.
+// keypoints come back. All coordinates follow docs/architecture.md §3: an integer is a pixel
+// centre. This part needs no LibTorch, so callers can plan memory and tiles with it.
 
 #include <array>
 #include <cstddef>

@@ -1,8 +1,8 @@
 #pragma once
 // The exception type of the learned-matching library. The library depends only on LibTorch and
-// the standard library (ARCHITECTURE.md §2), so it cannot throw diastereo::Error; its kinds
+// the standard library (docs/architecture.md §2), so it cannot throw diastereo::Error; its kinds
 // mirror diastereo::ErrorKind one to one and the caller maps them (the kind decides the exit
-// code of an executable, ARCHITECTURE.md §7).
+// code of an executable, docs/architecture.md §7).
 
 #include <sstream>
 #include <stdexcept>

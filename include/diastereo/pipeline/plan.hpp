@@ -1,5 +1,5 @@
 #pragma once
-// The units of work of a pipeline run (ARCHITECTURE.md §6): one per (pair × tile), each with
+// The units of work of a pipeline run (docs/architecture.md §6): one per (pair × tile), each with
 // its own folder, independent of the others, so that a scheduler (a thread pool, a Slurm job
 // array) can run them in any order and a rerun can skip the complete ones. plan.json holds the
 // resolved config and the units.
@@ -34,8 +34,8 @@ struct Plan {
   std::vector<Unit> units;
 };
 
-// s2p's tiling of a w×h region (S2P_REFERENCE.md §1.2): n = round(w / min(w, size)) tiles of
-// ceil(w / n) px across, the last one shorter; the same down.
+// s2p's tiling of a w×h region (docs/design/s2p-behaviour.md §1.2): n = round(w / min(w, size))
+// tiles of ceil(w / n) px across, the last one shorter; the same down.
 std::vector<Tile> tile_region(const Tile& region, int size);
 
 // The pairs the config asks for, in a stable order.

@@ -47,7 +47,7 @@ struct UnitReport {
   std::string dir;
   std::string status;  // "ok", "skipped" (complete from an earlier run) or "failed"
   std::string error;   // when failed
-  int exit_code = 0;   // of the error (ARCHITECTURE.md §7)
+  int exit_code = 0;   // of the error (docs/architecture.md §7)
   nlohmann::json timings_s = nlohmann::json::object();  // per stage run
   // The tile checks (guard.hpp): "first", and "retry" when the first failed.
   nlohmann::json checks = nlohmann::json::object();

@@ -1,6 +1,6 @@
 #pragma once
 // The altitude range of an ROI from an exogenous DEM (s2p: SRTM or a user DEM, widened by
-// ±100 m; RECTIFICATION.md §2.2).
+// ±100 m; docs/design/rectification.md §2.2).
 
 #include <filesystem>
 #include <utility>

@@ -1,12 +1,12 @@
 #pragma once
-// Epipolar rectification of an RPC image pair, made safe for multi-date pairs (RECTIFICATION.md
-// §9.3, the paper's Algorithm 1 with the released code's defaults): virtual RPC matches → affine
-// F (sign fixed) → rectifying similarities → shear at z_avg → polarity (disparity grows with
-// altitude, else both images mirrored) → preliminary warp → sparse matches → robust translation
-// t (low quantile of uL − uR minus a margin) and vertical correction s = median(vL − vR) after a
-// vertical-residual gate → final homographies. Warping is in warp.hpp.
+// Epipolar rectification of an RPC image pair, made safe for multi-date pairs
+// (docs/design/rectification.md §9.3, the paper's Algorithm 1 with the released code's defaults):
+// virtual RPC matches → affine F (sign fixed) → rectifying similarities → shear at z_avg → polarity
+// (disparity grows with altitude, else both images mirrored) → preliminary warp → sparse matches →
+// robust translation t (low quantile of uL − uR minus a margin) and vertical correction s =
+// median(vL − vR) after a vertical-residual gate → final homographies. Warping is in warp.hpp.
 //
-// Disparity convention (ARCHITECTURE.md §3): rectified left (u, v) with disparity d matches
+// Disparity convention (docs/architecture.md §3): rectified left (u, v) with disparity d matches
 // rectified right (u − d, v); d > 0 and grows with altitude.
 
 #include <functional>

@@ -1,5 +1,5 @@
 #pragma once
-// rect.json, the "rectification" sidecar (ARCHITECTURE.md §4): everything a dense matcher and
+// rect.json, the "rectification" sidecar (docs/architecture.md §4): everything a dense matcher and
 // the triangulation need — source images and their RPCs inline, homographies at full
 // precision, canvas, flip, disparity and altitude ranges — and the QA figures.
 

@@ -5,8 +5,8 @@
 // Float mode (classical matching): Keys bicubic (a = −0.5) at exact coordinates, float32, NaN
 // outside the source and wherever a contributing source pixel is NaN.
 // Paper mode (the MonSter network): what the paper's training data was made with (skimage
-// warp, RECTIFICATION.md §3.4): bilinear, 0 outside, values truncated (not rounded) to 8 bit.
-// A source that is not 8-bit is first stretched to [0, 255] between its 0.5 and 99.5
+// warp, docs/design/rectification.md §3.4): bilinear, 0 outside, values truncated (not rounded) to
+// 8 bit. A source that is not 8-bit is first stretched to [0, 255] between its 0.5 and 99.5
 // percentiles (the paper divided by 255 whatever the type, F11, which clips 11-bit data).
 
 #include <filesystem>

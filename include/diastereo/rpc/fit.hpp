@@ -52,8 +52,8 @@ struct FitResult {
   FitResiduals inverse_check_m;
 };
 
-// Exact ground → image (x = col, y = row), in our pixel-centre convention (ARCHITECTURE.md §3).
-// fit_rpc calls it sequentially, in a fixed order, from the calling thread.
+// Exact ground → image (x = col, y = row), in our pixel-centre convention (docs/architecture.md
+// §3). fit_rpc calls it sequentially, in a fixed order, from the calling thread.
 using CameraFunction = std::function<Point2(const GeoPoint&)>;
 
 // Offsets are the centre of the volume and of the image extent the fit grid reaches; scales

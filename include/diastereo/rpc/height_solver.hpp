@@ -1,8 +1,8 @@
 #pragma once
 // Height of one correspondence through two RPCs: the iterative linearisation along the epipolar
-// curve of S2P_REFERENCE.md §5.1 (s2p's rpc_height). The left pixel p stays fixed; its line of
-// sight, seen in the right image, is the epipolar curve h ↦ proj_R(loc_L(p, h)). Each iteration
-// replaces the curve by its tangent at the current height and moves to the foot of the
+// curve of docs/design/s2p-behaviour.md §5.1 (s2p's rpc_height). The left pixel p stays fixed; its
+// line of sight, seen in the right image, is the epipolar curve h ↦ proj_R(loc_L(p, h)). Each
+// iteration replaces the curve by its tangent at the current height and moves to the foot of the
 // perpendicular from q. The tangent is the analytic derivative (both RPCs' Jacobians) instead of
 // s2p's 1 m finite difference: the same fixed point to ~1e-9 m, and one localization per
 // iteration instead of two.
@@ -36,7 +36,7 @@ struct HeightStart {
   double lon = std::numeric_limits<double>::quiet_NaN(), lat = lon;
 };
 
-// `p` in the left image, `q` in the right image (full-image pixels, ARCHITECTURE.md §3).
+// `p` in the left image, `q` in the right image (full-image pixels, docs/architecture.md §3).
 // Never throws: a point whose localization or iteration fails has converged = false and NaN h.
 HeightSolution solve_height(const RpcModel& left, const RpcModel& right, const Point2& p,
                             const Point2& q, const HeightStart& start,

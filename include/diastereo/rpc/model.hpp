@@ -1,6 +1,6 @@
 #pragma once
-// The RPC00B rational polynomial camera (RECTIFICATION.md §1). Image coordinates follow
-// ARCHITECTURE.md §3 (integer = pixel centre, 0-based); parsers convert other conventions
+// The RPC00B rational polynomial camera (docs/design/rectification.md §1). Image coordinates follow
+// docs/architecture.md §3 (integer = pixel centre, 0-based); parsers convert other conventions
 // (DIMAP's 1-based offsets) on read, so every RpcModel in memory speaks ours.
 
 #include <array>
@@ -98,7 +98,7 @@ std::vector<Localization> localize(const RpcModel& model, std::span<const Point2
                                    const LocalizeOptions& options = {});
 
 // The model of the image cropped at integer-or-not offset (x0, y0): pixel (x, y) of the crop
-// is pixel (x + x0, y + y0) of the original (RECTIFICATION.md §1.4).
+// is pixel (x + x0, y + y0) of the original (docs/design/rectification.md §1.4).
 RpcModel cropped(const RpcModel& model, double x0, double y0);
 // The model of the image zoomed by `factor` (> 1 enlarges) under the pixel-centre convention:
 // x' = (x + 0.5)·factor − 0.5.

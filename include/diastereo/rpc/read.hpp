@@ -1,6 +1,6 @@
 #pragma once
 // Readers of RPC camera files. Every reader returns a validated RpcModel in our conventions
-// (ARCHITECTURE.md §3: 0-based pixel centres), so DIMAP's 1-based offsets are converted here
+// (docs/architecture.md §3: 0-based pixel centres), so DIMAP's 1-based offsets are converted here
 // and nowhere else. Every failure is an Error of kind Input naming the file and the field,
 // except a wrong or missing model choice (ReadOptions::model_index), which is a Usage error.
 

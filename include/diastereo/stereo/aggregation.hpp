@@ -1,7 +1,7 @@
 #pragma once
 // Semi-global aggregation of a cost volume (Hirschmüller 2008) and its MGM variant (Facciolo
-// et al. 2015, as s2p runs it: S2P_REFERENCE.md §4.2 step 3). Every pass r scans the image in
-// one direction and computes
+// et al. 2015, as s2p runs it: docs/design/s2p-behaviour.md §4.2 step 3). Every pass r scans the
+// image in one direction and computes
 //   L_r(p, d) = C(p, d) + (1/T) Σ_{q ∈ N_r(p)} [min(L_r(q, d), L_r(q, d ± 1) + P1,
 //                                                 min_d' L_r(q, d') + P2) − min_d' L_r(q, d')]
 // with one neighbour q = p − r (T = 1, SGM) or the first T of the four already-scanned

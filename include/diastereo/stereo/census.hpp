@@ -1,8 +1,9 @@
 #pragma once
-// Census transform (Zabih & Woodfill), the matching cost s2p's MGM runs with (S2P_REFERENCE.md
-// §4.2): every pixel gets a bit string saying which neighbours of its window are brighter than
-// it; two pixels match as well as their strings agree (Hamming distance). It ignores gain and
-// offset differences between the images, which is why satellite pipelines prefer it.
+// Census transform (Zabih & Woodfill), the matching cost s2p's MGM runs with
+// (docs/design/s2p-behaviour.md §4.2): every pixel gets a bit string saying which neighbours of its
+// window are brighter than it; two pixels match as well as their strings agree (Hamming distance).
+// It ignores gain and offset differences between the images, which is why satellite pipelines
+// prefer it.
 
 #include <cstdint>
 
@@ -30,7 +31,8 @@ struct CensusImage {
 };
 
 // Neighbours outside the image or NaN compare as "not brighter" (bit 0): for non-negative
-// images that is exactly what s2p gets by setting NaN to 0 (S2P_REFERENCE.md §4.2 step 1).
+// images that is exactly what s2p gets by setting NaN to 0 (docs/design/s2p-behaviour.md
+// §4.2 step 1).
 CensusImage census_transform(const ImageF& image, const CensusWindow& window,
                              const Execution& execution = {});
 

@@ -1,7 +1,7 @@
 #pragma once
 // The matching-cost volume: for every rectified left pixel p and every candidate disparity d
 // of p's search window, the Hamming distance between the census codes of left (u, v) and right
-// (u − d, v) (ARCHITECTURE.md §3 sign). Costs are 8-bit (a code has at most 62 bits) and
+// (u − d, v) (docs/architecture.md §3 sign). Costs are 8-bit (a code has at most 62 bits) and
 // contiguous in d, so the aggregation streams them with SIMD loads.
 
 #include <cstdint>
@@ -58,8 +58,8 @@ struct CostVolume {
 // Census Hamming costs. A candidate whose right pixel is outside the image or NaN, or whose
 // slot lies beyond hi(p), costs max_cost (no such match can exist). A NaN left pixel gets cost
 // 0 at its first two slots and max_cost elsewhere: s2p shrinks its range to [dm, dm + 1]
-// (S2P_REFERENCE.md §4.2 step 1), which stops the paths from carrying information across
-// no-data areas; its disparity is NaN in the end.
+// (docs/design/s2p-behaviour.md §4.2 step 1), which stops the paths from carrying information
+// across no-data areas; its disparity is NaN in the end.
 CostVolume census_cost_volume(const CensusImage& left, const CensusImage& right, int census_bits,
                               const DisparityWindows& windows, const Execution& execution = {});
 

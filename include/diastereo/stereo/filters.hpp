@@ -1,7 +1,7 @@
 #pragma once
-// Post-processing of disparity maps, in s2p's order (S2P_REFERENCE.md §4.2 step 6): median,
-// left-right check, speckle removal; then the rejection of matches into no-data (§4.3). Each
-// returns how many pixels it turned into NaN, for the sidecar's statistics.
+// Post-processing of disparity maps, in s2p's order (docs/design/s2p-behaviour.md §4.2 step 6):
+// median, left-right check, speckle removal; then the rejection of matches into no-data (§4.3).
+// Each returns how many pixels it turned into NaN, for the sidecar's statistics.
 
 #include <cstddef>
 

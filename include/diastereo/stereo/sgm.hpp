@@ -1,7 +1,7 @@
 #pragma once
 // The classical dense matcher of sgm-match: census cost, SGM or MGM aggregation, selection and
 // post-processing, on a rectified pair held in memory. Its memory is computed from the image
-// size and the disparity windows before anything is allocated (ARCHITECTURE.md §6).
+// size and the disparity windows before anything is allocated (docs/architecture.md §6).
 
 #include <cstdint>
 #include <map>

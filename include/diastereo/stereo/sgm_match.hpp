@@ -2,7 +2,7 @@
 // sgm-match as a library call (the executable and the pipeline driver both use it): reads
 // rect.json and its rectified pair, checks the memory budget before reading any image, matches,
 // and writes the disparity, the confidence raster and the "disparity" sidecar, data first and
-// sidecar last (ARCHITECTURE.md §4, §7).
+// sidecar last (docs/architecture.md §4, §7).
 
 #include <array>
 #include <filesystem>

@@ -2,8 +2,8 @@
 // What a stereo network file says about itself: diastereo.json, the TorchScript archive's extra
 // file (or X.json beside an AOTInductor package X.pt2), written by scripts/export_monster.py.
 // A traced MonSter runs only at the shape and batch it was traced with and only on the device it
-// was traced on (MONSTER.md §4), so the runner reads this first and refuses a mismatch instead
-// of returning a silently wrong disparity. docs/monster-infer.md lists the fields.
+// was traced on (docs/design/monster-contract.md §4), so the runner reads this first and refuses a
+// mismatch instead of returning a silently wrong disparity. docs/monster-infer.md lists the fields.
 
 #include <array>
 #include <string>

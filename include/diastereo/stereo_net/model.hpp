@@ -1,10 +1,10 @@
 #pragma once
-// The stereo network runner (ARCHITECTURE.md §2: LibTorch and the standard library only, plain
+// The stereo network runner (docs/architecture.md §2: LibTorch and the standard library only, plain
 // float buffers across the boundary): loads a MonSter export (TorchScript always, AOTInductor
 // `.pt2` with LibTorch >= 2.6), checks its diastereo.json, and turns a rectified pair into a
-// left-referenced disparity (right pixel = (u − d, v), MONSTER.md §2.4): whole-image
-// normalisation, optional centre crop, windows or blended tiles, centred replicate padding,
-// forward at the export's batch, unpadding. docs/monster-infer.md describes the choices.
+// left-referenced disparity (right pixel = (u − d, v), docs/design/monster-contract.md §2.4):
+// whole-image normalisation, optional centre crop, windows or blended tiles, centred replicate
+// padding, forward at the export's batch, unpadding. docs/monster-infer.md describes the choices.
 //
 // A model object is not meant to be shared between threads running at the same time.
 

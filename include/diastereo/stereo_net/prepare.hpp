@@ -1,9 +1,9 @@
 #pragma once
-// The network input of MonSter as the paper's evaluation prepares it (MONSTER.md §2.2): NaN → 0,
-// a panchromatic band copied to 3 channels (the first 3 bands of a multispectral image), to
-// [0, 1] by "divide by 255 if the maximum is exactly 255, else min–max over all channels
-// together", then onto the model's value range (× 255). The statistics are always those of the
-// whole image, never of a tile. No LibTorch here.
+// The network input of MonSter as the paper's evaluation prepares it
+// (docs/design/monster-contract.md §2.2): NaN → 0, a panchromatic band copied to 3 channels (the
+// first 3 bands of a multispectral image), to [0, 1] by "divide by 255 if the maximum is exactly
+// 255, else min–max over all channels together", then onto the model's value range (× 255). The
+// statistics are always those of the whole image, never of a tile. No LibTorch here.
 
 #include <string>
 #include <vector>
@@ -24,7 +24,7 @@ struct PlanarImage {
 
 struct Normalization {
   enum class Rule {
-    Paper,       // MONSTER.md §2.2
+    Paper,       // docs/design/monster-contract.md §2.2
     Percentile,  // clip to the [low, high] percentiles of the finite values, then stretch
   } rule = Rule::Paper;
   double low_percent = 1, high_percent = 99;
@@ -46,7 +46,7 @@ PlanarImage prepare_image(const PlanarImage& image, const StereoMetadata& metada
 
 // The window [x, x + width) × [y, y + height) of `image`, extended by replicating its edge
 // pixels to shape_width × shape_height, centred as InputPadder(mode="sintel"): left =
-// ⌊(shape_width − width)/2⌋, top likewise (MONSTER.md §2.2).
+// ⌊(shape_width − width)/2⌋, top likewise (docs/design/monster-contract.md §2.2).
 struct Window {
   int x = 0, y = 0, width = 0, height = 0;
 };

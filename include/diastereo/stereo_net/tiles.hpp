@@ -2,7 +2,7 @@
 // How an image is cut into network inputs: one window when it fits an exported shape, else
 // overlapping tiles of the largest shape (or the one asked for), each run at the smallest shape
 // holding it, and blended back (a documented deviation: the paper centre-crops to 1024 px and
-// never tiles; MONSTER.md §4). Also the paper's centre crop. No LibTorch here.
+// never tiles; docs/design/monster-contract.md §4). Also the paper's centre crop. No LibTorch here.
 
 #include <optional>
 #include <string>
@@ -42,7 +42,8 @@ std::vector<Tile> plan_tiles(const StereoMetadata& metadata, int width, int heig
 // next `overlap` ramp up, while the inner right side ramps down over its last `overlap` px.
 std::vector<float> tile_weights(const Tile& tile, int width, int height, int overlap, int reach);
 
-// MONSTER.md §2.2: a side longer than `size` is cut to `size`, centred (offset ⌊(W − size)/2⌋).
+// docs/design/monster-contract.md §2.2: a side longer than `size` is cut to `size`, centred
+// (offset ⌊(W − size)/2⌋).
 Window centre_crop(int width, int height, int size);
 
 }  // namespace diastereo::stereo_net

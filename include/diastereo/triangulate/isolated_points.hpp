@@ -1,6 +1,6 @@
 #pragma once
-// The 3D isolated-point filter of s2p (S2P_REFERENCE.md §5.3), on the rectified grid: a point
-// with fewer than `min_count` points (itself included) within `radius_m` in 3D, searched in a
+// The 3D isolated-point filter of s2p (docs/design/s2p-behaviour.md §5.3), on the rectified grid: a
+// point with fewer than `min_count` points (itself included) within `radius_m` in 3D, searched in a
 // (2p+1)² window with p = ceil(radius / gsd), is rejected; then, until nothing changes, a
 // rejected point with a kept 8-neighbour closer than the radius is restored ("mercy" pass).
 

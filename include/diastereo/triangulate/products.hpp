@@ -11,8 +11,8 @@
 namespace diastereo::triangulate {
 
 // Every kept point, row by row, with the colour of its rectified left pixel (1–99 % stretch to
-// 8 bits, a grey image in all three channels; S2P_REFERENCE.md §5.4) when `colours` is not
-// empty, and its epipolar error as the float column "epipolar_error".
+// 8 bits, a grey image in all three channels; docs/design/s2p-behaviour.md §5.4) when `colours` is
+// not empty, and its epipolar error as the float column "epipolar_error".
 io::PlyCloud make_cloud(const RectifiedPoints& points, const ImageF& colours);
 
 // Heights on the left image grid over `box` (integer corner, size rounded up):

@@ -1,8 +1,9 @@
 #pragma once
-// Disparity → heights and 3D points, in the rectified-left grid (S2P_REFERENCE.md §5.1,
-// EVALUATION.md §5.2). A rectified left pixel (u, v) with disparity d (ARCHITECTURE.md §3) gives
-// p = H_left⁻¹(u, v) and q = H_right⁻¹(u − d, v); solve_height finds the height along the left
-// line of sight, and the point is kept when its epipolar error is small enough.
+// Disparity → heights and 3D points, in the rectified-left grid (docs/design/s2p-behaviour.md §5.1,
+// docs/design/evaluation.md §5.2). A rectified left pixel (u, v) with disparity d
+// (docs/architecture.md §3) gives p = H_left⁻¹(u, v) and q = H_right⁻¹(u − d, v); solve_height
+// finds the height along the left line of sight, and the point is kept when its epipolar error is
+// small enough.
 
 #include <cstdint>
 #include <optional>
@@ -32,7 +33,7 @@ struct TriangulationOptions {
   // the paper's crop with T(−N, −N)·H, aligned pixel for pixel with disp.tif.
   int border_trim = 0;
   // Keep only points whose left source pixel, rounded, lies in this box, edges included (s2p's
-  // tile test, S2P_REFERENCE.md §5.1 step 1): adjacent tiles then overlap by one pixel.
+  // tile test, docs/design/s2p-behaviour.md §5.1 step 1): adjacent tiles then overlap by one pixel.
   std::optional<Box> left_roi;
   // Output CRS for the planimetric coordinates, an EPSG code (UTM of the scene by default).
   int epsg = 0;
