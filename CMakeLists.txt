@@ -11,6 +11,7 @@ endif()
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(DiastereoDependencies)
+include(DiastereoSanitize)
 include(DiastereoModule)
 include(DiastereoVersion)
 
@@ -21,7 +22,7 @@ set(DIASTEREO_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
 set(DIASTEREO_THIRD_PARTY "${CMAKE_CURRENT_SOURCE_DIR}/../shared/third_party"
     CACHE PATH "Default folder of the networks' upstream sources for the export tests (overridden by DIASTEREO_MONSTER_REPO, DIASTEREO_LIGHTGLUE_REPO, ... at run time)")
 
-# Modules, lowest first (ARCHITECTURE.md §2): a module links only modules listed before it.
+# Modules, lowest first (docs/architecture.md §2): a module links only modules listed before it.
 diastereo_add_module(core DEPS Eigen3::Eigen)
 diastereo_add_module(io DEPS diastereo_core GDAL::GDAL PROJ::proj nlohmann_json::nlohmann_json)
 diastereo_add_module(rpc DEPS diastereo_core diastereo_io GDAL::GDAL Eigen3::Eigen nlohmann_json::nlohmann_json)
@@ -55,5 +56,8 @@ endif()
 if(DIASTEREO_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(DIASTEREO_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 include(DiastereoTorch)

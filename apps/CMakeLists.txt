@@ -1,4 +1,4 @@
-# One thin main per executable: parse, call the library, report (ARCHITECTURE.md §2).
+# One thin main per executable: parse, call the library, report (docs/architecture.md §2).
 diastereo_add_tool(rpc-info LIBS diastereo_rpc)
 diastereo_add_tool(synth-scene LIBS diastereo_synth)
 diastereo_add_tool(lightglue-match LIBS diastereo_match)

@@ -1,4 +1,4 @@
-# The LibTorch layer (ARCHITECTURE.md §2, §5): diastereo_net, and on it the two network runners
+# The LibTorch layer (docs/architecture.md §2, §5): diastereo_net, and on it the two network runners
 # diastereo_match_net (DISK + LightGlue) and diastereo_stereo_net (MonSter). They depend on
 # LibTorch and the standard library only (nlohmann_json is used header-only and privately, so it
 # adds no link dependency). Included by the top-level CMakeLists.txt after the tests folder;

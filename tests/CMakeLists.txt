@@ -48,6 +48,10 @@ add_test(NAME e2e.bad_input
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/bad_input_test.sh" "${PROJECT_BINARY_DIR}/bin"
                  "${DIASTEREO_TEST_DATA}")
 set_tests_properties(e2e.bad_input PROPERTIES LABELS e2e TIMEOUT 600 SKIP_RETURN_CODE 77)
+add_test(NAME e2e.reproduce
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/reproduce_test.sh" "${PROJECT_BINARY_DIR}/bin"
+                 "${PROJECT_SOURCE_DIR}")
+set_tests_properties(e2e.reproduce PROPERTIES LABELS e2e TIMEOUT 900 PROCESSORS 2)
 add_test(NAME e2e.slurm
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/slurm_test.sh" "${PROJECT_BINARY_DIR}/bin")
 set_tests_properties(e2e.slurm PROPERTIES LABELS e2e TIMEOUT 600 SKIP_RETURN_CODE 77

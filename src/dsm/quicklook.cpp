@@ -59,7 +59,7 @@ ImageF hillshade(const ImageF& dsm, double dx, double dy, double azimuth_deg, do
 
 namespace {
 
-constexpr draw::Colour kBlack{0, 0, 0}, kWhite{255, 255, 255}, kNoData{60, 60, 60};
+constexpr draw::Colour kBlack{0, 0, 0}, kNoData{60, 60, 60};
 
 // NaN-aware mean of block × block cells.
 ImageF reduce(const ImageF& dsm, int block) {

@@ -81,8 +81,10 @@ void write_npy_image(const std::filesystem::path& path, const ImageF& image) {
 void write_npz(const std::filesystem::path& path,
                const std::vector<std::pair<std::string, std::string>>& members) {
   std::string zip, central;
-  for (const auto& [stem, data] : members) {
-    const std::string name = stem + ".npy";
+  for (const auto& member : members) {
+    // Named copies, not structured bindings: lambdas capture those only from C++20 on clang 16.
+    const std::string& data = member.second;
+    const std::string name = member.first + ".npy";
     const std::uint32_t crc = crc32(data), offset = static_cast<std::uint32_t>(zip.size());
     const auto common = [&](std::string& s) {
       put16(s, 20), put16(s, 0), put16(s, 0);  // version needed, flags, method: stored

@@ -257,8 +257,23 @@ PushbroomCamera view_camera(const Scene& scene, const ViewSpec& v) {
   return PushbroomCamera(p);
 }
 
-json write_dataset(const DatasetSpec& spec, const WriteSpec& out, const io::Provenance& provenance,
+namespace {
+
+// The DFC2019 Track-3 names: view i is <AOI>_<NNN>_RGB (NNN from 001), as the dataset's images.
+DatasetSpec with_dfc_view_names(DatasetSpec spec, const std::string& aoi) {
+  for (std::size_t i = 0; i < spec.views.size(); ++i) {
+    std::string number = std::to_string(i + 1);
+    number.insert(0, number.size() < 3 ? 3 - number.size() : 0, '0');
+    spec.views[i].name = aoi + "_" + number + "_RGB";
+  }
+  return spec;
+}
+
+}  // namespace
+
+json write_dataset(const DatasetSpec& given, const WriteSpec& out, const io::Provenance& provenance,
                    const Execution& execution) {
+  const DatasetSpec spec = out.layout == "dfc" ? with_dfc_view_names(given, out.aoi) : given;
   check_views(spec);
   if (out.layout != "plain" && out.layout != "dfc")
     throw_usage_error("layout '", out.layout, "': expected plain or dfc");

@@ -1,6 +1,6 @@
 #pragma once
 // Post-processing of DSM grids: height registration and fusion of per-pair DSMs, and hole
-// filling (docs/design/multi-pair-fusion.md; S2P_REFERENCE.md §5.5, §6.5).
+// filling (docs/design/multi-pair-fusion.md; docs/design/s2p-behaviour.md §5.5, §6.5).
 
 #include <cstddef>
 #include <cstdint>

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# Builds diastereo with AddressSanitizer + UndefinedBehaviorSanitizer + _GLIBCXX_ASSERTIONS
+# (clang, which also instruments for libFuzzer: the fuzz targets come out of the same build)
+# and runs the unit and end-to-end tests under them. A sanitizer report fails its test.
+#   scripts/sanitize.sh [--build-dir DIR] [--fuzz SECONDS] [extra ctest arguments...]
+# --fuzz S then runs every fuzz target for S seconds (scripts/fuzz.sh). Excluded here: the
+# LibTorch runners (not built: DIASTEREO_WITH_TORCH=OFF; the uninstrumented LibTorch is 10x
+# slower under ASan and is not our code) and the real-Slurm test (it starts daemons).
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="$root/build-san"; fuzz_seconds=0; ctest_args=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --build-dir) build="$2"; shift ;;
+    --fuzz) fuzz_seconds="$2"; shift ;;
+    *) ctest_args+=("$1") ;;
+  esac
+  shift
+done
+jobs="$(nproc 2>/dev/null || echo 2)"
+start=$(date +%s)
+# -O1 and line tables only: the stack traces sanitizers print, at half the build time of -O2 -g.
+cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -gline-tables-only" \
+  -DCMAKE_C_FLAGS="-O1 -gline-tables-only" \
+  -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
+  -DDIASTEREO_FUZZ=ON -DDIASTEREO_WITH_TORCH=OFF -DDIASTEREO_BUILD_BENCH=OFF > /dev/null
+cmake --build "$build" --parallel "$jobs"
+built=$(date +%s)
+echo "sanitize.sh: build took $((built - start)) s"
+export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
+export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+export LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0"
+(cd "$build" && ctest --output-on-failure --parallel "$jobs" -E "e2e\.slurm" "${ctest_args[@]}")
+echo "sanitize.sh: tests took $(( $(date +%s) - built )) s"
+if [ "$fuzz_seconds" -gt 0 ]; then
+  "$root/scripts/fuzz.sh" --build-dir "$build" "$fuzz_seconds"
+fi
