@@ -36,7 +36,7 @@ synth::DatasetSpec resolve_spec(const Options& opt) {
     nlohmann::json overrides;
     try {
       overrides = nlohmann::json::parse(text);
-    } catch (const nlohmann::json::parse_error& e) {
+    } catch (const nlohmann::json::exception& e) {
       throw_input_error(opt.scene_file, ": not valid JSON (", e.what(), ")");
     }
     spec = synth::apply_overrides(spec, overrides, opt.scene_file);

@@ -3,7 +3,8 @@
 # tests/fuzz/corpus/<target>/ and the real files of ../shared/data, and prints executions per
 # target. A crash, leak, timeout (> 10 s for one input) or out-of-memory (> 2 GiB) stops with
 # the reproducer saved as FUZZ_DIR/<target>/crash-*; turn it into a regression input under
-# tests/fuzz/corpus/<target>/ once fixed.
+# tests/fuzz/corpus/<target>/ once fixed. FUZZ_SEED (default 1: the same inputs every run,
+# as CI needs; 0: a new seed each run, for long searches).
 #   scripts/fuzz.sh [--build-dir DIR] [SECONDS] [TARGET...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -37,6 +38,7 @@ for exe in "$build"/fuzz/*_fuzz; do
   esac
   log="$work/$name/log.txt"
   if (cd "$work/$name" && "$exe" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+        -seed="${FUZZ_SEED:-1}" \
         -max_len=65536 -print_final_stats=1 "$corpus" "${seeds[@]}" > "$log" 2>&1); then
     result=ok
   else

@@ -2,17 +2,20 @@
 # Builds diastereo with AddressSanitizer + UndefinedBehaviorSanitizer + _GLIBCXX_ASSERTIONS
 # (clang, which also instruments for libFuzzer: the fuzz targets come out of the same build)
 # and runs the unit and end-to-end tests under them. A sanitizer report fails its test.
-#   scripts/sanitize.sh [--build-dir DIR] [--fuzz SECONDS] [extra ctest arguments...]
-# --fuzz S then runs every fuzz target for S seconds (scripts/fuzz.sh). Excluded here: the
+#   scripts/sanitize.sh [--build-dir DIR] [--unit-only] [--fuzz SECONDS] [extra ctest args...]
+# --fuzz S then runs every fuzz target for S seconds (scripts/fuzz.sh). --unit-only runs the
+# unit tests only (what CI runs, to stay within its time; the e2e tests under the sanitizers
+# are run by hand, without it). Excluded here: the
 # LibTorch runners (not built: DIASTEREO_WITH_TORCH=OFF; the uninstrumented LibTorch is 10x
 # slower under ASan and is not our code) and the real-Slurm test (it starts daemons).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="$root/build-san"; fuzz_seconds=0; ctest_args=()
+build="$root/build-san"; fuzz_seconds=0; ctest_args=(); unit_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --build-dir) build="$2"; shift ;;
     --fuzz) fuzz_seconds="$2"; shift ;;
+    --unit-only) unit_only=1 ;;
     *) ctest_args+=("$1") ;;
   esac
   shift
@@ -30,7 +33,11 @@ echo "sanitize.sh: build took $((built - start)) s"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0"
-(cd "$build" && ctest --output-on-failure --parallel "$jobs" -E "e2e\.slurm" "${ctest_args[@]}")
+# --unit-only also leaves out the unit tests that render synthetic scenes (ASan makes the
+# renderer ~10x slower: 20-120 s each); the full run has them.
+heavy='^e2e\.|Synthetic|Survey|ClassifyPairs|AcquisitionDate|^Rectify\.'
+if [ $unit_only = 1 ]; then ctest_args+=(-LE "e2e|synth" -E "$heavy"); else ctest_args+=(-E "e2e\.slurm"); fi
+(cd "$build" && ctest --output-on-failure --parallel "$jobs" "${ctest_args[@]}")
 echo "sanitize.sh: tests took $(( $(date +%s) - built )) s"
 if [ "$fuzz_seconds" -gt 0 ]; then
   "$root/scripts/fuzz.sh" --build-dir "$build" "$fuzz_seconds"

@@ -58,7 +58,7 @@ json parse_json_file(const fs::path& path) {
   const std::string text = read_file(path);
   try {
     return json::parse(text);
-  } catch (const json::parse_error& error) {
+  } catch (const json::exception& error) {
     throw_input_error(path.string(), ": not valid JSON: ", without_exception_tag(error.what()));
   }
 }
@@ -182,7 +182,7 @@ void throw_unconvertible_field(const fs::path& file, const std::string& json_poi
 json::json_pointer parse_pointer(const std::string& json_pointer) {
   try {
     return json::json_pointer(json_pointer);
-  } catch (const json::parse_error& error) {
+  } catch (const json::exception& error) {
     throw_runtime_error("invalid JSON pointer \"", json_pointer,
                         "\": ", without_exception_tag(error.what()));
   }

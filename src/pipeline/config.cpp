@@ -160,7 +160,7 @@ Config read_config(const fs::path& path) {
   json doc;
   try {
     doc = json::parse(text);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw_input_error(path.string(), ": not valid JSON: ", e.what());
   }
   return parse_config(doc, path.parent_path(), path.string());

@@ -30,7 +30,7 @@ std::vector<GeoPoint> polygon_vertices(const fs::path& path) {
   json doc;
   try {
     doc = json::parse(io::read_file(path));
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw_input_error(path.string(), ": not valid JSON: ", e.what());
   }
   if (doc.value("type", "") == "FeatureCollection" && doc.contains("features") &&

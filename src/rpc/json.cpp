@@ -232,7 +232,7 @@ RpcModel read_rpc_json(const std::filesystem::path& path) {
   json document;
   try {
     document = json::parse(content);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {
     throw_input_error(source, ": invalid JSON: ", e.what());
   }
   return rpc_from_json(document, source);

@@ -29,7 +29,7 @@ Grid small_grid() {
 std::vector<double> hand_made_points() {
   const double nan = std::nan("");
   return {0.25, 1.75, 1,   0.9, 1.1,   3, 0.5, 1.5, 8,   1.0, 2.0, 5,   2.5, 0.5, 2,   2.1, 0.9,
-          4,    3.0,  0.5, 100, -0.01, 1, 100, 1.0, 0.0, 100, nan, 1.0, 1.0, 100, 1.5, 1.5, nan};
+          4,    3.0,  0.5, 100, -0.01, 1, 100, 1.0, 0.0, 100, nan, 1.0, 1.0, 100, 1.5, 1.5};
 }
 
 ImageF aggregate(Aggregation aggregation, std::size_t* reached = nullptr) {
@@ -69,7 +69,7 @@ TEST(Accumulate, ChunksGiveTheSameRasterAsOneCall) {
   const std::vector<double> points = hand_made_points();
   for (Aggregation a : {Aggregation::Max, Aggregation::Mean, Aggregation::Median}) {
     Accumulator accumulator(small_grid(), {a, 0, INFINITY});
-    for (std::size_t i = 0; i < points.size(); i += 3) accumulator.add(points.data() + i, 1);
+    for (std::size_t i = 0; i + 3 <= points.size(); i += 3) accumulator.add(points.data() + i, 1);
     const ImageF chunked = accumulator.finish();
     const ImageF whole = aggregate(a);
     for (std::size_t i = 0; i < whole.size(); ++i)

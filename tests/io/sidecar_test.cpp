@@ -277,3 +277,20 @@ TEST(SidecarFields, ProgrammaticIntegersAreCheckedLikeParsedOnes) {
 
 }  // namespace
 }  // namespace diastereo::io
+
+namespace diastereo::io {
+namespace {
+
+// Found by tests/fuzz/sidecar_fuzz (corpus/sidecar/regression_number_overflow): a number beyond
+// double's range is a JSON error of another class than a syntax error, and escaped as an
+// uncaught nlohmann exception (a crash) instead of an input error naming the file.
+TEST(Sidecar, NumberBeyondDoubleIsAnInputErrorNotACrash) {
+  test::ScratchDir dir;
+  test::write_text(dir / "x.json", R"({"schema": "diastereo.disparity", "v": 3.4e5466})");
+  const Error e = test::error_from([&] { read_sidecar(dir / "x.json", "disparity"); });
+  EXPECT_EQ(e.kind(), ErrorKind::Input);
+  EXPECT_NE(std::string(e.what()).find("x.json"), std::string::npos) << e.what();
+}
+
+}  // namespace
+}  // namespace diastereo::io

@@ -74,7 +74,9 @@ TEST(DescriptorMatching, RatioAndMutualChecksRemoveTheTwinsOfRepeatedTexture) {
 Matches affine_pair(int count, unsigned seed, double noise_px) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(0, 1);
-  std::normal_distribution<double> n(0, noise_px);
+  // A normal distribution needs a positive sigma (libstdc++ asserts it): noise 0 draws nothing.
+  std::normal_distribution<double> normal(0, noise_px > 0 ? noise_px : 1);
+  auto n = [&](std::mt19937& g) { return noise_px > 0 ? normal(g) : 0.0; };
   Matches out;
   for (int i = 0; i < count; ++i) {
     const double X = 1000 * u(rng), Y = 1000 * u(rng), Z = 100 * u(rng);
