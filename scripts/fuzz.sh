@@ -5,13 +5,16 @@
 # the reproducer saved as FUZZ_DIR/<target>/crash-*; turn it into a regression input under
 # tests/fuzz/corpus/<target>/ once fixed. FUZZ_SEED (default 1: the same inputs every run,
 # as CI needs; 0: a new seed each run, for long searches).
-#   scripts/fuzz.sh [--build-dir DIR] [SECONDS] [TARGET...]
+# --runs N stops each target after N inputs instead (with the fixed seed: the same inputs on
+# every machine, which is what CI runs; SECONDS then only bounds the time).
+#   scripts/fuzz.sh [--build-dir DIR] [--runs N] [SECONDS] [TARGET...]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="$root/build-san"; seconds=60; only=()
+build="$root/build-san"; seconds=60; only=(); runs=-1
 while [ $# -gt 0 ]; do
   case "$1" in
     --build-dir) build="$2"; shift ;;
+    --runs) runs="$2"; shift ;;
     [0-9]*) seconds="$1" ;;
     *) only+=("$1") ;;
   esac
@@ -38,7 +41,7 @@ for exe in "$build"/fuzz/*_fuzz; do
   esac
   log="$work/$name/log.txt"
   if (cd "$work/$name" && "$exe" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-        -seed="${FUZZ_SEED:-1}" \
+        -seed="${FUZZ_SEED:-1}" -runs="$runs" \
         -max_len=65536 -print_final_stats=1 "$corpus" "${seeds[@]}" > "$log" 2>&1); then
     result=ok
   else

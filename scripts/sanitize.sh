@@ -3,18 +3,20 @@
 # (clang, which also instruments for libFuzzer: the fuzz targets come out of the same build)
 # and runs the unit and end-to-end tests under them. A sanitizer report fails its test.
 #   scripts/sanitize.sh [--build-dir DIR] [--unit-only] [--fuzz SECONDS] [extra ctest args...]
-# --fuzz S then runs every fuzz target for S seconds (scripts/fuzz.sh). --unit-only runs the
+# --fuzz S then runs every fuzz target for S seconds (scripts/fuzz.sh); --fuzz-runs N for N
+# inputs each, with the fixed seed (what CI runs: the same inputs every time). --unit-only runs the
 # unit tests only (what CI runs, to stay within its time; the e2e tests under the sanitizers
 # are run by hand, without it). Excluded here: the
 # LibTorch runners (not built: DIASTEREO_WITH_TORCH=OFF; the uninstrumented LibTorch is 10x
 # slower under ASan and is not our code) and the real-Slurm test (it starts daemons).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="$root/build-san"; fuzz_seconds=0; ctest_args=(); unit_only=0
+build="$root/build-san"; fuzz_seconds=0; fuzz_runs=0; ctest_args=(); unit_only=0
 while [ $# -gt 0 ]; do
   case "$1" in
     --build-dir) build="$2"; shift ;;
     --fuzz) fuzz_seconds="$2"; shift ;;
+    --fuzz-runs) fuzz_runs="$2"; shift ;;
     --unit-only) unit_only=1 ;;
     *) ctest_args+=("$1") ;;
   esac
@@ -39,6 +41,8 @@ heavy='^e2e\.|Synthetic|Survey|ClassifyPairs|AcquisitionDate|^Rectify\.'
 if [ $unit_only = 1 ]; then ctest_args+=(-LE "e2e|synth" -E "$heavy"); else ctest_args+=(-E "e2e\.slurm"); fi
 (cd "$build" && ctest --output-on-failure --parallel "$jobs" "${ctest_args[@]}")
 echo "sanitize.sh: tests took $(( $(date +%s) - built )) s"
-if [ "$fuzz_seconds" -gt 0 ]; then
+if [ "$fuzz_runs" -gt 0 ]; then
+  "$root/scripts/fuzz.sh" --build-dir "$build" --runs "$fuzz_runs" 120
+elif [ "$fuzz_seconds" -gt 0 ]; then
   "$root/scripts/fuzz.sh" --build-dir "$build" "$fuzz_seconds"
 fi
