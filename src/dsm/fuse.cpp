@@ -185,26 +185,10 @@ FusedDsm fuse_pairs(std::vector<ImageF> dsms, const FusionOptions& options) {
 }
 
 ImageF fuse_median(const std::vector<ImageF>& dsms) {
-  check_same_size(dsms, "fuse_median");
-  ImageF out(dsms[0].width(), dsms[0].height(), 1, kNaN);
-  const std::ptrdiff_t cells = static_cast<std::ptrdiff_t>(out.size());
-  FusionOptions plain;
+  FusionOptions plain;  // the per-cell median of fuse_pairs, without registration
   plain.method = Fusion::Median;
   plain.register_heights = false;
-#pragma omp parallel
-  {
-    std::vector<float> values;
-#pragma omp for schedule(static)
-    for (std::ptrdiff_t i = 0; i < cells; ++i) {
-      values.clear();
-      for (const ImageF& dsm : dsms)
-        if (std::isfinite(dsm.values()[i])) values.push_back(dsm.values()[i]);
-      if (values.empty()) continue;
-      float spread = kNaN;
-      out.values()[i] = fuse_cell(values, plain, spread);
-    }
-  }
-  return out;
+  return fuse_pairs(dsms, plain).dsm;
 }
 
 }  // namespace diastereo::dsm

@@ -86,9 +86,10 @@ RectifiedPair read_rectification(const fs::path& path) {
   p.right_source = resolve("/inputs/right/image");
   p.left_image = resolve("/outputs/left");
   p.right_image = resolve("/outputs/right");
-  p.inputs.left_rpc = rpc::rpc_from_json(doc.at("inputs").at("left").at("rpc"),
+  // Through sidecar_field: a missing field is an input error naming it, not a JSON exception.
+  p.inputs.left_rpc = rpc::rpc_from_json(io::sidecar_field<json>(doc, "/inputs/left/rpc", path),
                                          path.string() + ": inputs.left.rpc");
-  p.inputs.right_rpc = rpc::rpc_from_json(doc.at("inputs").at("right").at("rpc"),
+  p.inputs.right_rpc = rpc::rpc_from_json(io::sidecar_field<json>(doc, "/inputs/right/rpc", path),
                                           path.string() + ": inputs.right.rpc");
   p.inputs.left_size = io::sidecar_field<std::array<int, 2>>(doc, "/inputs/left/size", path);
   p.inputs.right_size = io::sidecar_field<std::array<int, 2>>(doc, "/inputs/right/size", path);
