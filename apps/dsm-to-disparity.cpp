@@ -90,6 +90,6 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--sift-matches", o.npy.sift_matches, "num_sift_matches of the diachronic CSV")
       ->capture_default_str();
-  tool.add_creation_options(o.job.creation_options);
+  tool.add_output_format(o.job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(o, ctx); });
 }

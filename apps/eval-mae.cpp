@@ -117,7 +117,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--quicklook-range", job.quicklook_range_m,
                  "Colour scale +-range (m); default from the errors");
-  tool.add_creation_options(job.creation_options);
+  tool.add_output_format(job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) {
     if (epsg) job.gt.epsg = epsg;
     if (!sentinels.empty()) job.gt.sentinels = sentinels;

@@ -82,6 +82,6 @@ int main(int argc, char** argv) {
   app.add_flag(
       "--strict-range", job.strict_range,
       "Refuse a disparity range outside [0, max_disp] instead of shifting the right image into it");
-  tool.add_creation_options(job.creation_options);
+  tool.add_output_format(job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

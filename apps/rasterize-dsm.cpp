@@ -141,11 +141,8 @@ int main(int argc, char** argv) {
   app.add_option("--crs", opt.crs, "CRS of clouds whose PLY has no CRS comment (EPSG code)");
   app.add_option("--t-srs", opt.t_srs,
                  "Output CRS (EPSG code; default: --like's, else the first cloud's)");
-  app.add_option("--of", job.format, "Output format: GTiff or COG")
-      ->check(CLI::IsMember({"GTiff", "COG"}))
-      ->capture_default_str();
   app.add_option("--memory-limit-mb", job.memory_limit_mb, "Refuse to run above this (MiB)")
       ->capture_default_str();
-  tool.add_creation_options(job.creation_options);
+  tool.add_output_format(job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

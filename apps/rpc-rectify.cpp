@@ -100,6 +100,6 @@ int main(int argc, char** argv) {
                "Widen the canvas to the left by d_max so every ROI pixel can be matched");
   app.add_option("--virtual-grid", opt.job.options.virtual_grid, "Virtual RPC matches per axis")
       ->capture_default_str();
-  tool.add_creation_options(opt.job.creation_options);
+  tool.add_output_format(opt.job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

@@ -107,6 +107,6 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--memory-limit-mb", s.memory_limit_mb, "Refuse to run above this (MiB)")
       ->capture_default_str();
-  tool.add_creation_options(opt.job.creation_options);
+  tool.add_output_format(opt.job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

@@ -26,7 +26,7 @@ struct Options {
   std::string layout = "plain";
   std::string aoi = "SYN_001";
   std::vector<double> rpc_bias;  // x y for every view but the first
-  std::vector<std::string> creation_options;
+  io::OutputFormat raster_format;
 };
 
 synth::DatasetSpec resolve_spec(const Options& opt) {
@@ -116,11 +116,11 @@ int main(int argc, char** argv) {
       ->check(CLI::IsMember({"plain", "dfc"}))
       ->capture_default_str();
   app.add_option("--aoi", opt.aoi, "AOI name of the dfc layout")->capture_default_str();
-  tool.add_creation_options(opt.creation_options);
+  tool.add_output_format(opt.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) {
     const synth::DatasetSpec spec = resolve_spec(opt);
     synth::WriteSpec out{opt.out_dir, opt.write_xyz, opt.quicklook,
-                         opt.layout,  opt.aoi,       opt.creation_options};
+                         opt.layout,  opt.aoi,       opt.raster_format};
     const auto progress = ctx.progress();
     const io::Provenance provenance = ctx.provenance();
     const nlohmann::json doc =

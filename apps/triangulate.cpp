@@ -107,6 +107,6 @@ int main(int argc, char** argv) {
   app.add_option("--max-iterations", job.options.solver.max_iterations,
                  "Height iterations per point at most")
       ->capture_default_str();
-  tool.add_creation_options(job.creation_options);
+  tool.add_output_format(job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

@@ -7,7 +7,7 @@
 # Each scene is rendered by synth-scene, matched on its first two views (multidate: a leaf-off
 # and a summer view, a diachronic pair) without and with the altitude range ("blind" and
 # "altrange"), rasterized on the GT grid (dsm.like) and scored by eval-mae (aligned, raw
-# variant). s2p runs when it is built as ../shared/peers/s2p/README.md says ($S2PWORK/s2p,
+# variant). s2p runs when it is built as docs/s2p-peer.md says ($S2PWORK/s2p,
 # default /tmp/s2pwork), with its defaults and the same views. Prints a markdown table: per
 # preset and mode, the mean over seeds of MAE, median |e| and completeness (|e| < 1 m), and the
 # ratio of each MAE to s2p's. Results stay in WORK (default /tmp/accuracy_sweep); a rerun

@@ -47,7 +47,10 @@ for exe in "$build"/fuzz/*_fuzz; do
   else
     result="FAILED (see $log)"; status=1
   fi
-  runs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
-  printf '| %s | %s | %s | %s | %s |\n' "$name" "$seconds" "$runs" "$((runs / (seconds > 0 ? seconds : 1)))" "$result"
+  # Not into $runs: that is the --runs bound of the next target.
+  executed=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
+  rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
+  elapsed=$((rate > 0 ? executed / rate : 0))
+  printf '| %s | %s | %s | %s | %s |\n' "$name" "$elapsed" "$executed" "$rate" "$result"
 done
 exit $status

@@ -7,7 +7,7 @@ pairs already in the layout are not recomputed.
 
   scripts/make_dataset.py --dataset ROOT --out DIR [--diachronic N] [--synchronic M]
                           [--synchronic-only] [--per-aoi AOI=N ...] [--seed S] [-j N]
-                          [--bin DIR] [--quiet]
+                          [--slurm [--sbatch-arg ARG ...] [--dry-run]] [--bin DIR] [--quiet]
 
 Curation (pair-classify --screen train, the paper's training rule): diachronic pairs are more
 than 30 days apart in the season and have fewer than 40 SIFT matches; synchronic pairs are at
@@ -18,8 +18,15 @@ Writes DIR/L/, DIR/R/, DIR/disparity/, DIR/homography/ (names <LEFT>-<RIGHT>),
 sinchronic_pairs.csv / diachronic_pairs.csv (as MonSter reads them), DIR/manifest.csv (aoi,
 split, left, right, left_date, right_date, days, sift_matches, qa_valid_fraction,
 qa_match_offset_px, status) and per pair DIR/work/<AOI>/<LEFT>-<RIGHT>/ (rect/, gt_disp.tif).
+
+--slurm: the curation runs here, then one Slurm array task per pair (this script with
+--pair-index, DIR/work/slurm/pair-<job>_<task>.log) and, after the whole array (afterany), a job
+that reruns this command without --slurm: it reuses every finished pair and writes the manifest.
+Prints "array ID" and "manifest ID". --sbatch-arg passes an option to both sbatch calls (e.g.
+--sbatch-arg=--partition=cpu); --dry-run prints the sbatch commands instead of running them.
 """
-import argparse, concurrent.futures, csv, json, os, random, subprocess, sys, threading
+import argparse, concurrent.futures, csv, fcntl, json, os, random, shlex, subprocess, sys
+import threading
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from reproduce_table import DFC_IMAGE, InputError, discover, tool  # noqa: E402
@@ -56,6 +63,24 @@ def curate(args, aois):
 LAYOUT_LOCK = threading.Lock()  # dsm-to-disparity rewrites the shared pair CSVs, unlocked
 
 
+class layout_lock:
+    """The layout steps one at a time: across this process's threads, and across the processes
+    of a Slurm array writing the same DIR (a POSIX lock on DIR/work/layout.lock)."""
+
+    def __init__(self, out):
+        self.path = os.path.join(out, "work", "layout.lock")
+
+    def __enter__(self):
+        LAYOUT_LOCK.acquire()
+        self.file = open(self.path, "a")
+        fcntl.lockf(self.file, fcntl.LOCK_EX)
+
+    def __exit__(self, *exc):
+        fcntl.lockf(self.file, fcntl.LOCK_UN)
+        self.file.close()
+        LAYOUT_LOCK.release()
+
+
 def stem(name):
     return os.path.splitext(name)[0]
 
@@ -86,7 +111,7 @@ def make_pair(args, aois, pair):
     matches = os.path.join(work, "rect", "matches.json")
     if os.path.exists(matches):
         cmd += ["--matches", matches]  # QA (c): the sparse matches against the GT disparity
-    with LAYOUT_LOCK:
+    with layout_lock(args.out):
         r = subprocess.run(cmd, capture_output=True, text=True)
     if r.returncode != 0:
         return dict(pair, status="failed: dsm-to-disparity: " + r.stderr.strip()[-200:])
@@ -96,6 +121,48 @@ def make_pair(args, aois, pair):
     with open(record, "w") as f:
         json.dump(extra, f)
     return dict(pair, **extra, status="ok")
+
+
+def submit(args, pairs):
+    """One array task per pair, then the manifest job; the curation is deterministic (seeded,
+    and the labels are cached in DIR/work/labels), so every task sees the same pair list."""
+    if not pairs:
+        print("error: the curation selected no pair: nothing to submit", file=sys.stderr)
+        return 3
+    logs = os.path.join(os.path.abspath(args.out), "work", "slurm")
+    os.makedirs(logs, exist_ok=True)
+    argv, given = [], iter(sys.argv[1:])
+    for a in given:  # this command less the submission's own options
+        if a == "--sbatch-arg":
+            next(given, None)
+        elif a not in ("--slurm", "--dry-run") and not a.startswith("--sbatch-arg="):
+            argv.append(a)
+    me = [sys.executable, os.path.abspath(__file__)] + argv
+    base = ["sbatch", "--parsable", *args.sbatch_arg]
+    array = base + ["--job-name=diastereo-dataset", f"--array=0-{len(pairs) - 1}",
+                    f"--output={logs}/pair-%A_%a.log",
+                    "--wrap", shlex.join(me) + " --pair-index $SLURM_ARRAY_TASK_ID"]
+    manifest = base + ["--job-name=diastereo-dataset-manifest", f"--output={logs}/manifest-%j.log"]
+    if args.dry_run:
+        print(shlex.join(array), file=sys.stderr)
+        print(shlex.join(manifest + ["--dependency=afterany:ARRAY", "--wrap", shlex.join(me)]),
+              file=sys.stderr)
+        return 0
+    try:
+        array_id = subprocess.run(array, capture_output=True, text=True,
+                                  check=True).stdout.strip().split(";")[0]
+        manifest_id = subprocess.run(manifest + [f"--dependency=afterany:{array_id}", "--wrap",
+                                                 shlex.join(me)], capture_output=True, text=True,
+                                     check=True).stdout.strip().split(";")[0]
+    except (OSError, subprocess.CalledProcessError) as e:
+        detail = getattr(e, "stderr", "") or str(e)
+        print(f"error: sbatch failed: {detail.strip()}", file=sys.stderr)
+        return 4
+    print(f"array {array_id}\nmanifest {manifest_id}")
+    if not args.quiet:
+        print(f"submitted {len(pairs)} pairs; the manifest job writes "
+              f"{os.path.join(args.out, 'manifest.csv')} when they are done", file=sys.stderr)
+    return 0
 
 
 def dates(scene_images):
@@ -123,6 +190,10 @@ def main():
     p.add_argument("-j", type=int, default=1)
     p.add_argument("--bin")
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--slurm", action="store_true")
+    p.add_argument("--sbatch-arg", action="append", default=[], metavar="ARG")
+    p.add_argument("--dry-run", action="store_true")
+    p.add_argument("--pair-index", type=int, help=argparse.SUPPRESS)  # one Slurm array task
     args = p.parse_args()
     args.layout, args.gt = "dfc", None
     try:
@@ -131,6 +202,8 @@ def main():
         p.error("--per-aoi takes AOI=N, e.g. JAX_068=3")
     if args.j < 1 or args.diachronic < 0 or args.synchronic < 0:
         p.error("-j must be >= 1 and the counts >= 0")
+    if args.bin:
+        args.bin = os.path.abspath(args.bin)
     try:
         aois = discover(args)
         os.makedirs(args.out, exist_ok=True)
@@ -138,6 +211,17 @@ def main():
     except (InputError, OSError, subprocess.CalledProcessError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 3
+    if args.pair_index is not None:
+        if not 0 <= args.pair_index < len(pairs):
+            print(f"error: --pair-index {args.pair_index}: the curation gives {len(pairs)} pairs",
+                  file=sys.stderr)
+            return 2
+        result = make_pair(args, aois, pairs[args.pair_index])
+        print(f"{result['aoi']} {result['split']} {result['left']}-{result['right']}: "
+              f"{result['status']}", file=sys.stderr)
+        return 5 if result["status"].startswith("failed") else 0
+    if args.slurm:
+        return submit(args, pairs)
     # The rectifications run in parallel; the layout steps one at a time (LAYOUT_LOCK).
     results, done = [], 0
     with concurrent.futures.ThreadPoolExecutor(max_workers=args.j) as pool:

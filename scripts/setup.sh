@@ -14,6 +14,9 @@ PACKAGES=(
   # The export scripts and their parity tests (tests/stereo_net/monster_parity.py, ...): the
   # real MonSter / DISK / LightGlue Python code imports these.
   python3-torch python3-torchvision python3-matplotlib python3-numpy
+  # GDAL's Python bindings: the tests' raster checks and GDAL's own COG validator
+  # (tests/e2e/raster_formats_test.sh).
+  python3-gdal
   # scripts/sanitize.sh and scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes,
   # and LLVM's OpenMP runtime for clang's -fopenmp.
   clang-14 libclang-rt-14-dev libomp-14-dev

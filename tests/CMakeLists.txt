@@ -35,7 +35,7 @@ diastereo_add_module_tests(eval LIBS diastereo_eval diastereo_synth)
 diastereo_add_module_tests(pipeline LIBS diastereo_pipeline)
 diastereo_add_module_tests(cli LIBS diastereo_cli)
 # End-to-end tests run the real executables; they need them built first.
-diastereo_add_module_tests(e2e LIBS diastereo_rectify diastereo_synth)
+diastereo_add_module_tests(e2e LIBS diastereo_rectify diastereo_synth diastereo_eval)
 if(TARGET e2e_tests)
   add_dependencies(e2e_tests ${DIASTEREO_TOOLS})
 endif()
@@ -48,6 +48,14 @@ add_test(NAME e2e.bad_input
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/bad_input_test.sh" "${PROJECT_BINARY_DIR}/bin"
                  "${DIASTEREO_TEST_DATA}")
 set_tests_properties(e2e.bad_input PROPERTIES LABELS e2e TIMEOUT 600 SKIP_RETURN_CODE 77)
+# Every Markdown file that code, docs and tests cite is in the repository, and every "§N" exists.
+add_test(NAME docs.cited_files
+         COMMAND /usr/bin/python3 "${CMAKE_CURRENT_SOURCE_DIR}/docs/cited_docs_test.py"
+                 "${PROJECT_SOURCE_DIR}")
+set_tests_properties(docs.cited_files PROPERTIES LABELS docs TIMEOUT 60)
+add_test(NAME e2e.raster_formats
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/raster_formats_test.sh" "${PROJECT_BINARY_DIR}/bin")
+set_tests_properties(e2e.raster_formats PROPERTIES LABELS e2e TIMEOUT 600)
 add_test(NAME e2e.reproduce
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/reproduce_test.sh" "${PROJECT_BINARY_DIR}/bin"
                  "${PROJECT_SOURCE_DIR}")

@@ -97,8 +97,11 @@ Tool::Tool(ToolInfo info) : info_(std::move(info)), app_(info_.description, info
   app_.get_formatter()->column_width(34);
 }
 
-void Tool::add_creation_options(std::vector<std::string>& options) {
-  app_.add_option("--co", options,
+void Tool::add_output_format(io::OutputFormat& output) {
+  app_.add_option("--of", output.format, "Output raster format: GTiff or COG (GDAL's driver names)")
+      ->check(CLI::IsMember(io::output_formats()))
+      ->capture_default_str();
+  app_.add_option("--co", output.creation_options,
                   "GDAL creation option of the output rasters, KEY=VALUE (repeatable)")
       ->check([](const std::string& value) {
         const auto eq = value.find('=');

@@ -1,5 +1,7 @@
 #include "diastereo/dsm/options_json.hpp"
 
+#include <algorithm>
+
 namespace diastereo::dsm {
 
 using nlohmann::json;
@@ -34,6 +36,14 @@ void read_rasterize_keys(io::JsonSection& s, RasterizeJob& job, const std::files
   s.path("like", job.like, base);
   s.get("fill_holes", job.fill_holes);
   s.require(job.fill_holes >= 0, "fill_holes", ">= 0 (0: off)");
+  s.get("format", job.raster_format.format);
+  s.require(std::ranges::find(io::output_formats(), job.raster_format.format) !=
+                io::output_formats().end(),
+            "format", "\"COG\" or \"GTiff\"");
+  s.get("creation_options", job.raster_format.creation_options);
+  for (const std::string& option : job.raster_format.creation_options)
+    s.require(option.find('=') != std::string::npos && option.front() != '=',
+              "creation_options", "a list of \"KEY=VALUE\" strings");
 }
 
 void write_rasterize_keys(const RasterizeJob& job, json& section) {
@@ -50,6 +60,8 @@ void write_rasterize_keys(const RasterizeJob& job, json& section) {
           : json(nullptr);
   section["like"] = io::optional_path_json(job.like);
   section["fill_holes"] = job.fill_holes;
+  section["format"] = job.raster_format.format;
+  section["creation_options"] = job.raster_format.creation_options;
 }
 
 }  // namespace diastereo::dsm

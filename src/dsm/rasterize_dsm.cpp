@@ -40,8 +40,9 @@ void check_job(const RasterizeJob& job) {
   if (job.bounds && !job.like.empty()) throw_usage_error("give --bounds or --like, not both");
   if (!(job.resolution > 0) || !std::isfinite(job.resolution))
     throw_usage_error("--resolution must be a positive number, got ", job.resolution);
-  if (job.format != "GTiff" && job.format != "COG")
-    throw_usage_error("--of must be GTiff or COG, got ", job.format);
+  if (std::ranges::find(io::output_formats(), job.raster_format.format) ==
+      io::output_formats().end())
+    throw_usage_error("--of must be GTiff or COG, got ", job.raster_format.format);
   if (job.chunk_points == 0) throw_usage_error("the chunk size must be at least one point");
   check_options(job.accumulate);
   check_options(job.fusion);
@@ -238,8 +239,8 @@ json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
       {"fill_holes", job.fill_holes},
       {"crs", job.crs_epsg > 0 ? json(job.crs_epsg) : json(nullptr)},
       {"t_srs", job.t_srs_epsg > 0 ? json(job.t_srs_epsg) : json(nullptr)},
-      {"format", job.format},
-      {"creation_options", job.creation_options},
+      {"format", job.raster_format.format},
+      {"creation_options", job.raster_format.creation_options},
       {"memory_limit_mb", job.memory_limit_mb},
       {"chunk_points", job.chunk_points},
       {"threads", threads}};
@@ -250,8 +251,7 @@ void write_outputs(const RasterizeJob& job, const Grid& grid, const GroupResult&
   io::WriteOptions options;
   options.geotransform = grid.geotransform();
   options.crs = grid.crs();
-  options.creation_options = job.creation_options;
-  options.format = job.format;
+  options.use(job.raster_format);
   options.band_descriptions = {"height above the WGS84 ellipsoid (m), " +
                                std::string(to_string(job.accumulate.aggregation)) + " per cell"};
   io::write_raster(job.output, result.dsm, options);

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/eval/npy.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
@@ -66,7 +67,16 @@ ImageF read_disparity_gt(const fs::path& path) {
       if (raw.data()[i] > 0) out.data()[i] = raw.data()[i] / 256.0f;
     return out;
   }
-  ImageF out = io::read_raster(path, {{1}, std::nullopt});
+  const std::string extension = lower(path.extension().string());
+  ImageF out;
+  if (extension == ".npy" || extension == ".iio") {  // the MonSter training layout's disparity/
+    out = read_npy_image(path);
+    if (out.bands() != 1)
+      throw_input_error(path.string(), ": a disparity array must have 1 channel, it has ",
+                        out.bands());
+  } else {
+    out = io::read_raster(path, {{1}, std::nullopt});
+  }
   for (float& v : out.values())
     if (!std::isfinite(v)) v = NAN;
   return out;

@@ -126,7 +126,7 @@ json run_dsm_to_disparity(const DsmToDisparityJob& job, const io::Provenance& pr
   if (!job.output.parent_path().empty()) fs::create_directories(job.output.parent_path());
   const fs::path dv = job.dv_output.empty() ? dv_path_for(job.output) : job.dv_output;
   io::WriteOptions o;
-  o.creation_options = job.creation_options;
+  o.use(job.raster_format);
   o.band_descriptions = {"GT disparity D = u - u_R (right pixel = (u - D, v))"};
   io::write_raster(job.output, gt.d, o);
   o.band_descriptions = {"GT vertical disparity Dv = v - v_R"};

@@ -149,7 +149,7 @@ void write_maps(const EvalMaeJob& job, const GroundTruth& gt, const ImageF& erro
   if (!job.error_map.empty()) {
     io::WriteOptions o;
     o.geotransform = gt.grid.geotransform, o.crs = gt.grid.crs;
-    o.creation_options = job.creation_options;
+    o.use(job.raster_format);
     o.band_descriptions = {"aligned prediction - GT (m)"};
     io::write_raster(job.error_map, error, o);
   }

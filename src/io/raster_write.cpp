@@ -129,6 +129,9 @@ CPLStringList default_creation_options(const std::string& format, bool is_real, 
   if (format == "COG") {
     options.SetNameValue("BLOCKSIZE", "256");
     options.SetNameValue("PREDICTOR", "YES");  // COG picks 2 or 3 from the data type
+    // Heights, counts and images alike: the mean of the cells (NaN-aware), not GDAL's cubic
+    // default, which rings at building edges.
+    options.SetNameValue("RESAMPLING", "AVERAGE");
     return options;
   }
   options.SetNameValue("PREDICTOR", is_real ? "3" : "2");

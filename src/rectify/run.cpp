@@ -56,9 +56,9 @@ RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats
 namespace {
 
 void write_rectified(const fs::path& path, const ImageF& image, WarpMode mode,
-                     const std::vector<std::string>& creation_options) {
+                     const io::OutputFormat& raster_format) {
   io::WriteOptions w;
-  w.creation_options = creation_options;
+  w.use(raster_format);
   if (mode == WarpMode::Float) {
     io::write_raster(path, image, w);
     return;
@@ -194,9 +194,9 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
                        job.matcher,
                        survey.match_stats};
   write_rectified(result.left_image, warp_file(job.left, r.h_left, r.width, r.height, mode), mode,
-                  job.creation_options);
+                  job.raster_format);
   write_rectified(result.right_image, warp_file(job.right, r.h_right, r.width, r.height, mode),
-                  mode, job.creation_options);
+                  mode, job.raster_format);
   write_rectification(job.out_dir / "rect.json", result, params_json(job, options), provenance);
   return result;
 }

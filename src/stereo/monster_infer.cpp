@@ -234,7 +234,7 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
     const fs::path sidecar_path = io::sidecar_path_for(job.output);
     if (!job.output.parent_path().empty()) fs::create_directories(job.output.parent_path());
     io::WriteOptions options;
-    options.creation_options = job.creation_options;
+    options.use(job.raster_format);
     options.band_descriptions = {"disparity (right pixel = (u - d, v))"};
     io::write_raster(job.output, disparity, options);
 

@@ -77,11 +77,11 @@ nlohmann::json statistics_json(const SgmStats& s) {
 
 void write_outputs(const SgmMatchJob& job, const fs::path& confidence, const SgmResult& result) {
   io::WriteOptions disparity_options;
-  disparity_options.creation_options = job.creation_options;
+  disparity_options.use(job.raster_format);
   disparity_options.band_descriptions = {"disparity (right pixel = (u - d, v))"};
   io::write_raster(job.output, result.disparity, disparity_options);
   io::WriteOptions confidence_options;
-  confidence_options.creation_options = job.creation_options;
+  confidence_options.use(job.raster_format);
   confidence_options.nodata = 255;
   confidence_options.band_descriptions = {"passes agreeing with the chosen disparity"};
   io::write_raster(confidence, result.confidence, confidence_options);

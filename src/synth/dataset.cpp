@@ -147,7 +147,7 @@ ImageF dsm_with_geometry_nodata(const SurfaceRasters& s) {
 
 void write_gt(const Scene& scene, const SurfaceRasters& gt, const WriteSpec& out, json& files) {
   io::WriteOptions geo;
-  geo.creation_options = out.creation_options;
+  geo.use(out.raster_format);
   geo.geotransform = scene.geotransform();
   geo.crs = "EPSG:" + std::to_string(scene.epsg);
   const bool dfc = out.layout == "dfc";
@@ -199,7 +199,7 @@ json write_view(const Scene& scene, const ViewSpec& v, const WriteSpec& out,
   const rpc::RpcModel& written = rpcs.written ? rpcs.written->model : rpcs.exact.model;
 
   io::WriteOptions image_options;
-  image_options.creation_options = out.creation_options;
+  image_options.use(out.raster_format);
   image_options.metadata["RPC"] = rpc::to_gdal_metadata(written);
   image_options.metadata[""]["TIFFTAG_DATETIME"] = tiff_datetime(v.datetime_utc);
   const std::string image_name = v.name + ".tif";
@@ -213,7 +213,7 @@ json write_view(const Scene& scene, const ViewSpec& v, const WriteSpec& out,
   }
   if (out.write_xyz) {
     io::WriteOptions xyz;
-    xyz.creation_options = out.creation_options;
+    xyz.use(out.raster_format);
     xyz.band_descriptions = {"easting", "northing", "height"};
     xyz.metadata[""]["CRS"] = "EPSG:" + std::to_string(scene.epsg);
     io::write_raster(out.out_dir / (v.name + ".xyz.tif"), rendered.xyz, xyz);

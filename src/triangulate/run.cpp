@@ -119,7 +119,7 @@ nlohmann::json params_json(const TriangulateJob& job, int epsg, double gsd) {
 void write_float(const fs::path& path, const ImageF& image, const TriangulateJob& job,
                  const std::string& description) {
   io::WriteOptions w;
-  w.creation_options = job.creation_options;
+  w.use(job.raster_format);
   w.band_descriptions = {description};
   io::write_raster(path, image, w);
 }

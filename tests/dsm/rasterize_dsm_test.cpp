@@ -144,7 +144,7 @@ TEST(RasterizeDsm, BoundsGiveTheGridAndMeanAggregates) {
   RasterizeJob job = job_for(dir, {{dir / "a.ply"}});
   job.bounds = Bounds{kX0 - 1.2, kY0 - 2.5, kX0 + 2, kY0 + 0.3};
   job.accumulate.aggregation = Aggregation::Mean;
-  job.format = "COG";
+  job.raster_format.format = "COG";
   run_rasterize(job, kProvenance);
   const io::RasterInfo info = io::raster_info(dir / "dsm.tif", {"IMAGE_STRUCTURE"});
   EXPECT_EQ(*info.geotransform, (std::array<double, 6>{kX0 - 2, 1, 0, kY0 + 1, 0, -1}));

@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "diastereo/eval/npy.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
@@ -72,6 +73,57 @@ bool away_from_edges(const Image<double>& xyz, int x, int y) {
   return hi - lo < 1.0;
 }
 
+// A GT disparity map against the exact disparities of the xyz rasters of `scene` (views `left`,
+// `right`, the GT DSM `dsm`), through the homographies of its rectification.
+struct Agreement {
+  std::size_t samples = 0, with_gt = 0, near_edges = 0, near_edges_bad = 0;
+  double median_abs = NAN, p90_abs = NAN, signed_median = NAN;
+};
+
+Agreement agreement_with_the_exact_disparities(const ImageF& d, const rectify::Rectification& r,
+                                              const fs::path& scene, const std::string& left,
+                                              const std::string& right, const fs::path& dsm_file,
+                                              int epsg) {
+  const Truth truth = exact_correspondences(scene, left, right, epsg, 2);
+  const Image<double> xyz = io::read_raster_as<double>(scene / (left + ".xyz.tif"));
+  // The views see the town past the GT tile; only points over the DSM (1 m inside) can get GT.
+  const io::RasterInfo dsm = io::raster_info(dsm_file);
+  const std::array<double, 6> g = *dsm.geotransform;
+  const auto over_dsm = [&](const Point2& p) {
+    const double e = xyz(int(p.x), int(p.y), 0), n = xyz(int(p.x), int(p.y), 1);
+    return e > g[0] + 1 && e < g[0] + dsm.width * g[1] - 1 && n < g[3] - 1 &&
+           n > g[3] + dsm.height * g[5] + 1;
+  };
+  Agreement a;
+  std::vector<double> errors;  // visible, away from edges
+  for (const match::Match& m : truth.pairs) {
+    if (!over_dsm(m.left)) continue;
+    const Point2 p = r.h_left.apply(m.left);
+    if (p.x < 2 || p.y < 2 || p.x > d.width() - 3 || p.y > d.height() - 3) continue;
+    const double exact = p.x - r.h_right.apply(m.right).x, gt = bilinear(d, p.x, p.y);
+    if (!away_from_edges(xyz, static_cast<int>(m.left.x), static_cast<int>(m.left.y))) {
+      // Edges: bilinear lookups mix roof and ground; counted to catch misplaced edges.
+      ++a.near_edges;
+      a.near_edges_bad += !(std::abs(gt - exact) <= 1);
+      continue;
+    }
+    ++a.samples;
+    if (std::isfinite(gt)) errors.push_back(gt - exact);
+  }
+  a.with_gt = errors.size();
+  if (errors.empty()) return a;
+  std::vector<double> abs_errors;
+  for (double e : errors) abs_errors.push_back(std::abs(e));
+  a.median_abs = quantile(abs_errors, 0.5), a.p90_abs = quantile(abs_errors, 0.9);
+  a.signed_median = quantile(errors, 0.5);
+  std::printf(
+      "[ gt disparity ] %zu samples, %.1f%% with GT; |Δ| median %.4f px, p90 %.4f px, "
+      "signed median %+.4f px; near edges %zu samples, %.1f%% off by > 1 px or NaN\n",
+      a.samples, 100.0 * a.with_gt / a.samples, a.median_abs, a.p90_abs, a.signed_median,
+      a.near_edges, 100.0 * a.near_edges_bad / a.near_edges);
+  return a;
+}
+
 // Measured (GCC 12, x86-64): away from edges median |Δ| 0.0045 px, p90 0.009 px over ~9100
 // samples, all with a GT value (the residual is the z-buffer max on slopes); near edges 17.2 %
 // of ~2400 samples off by > 1 px or NaN (bilinear lookups across roof edges, as the paper's).
@@ -85,53 +137,51 @@ TEST_F(DsmToDisparity, AgreesWithTheExactDisparitiesOnVisibleNonEdgePixels) {
       "dsm-to-disparity", shell_quoted(rect()) + " --dsm " + shell_quoted(dir() / "gt_dsm.tif") +
                               " -o " + shell_quoted(dir() / "gt_disp.tif") + " --quiet");
   ASSERT_EQ(run.exit_code, 0) << run.err;
-  const ImageF d = io::read_raster(dir() / "gt_disp.tif");
-  const rectify::Rectification r = rectify::read_rectification(rect()).rectification;
-  const Truth truth = exact_correspondences(dir(), "left", "right", epsg_, 2);
-  const Image<double> xyz = io::read_raster_as<double>(dir() / "left.xyz.tif");
-  // The views see the town past the GT tile; only points over the DSM (1 m inside) can get GT.
-  const io::RasterInfo dsm = io::raster_info(dir() / "gt_dsm.tif");
-  const std::array<double, 6> g = *dsm.geotransform;
-  const auto over_dsm = [&](const Point2& p) {
-    const double e = xyz(int(p.x), int(p.y), 0), n = xyz(int(p.x), int(p.y), 1);
-    return e > g[0] + 1 && e < g[0] + dsm.width * g[1] - 1 && n < g[3] - 1 &&
-           n > g[3] + dsm.height * g[5] + 1;
-  };
-  std::vector<double> errors;  // visible, away from edges
-  std::size_t samples = 0, near_edges = 0, near_edges_bad = 0;
-  for (const match::Match& m : truth.pairs) {
-    if (!over_dsm(m.left)) continue;
-    const Point2 a = r.h_left.apply(m.left);
-    if (a.x < 2 || a.y < 2 || a.x > d.width() - 3 || a.y > d.height() - 3) continue;
-    const double exact = a.x - r.h_right.apply(m.right).x, gt = bilinear(d, a.x, a.y);
-    if (!away_from_edges(xyz, static_cast<int>(m.left.x), static_cast<int>(m.left.y))) {
-      // Edges: bilinear lookups mix roof and ground; counted to catch misplaced edges.
-      ++near_edges;
-      near_edges_bad += !(std::abs(gt - exact) <= 1);
-      continue;
-    }
-    ++samples;
-    if (std::isfinite(gt)) errors.push_back(gt - exact);
-  }
-  ASSERT_GT(samples, 5000u);
-  std::vector<double> abs_errors;
-  for (double e : errors) abs_errors.push_back(std::abs(e));
-  const double median = quantile(abs_errors, 0.5), p90 = quantile(abs_errors, 0.9);
-  std::printf(
-      "[ gt disparity ] %zu samples, %.1f%% with GT; |Δ| median %.4f px, p90 %.4f px, "
-      "signed median %+.4f px; near edges %zu samples, %.1f%% off by > 1 px or NaN\n",
-      samples, 100.0 * errors.size() / samples, median, p90, quantile(errors, 0.5), near_edges,
-      100.0 * near_edges_bad / near_edges);
-  EXPECT_GT(double(errors.size()) / samples, 0.99);
-  EXPECT_LT(median, 0.05);
-  EXPECT_LT(p90, 0.2);
-  EXPECT_LT(std::abs(quantile(errors, 0.5)), 0.05);
-  EXPECT_LT(double(near_edges_bad) / near_edges, 0.20);
+  const Agreement a = agreement_with_the_exact_disparities(
+      io::read_raster(dir() / "gt_disp.tif"), rectify::read_rectification(rect()).rectification,
+      dir(), "left", "right", dir() / "gt_dsm.tif", epsg_);
+  ASSERT_GT(a.samples, 5000u);
+  EXPECT_GT(double(a.with_gt) / a.samples, 0.99);
+  EXPECT_LT(a.median_abs, 0.05);
+  EXPECT_LT(a.p90_abs, 0.2);
+  EXPECT_LT(std::abs(a.signed_median), 0.05);
+  EXPECT_LT(double(a.near_edges_bad) / a.near_edges, 0.20);
 
   const nlohmann::json doc = io::read_sidecar(dir() / "gt_disp.json", "gt_disparity");
   EXPECT_LT(doc["qa"]["dv"]["max_abs"].get<double>(), 0.05);  // synthetic RPCs: rows aligned
   EXPECT_EQ(doc["qa"]["below_range_fraction"].get<double>(), 0.0);
   EXPECT_TRUE(fs::exists(dir() / "gt_disp.dv.tif"));
+}
+
+// scripts/make_dataset.py as a user runs it on a DFC-layout folder: the disparity/ array it
+// writes for the synchronic pair, read back from the NPY file, against the exact xyz rasters.
+// The same bounds as above, through the paper's warp (uint8 images) and the layout's files.
+TEST_F(DsmToDisparity, TheTrainingSetsDisparitiesAgreeWithTheExactXyz) {
+  const fs::path dataset = dir() / "dfc", out = dir() / "dataset";
+  const std::string aoi = "SYN_009";
+  const CommandResult scene =
+      run_tool("synth-scene", "--preset synchronic --seed 1 --layout dfc --aoi " + aoi +
+                                  " --write-xyz -o " + shell_quoted(dataset / aoi) + " -q");
+  ASSERT_EQ(scene.exit_code, 0) << scene.err;
+  const CommandResult made = run_command(
+      "/usr/bin/python3 " +
+      shell_quoted(fs::path(DIASTEREO_SOURCE_DIR) / "scripts" / "make_dataset.py") +
+      " --dataset " + shell_quoted(dataset) + " --out " + shell_quoted(out) +
+      " --synchronic 1 --diachronic 0 --bin " + shell_quoted(DIASTEREO_BIN_DIR) + " --quiet");
+  ASSERT_EQ(made.exit_code, 0) << made.err;
+  const std::string left = aoi + "_001_RGB", right = aoi + "_002_RGB";
+  const std::string name = left + "-" + right;
+  const fs::path npy = out / "disparity" / (name + ".iio");
+  ASSERT_TRUE(fs::exists(npy)) << io::read_file(out / "manifest.csv");
+  const fs::path rect_json = out / "work" / aoi / name / "rect" / "rect.json";
+  const Agreement a = agreement_with_the_exact_disparities(
+      eval::read_npy_image(npy), rectify::read_rectification(rect_json).rectification,
+      dataset / aoi, left, right, dataset / aoi / (aoi + "_DSM.tif"),
+      *io::raster_info(dataset / aoi / (aoi + "_DSM.tif")).epsg);
+  ASSERT_GT(a.samples, 5000u);
+  EXPECT_GT(double(a.with_gt) / a.samples, 0.99);
+  EXPECT_LT(a.median_abs, 0.05);
+  EXPECT_LT(std::abs(a.signed_median), 0.05);
 }
 
 // The .iio/NPY layout of docs/design/monster-contract.md §5.1: NPY v1.0 float32 H×W×C, npz with

@@ -57,10 +57,13 @@ std::string read_text(const fs::path& path) {
 }
 
 CommandResult run_tool(const std::string& tool, const std::string& args) {
+  return run_command(std::string(DIASTEREO_BIN_DIR) + "/" + tool + " " + args);
+}
+
+CommandResult run_command(const std::string& command_line) {
   ScratchDir capture;
   const fs::path out = capture / "stdout", err = capture / "stderr";
-  const std::string command = std::string(DIASTEREO_BIN_DIR) + "/" + tool + " " + args + " >" +
-                              out.string() + " 2>" + err.string();
+  const std::string command = command_line + " >" + out.string() + " 2>" + err.string();
   const int status = std::system(command.c_str());
   CommandResult result;
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;

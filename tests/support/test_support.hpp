@@ -58,6 +58,8 @@ inline std::string shell_quoted(const std::filesystem::path& p) {
 
 // Runs build/bin/<tool> with `args` (already shell-quoted by the caller where needed).
 CommandResult run_tool(const std::string& tool, const std::string& args);
+// Any shell command line (already quoted), its output captured the same way.
+CommandResult run_command(const std::string& command_line);
 
 }  // namespace diastereo::test
 

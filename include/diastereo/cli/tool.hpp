@@ -13,6 +13,7 @@
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/core/progress.hpp"
+#include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 
 namespace diastereo::cli {
@@ -49,8 +50,9 @@ class Tool {
  public:
   explicit Tool(ToolInfo info);
   CLI::App& app() { return app_; }
-  // The shared `--co KEY=VALUE` option (GDAL creation options of the rasters a tool writes).
-  void add_creation_options(std::vector<std::string>& options);
+  // The shared `--of GTiff|COG` and `--co KEY=VALUE` options (GDAL's convention) of the rasters
+  // a tool writes; `output`'s format is the default shown in --help.
+  void add_output_format(io::OutputFormat& output);
   // Parses argv, applies --threads, runs `body` and returns the process exit code.
   int run(int argc, char** argv, const std::function<int(const Context&)>& body);
 

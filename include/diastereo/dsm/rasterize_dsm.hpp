@@ -14,6 +14,7 @@
 #include "diastereo/dsm/accumulate.hpp"
 #include "diastereo/dsm/fuse.hpp"
 #include "diastereo/dsm/grid.hpp"
+#include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 
 namespace diastereo::dsm {
@@ -41,8 +42,8 @@ struct RasterizeJob {
   AccumulateOptions accumulate;
   FusionOptions fusion;
   int fill_holes = 0;            // fill NaN holes of at most this many cells (0: off)
-  std::string format = "GTiff";  // or "COG"
-  std::vector<std::string> creation_options;
+  // DSMs are COGs unless asked otherwise: the format GIS clients and web maps read directly.
+  io::OutputFormat raster_format{"COG", {}};
   double memory_limit_mb = 8192;
   std::size_t chunk_points = std::size_t{1} << 20;
 };

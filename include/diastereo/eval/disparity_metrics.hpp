@@ -21,7 +21,8 @@ namespace diastereo::eval {
 
 inline constexpr const char* kDisparityEvaluationKind = "disparity_evaluation";
 
-// .png: uint16 / 256 with 0 → NaN; anything else: band 1 as float, non-finite → NaN.
+// .png: uint16 / 256 with 0 → NaN; .npy / .iio: a one-channel NPY array (the training layout's
+// disparity/, read_npy_image); anything else: band 1 as float; non-finite → NaN.
 ImageF read_disparity_gt(const std::filesystem::path& path);
 
 struct DisparityMetrics {

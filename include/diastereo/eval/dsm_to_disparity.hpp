@@ -13,6 +13,7 @@
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/eval/ground_truth.hpp"
+#include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 
 namespace diastereo::eval {
@@ -35,7 +36,7 @@ struct DsmToDisparityJob {
   std::filesystem::path matches;    // optional: sparse matches for QA (c)
   std::filesystem::path disparity;  // optional: a dense disparity of the pair for QA (c)
   std::optional<NpyExport> npy;
-  std::vector<std::string> creation_options;
+  io::OutputFormat raster_format;  // --of / --co of every raster written
 };
 
 std::filesystem::path dv_path_for(const std::filesystem::path& disparity);

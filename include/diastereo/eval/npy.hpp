@@ -24,6 +24,12 @@ void write_npy_image(const std::filesystem::path& path, const ImageF& image);
 void write_npz(const std::filesystem::path& path,
                const std::vector<std::pair<std::string, std::string>>& members);
 
+// An NPY file (v1–v3; (H, W) or (H, W, C); C or Fortran order; little-endian f4, f8, u1, u2, i2,
+// i4) as a float image of C bands: the training layout's arrays read back. Error(Input) naming
+// the file and what is wrong for anything else, a truncated file included; Error(Resource)
+// beyond 2³¹ values.
+ImageF read_npy_image(const std::filesystem::path& path);
+
 // A 3×3 row-major float64 array's NPY bytes.
 std::string npy_matrix3(const std::array<double, 9>& row_major);
 

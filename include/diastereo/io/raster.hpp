@@ -13,6 +13,7 @@
 
 #include "diastereo/core/geometry.hpp"
 #include "diastereo/core/image.hpp"
+#include "diastereo/io/output_format.hpp"
 
 namespace diastereo::io {
 
@@ -100,6 +101,12 @@ struct WriteOptions {
   MetadataDomains metadata{};
   std::vector<std::string> band_descriptions{};  // empty, or one per band
   std::string format = "GTiff";                  // "GTiff" or "COG"
+
+  // Takes the driver and the creation options a tool's --of / --co chose.
+  void use(const OutputFormat& output) {
+    format = output.format;
+    creation_options = output.creation_options;
+  }
 };
 
 // Writes a GeoTIFF (defaults: tiled 256×256 when the image is at least that large, DEFLATE with

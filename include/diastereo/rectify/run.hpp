@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
+#include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/match/matcher.hpp"
 #include "diastereo/rectify/rectify.hpp"
@@ -31,7 +32,7 @@ struct RectifyJob {
   // on the rectified canvas (the RPCs' epipolar geometry, up to the pointing error); 0: anywhere.
   double row_band_px = 20;
   RectifyOptions options;  // roi, alt range, margins...
-  std::vector<std::string> creation_options;
+  io::OutputFormat raster_format;  // --of / --co of every raster written
   // The pair's survey (survey.hpp). Without one, the pair is surveyed here over the ROI grown
   // by `survey_context_px` (< 0: by the ROI's larger side) and survey.json is written beside
   // rect.json.

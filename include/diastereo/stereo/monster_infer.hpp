@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
+#include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 
 namespace diastereo::stereo {
@@ -31,7 +32,7 @@ struct MonsterInferJob {
   int batch = 0;        // 0: the export's
   std::string architecture = "monster";
   bool strict_range = false;  // refuse (instead of warn) when the range only partly fits
-  std::vector<std::string> creation_options;
+  io::OutputFormat raster_format;  // --of / --co of every raster written
 };
 
 // True when this build has LibTorch (DIASTEREO_WITH_TORCH).

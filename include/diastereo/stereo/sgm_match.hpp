@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
+#include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/stereo/sgm.hpp"
 
@@ -26,7 +27,7 @@ struct SgmMatchJob {
   std::filesystem::path bounds_min, bounds_max;  // optional per-pixel bounds (both or neither)
   std::optional<std::array<int, 2>> range;       // replaces rect.json's [d_min, d_max]
   SgmOptions options;
-  std::vector<std::string> creation_options;  // GDAL KEY=VALUE for both rasters
+  io::OutputFormat raster_format;  // --of / --co of every raster written
 };
 
 // X.tif → X.conf.tif beside it.

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
+#include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/synth/camera.hpp"
 #include "diastereo/synth/render.hpp"
@@ -62,7 +63,7 @@ struct WriteSpec {
   bool quicklook = false;
   std::string layout = "plain";  // or "dfc": <AOI>_DSM.tif, <AOI>_DSM.txt, <AOI>_CLS.tif
   std::string aoi = "SYN_001";
-  std::vector<std::string> creation_options;  // GDAL KEY=VALUE, for every raster written
+  io::OutputFormat raster_format;  // --of / --co of every raster written
 };
 
 // The exact camera of a view of the scene (aimed at the scene centre at ground height).

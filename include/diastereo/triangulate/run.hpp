@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
+#include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/triangulate/isolated_points.hpp"
 #include "diastereo/triangulate/triangulate.hpp"
@@ -31,7 +32,7 @@ struct TriangulateJob {
   std::string t_srs;                // "EPSG:<code>"; empty: UTM of the ROI centre
   TriangulationOptions options;
   IsolatedPointFilter filter;
-  std::vector<std::string> creation_options;
+  io::OutputFormat raster_format;  // --of / --co of every raster written
   // No point surviving is then no error: the outputs are written empty, for a caller that
   // judges the result itself (the pipeline's tile checks, which retry such a tile).
   bool allow_empty = false;

@@ -1,0 +1,22 @@
+#pragma once
+// What a tool's --of / --co choose for the rasters it writes (GDAL's convention): the driver and
+// its creation options. Jobs hold one, so the choice has a single owner from the command line to
+// io::write_raster.
+
+#include <string>
+#include <vector>
+
+namespace diastereo::io {
+
+struct OutputFormat {
+  std::string format = "GTiff";                 // "GTiff" or "COG"
+  std::vector<std::string> creation_options{};  // KEY=VALUE, over our defaults
+};
+
+// The formats write_raster makes; the --of choices.
+inline const std::vector<std::string>& output_formats() {
+  static const std::vector<std::string> formats{"GTiff", "COG"};
+  return formats;
+}
+
+}  // namespace diastereo::io
