@@ -42,8 +42,13 @@ endif()
 # A real Slurm started on this machine (scripts/slurm/submit.sh end to end); exit 77 = skipped
 # when Slurm cannot run here (not root, slurm-wlm/munge missing).
 add_test(NAME e2e.kill_restart
-         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/kill_restart_test.sh" "${PROJECT_BINARY_DIR}/bin" 6 42)
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/kill_restart_test.sh" "${PROJECT_BINARY_DIR}/bin" 10 42)
 set_tests_properties(e2e.kill_restart PROPERTIES LABELS e2e TIMEOUT 600)
+# The same on the real Pléiades pair, with fewer kills in CI (10 by hand: docs/reliability.md).
+add_test(NAME e2e.kill_restart_pleiades
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/kill_restart_test.sh" "${PROJECT_BINARY_DIR}/bin" 3 7
+                 --pleiades "${DIASTEREO_TEST_DATA}")
+set_tests_properties(e2e.kill_restart_pleiades PROPERTIES LABELS e2e TIMEOUT 900 SKIP_RETURN_CODE 77)
 add_test(NAME e2e.bad_input
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/bad_input_test.sh" "${PROJECT_BINARY_DIR}/bin"
                  "${DIASTEREO_TEST_DATA}")

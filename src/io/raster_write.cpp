@@ -9,6 +9,8 @@
 #include <ogr_srs_api.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -334,11 +336,23 @@ void apply_description(const fs::path& path, GDALDatasetH dataset,
     throw_runtime_error(path.string(), ": cannot set georeferencing or metadata", errors.suffix());
 }
 
+// A write that failed because the disk is full is a resource error (exit 4) the user can act
+// on; anything else GDAL reports is a runtime error.
+[[noreturn]] void throw_write_failure(const fs::path& path, const std::string& what,
+                                      const GdalErrorCapture& errors) {
+  const std::string details = errors.suffix();
+  if (details.find(std::strerror(ENOSPC)) != std::string::npos)
+    throw_resource_error(path.string(), ": ", what, ": the disk is full; free space on ",
+                         path.parent_path().empty() ? std::string(".") : path.parent_path().string(),
+                         " or write elsewhere", details);
+  throw_runtime_error(path.string(), ": ", what, details);
+}
+
 // Closing writes the last blocks and the TIFF directory: failures (disk full) surface there.
 void close_written(const fs::path& path, DatasetHandle& dataset, GdalErrorCapture& errors) {
   dataset.reset();
   if (errors.has_failure())
-    throw_runtime_error(path.string(), ": GDAL failed while writing the file", errors.suffix());
+    throw_write_failure(path, "GDAL failed while writing the file", errors);
 }
 
 // GTiff: created in place, so every metadata domain goes into the TIFF's GDAL_METADATA tag.
@@ -351,7 +365,7 @@ void write_gtiff(const fs::path& path, GDALDriverH driver, const fs::path& temp_
   DatasetHandle dataset(GDALCreate(driver, temp_path.c_str(), image.width(), image.height(),
                                    image.bands(), type, creation_options.List()));
   if (!dataset)
-    throw_runtime_error(path.string(), ": GDAL could not create the file", errors.suffix());
+    throw_write_failure(path, "GDAL could not create the file", errors);
   apply_description(path, dataset.get(), description);
   // Band-sequential buffer: GDAL's default spacings for a band-by-band layout. GF_Write only
   // reads the buffer, whatever its pointer type says.
@@ -359,7 +373,7 @@ void write_gtiff(const fs::path& path, GDALDriverH driver, const fs::path& temp_
       dataset.get(), GF_Write, 0, 0, image.width(), image.height(), const_cast<T*>(image.data()),
       image.width(), image.height(), type, image.bands(), nullptr, 0, 0, 0);
   if (status != CE_None)
-    throw_runtime_error(path.string(), ": GDAL could not write the pixels", errors.suffix());
+    throw_write_failure(path, "GDAL could not write the pixels", errors);
   close_written(path, dataset, errors);
 }
 
@@ -403,7 +417,7 @@ void write_cog(const fs::path& path, GDALDriverH driver, const fs::path& temp_pa
   DatasetHandle written(GDALCreateCopy(driver, temp_path.c_str(), source.get(), FALSE,
                                        creation_options.List(), nullptr, nullptr));
   if (!written)
-    throw_runtime_error(path.string(), ": GDAL could not write the file", errors.suffix());
+    throw_write_failure(path, "GDAL could not write the file", errors);
   close_written(path, written, errors);
 }
 

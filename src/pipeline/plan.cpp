@@ -125,7 +125,10 @@ Plan make_plan(const Config& config) {
     }
   }
   if (plan.units.empty())
-    throw_input_error(config.source, ": no tile of the ROI is seen by both images of any pair");
+    throw_input_error(config.source,
+                      ": no tile of the ROI is seen by both images of any pair: the images "
+                      "do not overlap there, or an RPC is wrong (compare `rpc-info --footprint "
+                      "0` of each image)");
   return plan;
 }
 

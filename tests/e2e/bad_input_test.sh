@@ -9,6 +9,7 @@
 set -uo pipefail
 bin="$(cd "${1:?usage: bad_input_test.sh BIN_DIR DATA_DIR}" && pwd)"
 data="${2:?usage: bad_input_test.sh BIN_DIR DATA_DIR}/pleiades_pair"
+[ -d "$data" ] && data="$(cd "$data" && pwd)"  # the cases run in a scratch folder
 [ -f "$data/img_01.tif" ] || { echo "SKIP: $data/img_01.tif not found (DIASTEREO_TEST_DATA)"; exit 77; }
 command -v gdal_translate > /dev/null || { echo "SKIP: gdal_translate not installed"; exit 77; }
 work="$(mktemp -d /tmp/diastereo-bad-input.XXXXXX)"
@@ -20,6 +21,26 @@ python3 -c "import random; random.seed(5); open('garbled.tif','wb').write(bytes(
 gdal_translate -q -b 1 -b 1 -b 1 -b 1 "$img1" four_bands.tif
 gdal_translate -q -scale 0 65535 0 0 "$img1" constant.tif
 echo "ply but not really" > not_a_model.pt
+# img_02 with its RPC's latitude and longitude scales swapped; img_01 as uint8 and float32; a
+# float32 img_01 that is NaN (its nodata) everywhere. (Debian's Python: it has GDAL's bindings.)
+/usr/bin/python3 - "$img1" "$img2" << 'PY'
+import sys
+from osgeo import gdal
+gdal.UseExceptions()
+img1, img2 = sys.argv[1:]
+ds = gdal.Translate("swapped_scales.tif", img2)
+rpc = ds.GetMetadata("RPC")
+rpc["LAT_SCALE"], rpc["LONG_SCALE"] = rpc["LONG_SCALE"], rpc["LAT_SCALE"]
+ds.SetMetadata(rpc, "RPC")
+ds = None
+for name, path in (("1", img1), ("2", img2)):
+    gdal.Translate(f"u8_{name}.tif", path, outputType=gdal.GDT_Byte, scaleParams=[[0, 2000, 0, 255]])
+    gdal.Translate(f"f32_{name}.tif", path, outputType=gdal.GDT_Float32)
+ds = gdal.Translate("nan.tif", img1, outputType=gdal.GDT_Float32, noData="nan")
+band = ds.GetRasterBand(1)
+band.Fill(float("nan"))
+ds = None
+PY
 failures=0 cases=0
 # check NAME EXPECTED_EXIT "WORDS" OUTPUT_PATH -- COMMAND...
 check() {
@@ -91,5 +112,77 @@ if "$bin/monster-infer" --help > /dev/null 2>&1 && [ -f rect/rect.json ]; then
   check "monster-infer model is not TorchScript" 3 "not_a_model.pt" d2.tif -- \
     "$bin/monster-infer" rect/rect.json --model not_a_model.pt -o d2.tif --quiet
 fi
+config_case "swapped lon/lat scales of an RPC" 3 "or an RPC is wrong" \
+  "\"images\": [\"$img1\", \"$work/swapped_scales.tif\"], $roi"
+config_case "a pair with no overlap (another place's RPC)" 3 "do not overlap there" \
+  "\"images\": [\"$img1\", {\"image\": \"$img2\", \"rpc\": \"$data/../rpc/JAX_068_001_RGB.json\"}], $roi"
+config_case "NaN-flooded image" 3 "no pixel with data" "\"images\": [\"$work/nan.tif\", \"$img2\"], $roi"
+
+# Every pixel type a user's images come in: uint16 (the Pléiades files), uint8 and float32
+# copies. Each must run (exit 0); float32 holds the same values, so the DSM must be the same
+# heights; uint8 loses precision (values scaled from 12 bits), so only close.
+types_ok=1
+for t in u16 u8 f32; do
+  case $t in
+    u16) images="\"$img1\", \"$img2\"" ;;
+    *) images="\"$work/${t}_1.tif\", \"$work/${t}_2.tif\"" ;;
+  esac
+  echo "{\"images\": [$images], $roi, \"dsm\": {\"like\": \"$data/s2p_dsm.tif\"}, \"output\": \"$work/type_$t\"}" > "type_$t.json"
+  "$bin/diastereo" run "type_$t.json" --quiet 2> "type_$t.err" || {
+    echo "FAIL $t images: exit $?: $(cat "type_$t.err")"; types_ok=0; }
+done
+mae_against_u16() {  # TYPE
+  "$bin/dsm_compare" "type_$1/dsm.tif" type_u16/dsm.tif 2>&1 | sed -n 's/.*mae \([0-9.]*\).*/\1/p'
+}
+if [ $types_ok = 1 ]; then
+  f32=$(mae_against_u16 f32) u8=$(mae_against_u16 u8)
+  if awk -v a="$f32" -v b="$u8" 'BEGIN { exit !(a == 0 && b > 0 && b < 0.35) }'; then
+    echo "ok   uint16, uint8 and float32 images: float32 DSM = uint16 DSM, uint8 within MAE $u8 m"
+  else
+    echo "FAIL pixel types: MAE against the uint16 DSM: float32 $f32 m (expected 0), uint8 $u8 m (expected < 0.35)"
+    types_ok=0
+  fi
+fi
+cases=$((cases + 1))
+[ $types_ok = 1 ] || failures=$((failures + 1))
+
+# Unwritable outputs: a read-only file system and a full disk (1 MiB tmpfs). Root (CI) can
+# write anywhere but can mount; a user cannot mount but is refused a folder without write
+# permission. Where neither works the cases are skipped and say so.
+mkdir -p readonly full
+if mount -t tmpfs -o size=1m,ro tmpfs readonly 2> /dev/null; then
+  mounted_ro=1
+elif [ "$(id -u)" -ne 0 ]; then
+  chmod 555 readonly && mounted_ro=0
+else
+  mounted_ro=""
+fi
+if [ -n "$mounted_ro" ]; then
+  check "rpc-rectify output on a read-only folder" 1 "cannot create the output folder" \
+    readonly/rect/rect.json -- "$bin/rpc-rectify" "$img1" "$img2" -o readonly/rect --quiet
+  check "rasterize-dsm output on a read-only folder" 1 "readonly/dsm.tif" readonly/dsm.tif -- \
+    "$bin/rasterize-dsm" "$(find type_u16/pairs -name cloud.ply | head -n 1)" -o readonly/dsm.tif \
+    --quiet
+  config_case "output on a read-only folder" 1 "/output: cannot create the folder" "$pair, $roi" \
+    "$work/readonly/run"
+  [ "$mounted_ro" = 1 ] && umount readonly
+else
+  echo "skip read-only folder cases: running as root without the right to mount"
+fi
+if mount -t tmpfs -o size=1m tmpfs full 2> /dev/null; then
+  # Uncompressed float32 700 × 700 rectified images do not fit in 1 MiB.
+  check "rpc-rectify on a full disk" 4 "the disk is full" full/rect/left.tif -- \
+    "$bin/rpc-rectify" "$img1" "$img2" -o full/rect --roi 100 100 700 700 --co COMPRESS=NONE --quiet
+  [ -z "$(find full -name '*.tmp*')" ] || {
+    echo "FAIL rpc-rectify on a full disk: temporary files left: $(find full -name '*.tmp*')"
+    failures=$((failures + 1)); }
+  rm -rf full/*
+  config_case "output on a full disk" 4 "the disk is full" \
+    "$pair, \"roi\": {\"x\": 100, \"y\": 100, \"w\": 700, \"h\": 700}" "$work/full/run"
+  umount full
+else
+  echo "skip full-disk cases: cannot mount a tmpfs here (not root)"
+fi
+
 echo "$((cases - failures)) of $cases cases pass"
 [ "$failures" = 0 ]

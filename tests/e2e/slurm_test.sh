@@ -225,4 +225,31 @@ sha256sum -c --quiet "$work/complete.sha" || fail "complete units' unit.json cha
   fail "expected 3 units reported skipped in the second array's logs"
 same_dsm "$work/ref/dsm.tif" "$work/slurm/dsm.tif"
 echo "only ${broken#"$work/slurm/"} was recomputed; DSM unchanged"
+
+step "the training set through Slurm (scripts/make_dataset.py --slurm)"
+"$bin/synth-scene" --quiet --preset multidate --views 3 --size 128 --layout dfc --aoi SYN_001 \
+  -o "$work/dfc/SYN_001"
+make_dataset=("/usr/bin/python3" "$root/scripts/make_dataset.py" --dataset "$work/dfc"
+  --diachronic 3 --synchronic 3 --bin "$bin" --quiet)
+"${make_dataset[@]}" --out "$work/ds_local" || fail "make_dataset.py (local) failed"
+ids="$("${make_dataset[@]}" --out "$work/ds_slurm" --slurm)" || fail "make_dataset.py --slurm failed"
+echo "$ids"
+manifest_id="$(sed -n 's/^manifest //p' <<<"$ids")"
+[ -n "$manifest_id" ] || fail "make_dataset.py --slurm printed no manifest job id"
+wait_until "$wait_timeout_s" job_done "$manifest_id" || { squeue; fail "dataset jobs still running"; }
+[ "$(job_state "$manifest_id")" = COMPLETED ] ||
+  fail "the manifest job ended $(job_state "$manifest_id"): $(cat "$work"/ds_slurm/work/slurm/*)"
+cut -d, -f1-4 "$work/ds_local/manifest.csv" >"$work/local.pairs"
+cut -d, -f1-4 "$work/ds_slurm/manifest.csv" >"$work/slurm.pairs"
+cmp -s "$work/local.pairs" "$work/slurm.pairs" || fail "the Slurm manifest lists other pairs"
+tr -d '\r' <"$work/ds_slurm/manifest.csv" >"$work/slurm.manifest"  # csv's CRLF lines
+[ "$(grep -c -E ',(ok|reused)$' "$work/slurm.manifest")" -eq "$(($(wc -l <"$work/slurm.manifest") - 1))" ] ||
+  fail "some Slurm pairs failed: $(cat "$work/slurm.manifest")"
+for f in "$work"/ds_local/disparity/*.iio; do
+  cmp -s "$f" "$work/ds_slurm/disparity/$(basename "$f")" || fail "$(basename "$f") differs"
+done
+for f in "$work"/ds_local/*_pairs.csv; do
+  cmp -s <(sort "$f") <(sort "$work/ds_slurm/$(basename "$f")") || fail "$(basename "$f") differs"
+done
+echo "the Slurm training set equals the local one: $(ls "$work"/ds_slurm/disparity | wc -l) pairs"
 echo "PASS in ${SECONDS} s"
