@@ -2,7 +2,8 @@
 # Crash-safe restart and determinism of `diastereo run`, on a 4-tile synthetic scene or on the
 # real Pléiades pair (--pleiades DATA_DIR: a 600-px ROI in 300-px tiles, 4 units).
 #   1. Determinism: threads 1 and 2, parallel_units 1 and 2 give the same dsm.tif, byte for byte.
-#   2. Kills: the run is killed with SIGKILL at KILLS seeded random moments. After each kill
+#   2. Kills: the run is killed with SIGKILL at KILLS seeded random moments (after a seeded
+#      number of complete units, plus a seeded fraction of a unit's time). After each kill
 #      a rerun finishes with exit 0, skips every unit that was complete at the kill, and writes
 #      a DSM byte-identical to the clean run's.
 #   tests/e2e/kill_restart_test.sh BIN_DIR [KILLS] [SEED] [--pleiades DATA_DIR]
@@ -52,21 +53,36 @@ for variant in "1 1" "2 1" "1 2" "2 2"; do
 done
 echo "threads 1/2 × parallel_units 1/2: the same dsm.tif, byte for byte"
 
+units=$(python3 -c "import json,sys; print(len(json.load(open(sys.argv[1]))['units']))" "$work/clean/run.json")
+ok_units() {  # units whose unit.json says ok (it is written last)
+  grep -l '"status": *"ok"' "$work"/killed/pairs/*/*/unit.json 2> /dev/null | wc -l || true
+}
+with_units_done=0
 for ((k = 1; k <= kills; k++)); do
-  # A moment within the clean run's duration (the last 10 % included: the merge).
-  delay=$(awk -v t="$clean_s" -v r="$((RANDOM % 100))" 'BEGIN { printf "%.2f", t * r / 100 }')
+  # The moment: once a seeded number of units (0 to all: the merge included) is complete, then
+  # a seeded fraction of a second more. Counting units instead of seconds keeps the moments
+  # spread over the run however loaded the machine is.
+  target=$((RANDOM % (units + 1)))
+  extra=$(awk -v r="$((RANDOM % 100))" -v t="$clean_s" -v n="$units" \
+    'BEGIN { printf "%.2f", r / 100 * t / (2 * (n + 1)) }')
   rm -rf "$work/killed"
   setsid "$bin/diastereo" run "$(config killed)" --quiet &
   pid=$!
-  sleep "$delay"
+  while [ "$(ok_units)" -lt "$target" ] && kill -0 "$pid" 2> /dev/null; do sleep 0.05; done
+  sleep "$extra"
+  state="killed while running"
+  kill -0 "$pid" 2> /dev/null || state="had already finished"
   kill -KILL -- "-$pid" 2> /dev/null || true
   wait "$pid" 2> /dev/null || true
-  # The units complete at the kill: their unit.json says ok (it is written last).
-  complete=$(grep -l '"status": *"ok"' "$work"/killed/pairs/*/*/unit.json 2> /dev/null | wc -l || true)
-  "$bin/diastereo" run "$work/killed.json" --quiet || fail "kill $k (at ${delay} s): the rerun failed"
+  complete=$(ok_units)
+  [ "$complete" -gt 0 ] && [ "$state" != "had already finished" ] &&
+    with_units_done=$((with_units_done + 1))
+  "$bin/diastereo" run "$work/killed.json" --quiet || fail "kill $k: the rerun failed"
   skipped=$(python3 -c "import json,sys; print(sum(u['status'] == 'skipped' for u in json.load(open(sys.argv[1]))['units']))" "$work/killed/run.json")
   [ "$skipped" -ge "$complete" ] || fail "kill $k: $complete units were complete, the rerun skipped $skipped"
-  cmp -s "$work/clean/dsm.tif" "$work/killed/dsm.tif" || fail "kill $k (at ${delay} s): the DSM differs"
-  echo "kill $k at ${delay} s: $complete units complete at the kill, $skipped skipped, DSM identical"
+  cmp -s "$work/clean/dsm.tif" "$work/killed/dsm.tif" || fail "kill $k: the DSM differs"
+  echo "kill $k (after $target of $units units + ${extra} s, $state): $complete units complete, $skipped skipped, DSM identical"
 done
-echo "PASS: $kills kills"
+# Kills that all landed before the first unit, or after the end, would not test the restart.
+[ "$kills" -lt 3 ] || [ "$with_units_done" -gt 0 ] || fail "no kill came after a complete unit"
+echo "PASS: $kills kills, $with_units_done of them after some units were complete"
