@@ -264,8 +264,8 @@ def main():
                         os.path.join(args.out, "table.csv"), "--quiet"])
     if r.returncode != 0:
         return r.returncode
-    if not args.quiet:
-        print(open(os.path.join(args.out, "table.md")).read(), file=sys.stderr)
+    if not args.quiet:  # the product: on stdout, where a script can take it
+        print(open(os.path.join(args.out, "table.md")).read())
     return 5 if failures else 0
 
 

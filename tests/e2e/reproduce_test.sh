@@ -130,4 +130,6 @@ listed = sum(1 for _ in open(f"{root}/diachronic_pairs.csv")) - 1
 assert listed == sum(r["split"] == "diachronic" for r in ok), listed
 print(f"dataset: {len(ok)} pairs in the training layout")
 PY
+echo "the table reproduce_table.py wrote ($work/out/table.md):"
+cat "$work/out/table.md"
 echo "reproduce_table, make_dataset: ok"
