@@ -134,7 +134,9 @@ done
 mae_against_u16() {  # TYPE
   "$bin/dsm_compare" "type_$1/dsm.tif" type_u16/dsm.tif 2>&1 | sed -n 's/.*mae \([0-9.]*\).*/\1/p'
 }
-if [ $types_ok = 1 ]; then
+if [ ! -x "$bin/dsm_compare" ]; then  # a build without the bench tools (the sanitizer build)
+  echo "skip pixel types' DSM comparison: $bin/dsm_compare is not built"
+elif [ $types_ok = 1 ]; then
   f32=$(mae_against_u16 f32) u8=$(mae_against_u16 u8)
   if awk -v a="$f32" -v b="$u8" 'BEGIN { exit !(a == 0 && b > 0 && b < 0.35) }'; then
     echo "ok   uint16, uint8 and float32 images: float32 DSM = uint16 DSM, uint8 within MAE $u8 m"
