@@ -5,8 +5,8 @@
 #   scripts/sanitize.sh [--build-dir DIR] [--unit-only] [--fuzz SECONDS] [extra ctest args...]
 # --fuzz S then runs every fuzz target for S seconds (scripts/fuzz.sh); --fuzz-runs N for N
 # inputs each, with the fixed seed (what CI runs: the same inputs every time). --unit-only runs the
-# unit tests only (what CI runs, to stay within its time; the e2e tests under the sanitizers
-# are run by hand, without it). Excluded here: the
+# unit tests and the bad-input matrix only (what CI runs, to stay within its time; the other e2e
+# tests under the sanitizers are run by hand, without it). Excluded here: the
 # LibTorch runners (not built: DIASTEREO_WITH_TORCH=OFF; the uninstrumented LibTorch is 10x
 # slower under ASan and is not our code) and the real-Slurm test (it starts daemons).
 set -euo pipefail
@@ -40,6 +40,9 @@ export LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=
 heavy='^e2e\.|Synthetic|Survey|ClassifyPairs|AcquisitionDate|^Rectify\.'
 if [ $unit_only = 1 ]; then ctest_args+=(-LE "e2e|synth" -E "$heavy"); else ctest_args+=(-E "e2e\.slurm"); fi
 (cd "$build" && ctest --output-on-failure --parallel "$jobs" "${ctest_args[@]}")
+# The bad-input matrix is where crashes hide, and it renders nothing: --unit-only keeps it (about
+# a minute; its LibTorch case and pixel-type DSM comparison are skipped in this build).
+if [ $unit_only = 1 ]; then (cd "$build" && ctest --output-on-failure -R '^e2e\.bad_input$'); fi
 echo "sanitize.sh: tests took $(( $(date +%s) - built )) s"
 if [ "$fuzz_runs" -gt 0 ]; then
   "$root/scripts/fuzz.sh" --build-dir "$build" --runs "$fuzz_runs" 120

@@ -108,7 +108,8 @@ check "sgm-match output = input" 2 "would overwrite the input" rect/left.conf.ti
   "$bin/sgm-match" rect/rect.json -o rect/left.tif --quiet
 [ "$(sha256sum < rect/left.tif)" = "$left_before" ] || {
   echo "FAIL sgm-match output = input: rect/left.tif was modified"; failures=$((failures + 1)); }
-if "$bin/monster-infer" --help > /dev/null 2>&1 && [ -f rect/rect.json ]; then
+# Only where monster-infer is built with LibTorch (not in the sanitizer build).
+if ! "$bin/monster-infer" --version 2> /dev/null | grep -q "LibTorch none" && [ -f rect/rect.json ]; then
   check "monster-infer model is not TorchScript" 3 "not_a_model.pt" d2.tif -- \
     "$bin/monster-infer" rect/rect.json --model not_a_model.pt -o d2.tif --quiet
 fi
