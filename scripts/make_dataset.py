@@ -154,6 +154,10 @@ def submit(args, pairs):
         manifest_id = subprocess.run(manifest + [f"--dependency=afterany:{array_id}", "--wrap",
                                                  shlex.join(me)], capture_output=True, text=True,
                                      check=True).stdout.strip().split(";")[0]
+    except FileNotFoundError:
+        print("error: sbatch not found: --slurm needs Slurm's client on PATH (or drop --slurm "
+              "and use -j)", file=sys.stderr)
+        return 4
     except (OSError, subprocess.CalledProcessError) as e:
         detail = getattr(e, "stderr", "") or str(e)
         print(f"error: sbatch failed: {detail.strip()}", file=sys.stderr)

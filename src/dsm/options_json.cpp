@@ -42,8 +42,8 @@ void read_rasterize_keys(io::JsonSection& s, RasterizeJob& job, const std::files
             "format", "\"COG\" or \"GTiff\"");
   s.get("creation_options", job.raster_format.creation_options);
   for (const std::string& option : job.raster_format.creation_options)
-    s.require(option.find('=') != std::string::npos && option.front() != '=',
-              "creation_options", "a list of \"KEY=VALUE\" strings");
+    s.require(option.find('=') != std::string::npos && option.front() != '=', "creation_options",
+              "a list of \"KEY=VALUE\" strings");
 }
 
 void write_rasterize_keys(const RasterizeJob& job, json& section) {

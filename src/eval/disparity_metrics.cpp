@@ -56,7 +56,8 @@ std::vector<std::string> split_fields(const std::string& line) {
 }  // namespace
 
 ImageF read_disparity_gt(const fs::path& path) {
-  if (lower(path.extension().string()) == ".png") {
+  const std::string extension = lower(path.extension().string());
+  if (extension == ".png") {
     const io::RasterInfo info = io::raster_info(path);
     if (info.bands.empty() || info.bands[0].type != io::PixelType::UInt16)
       throw_input_error(path.string(), ": a KITTI-style disparity PNG must be 16-bit, it is ",
@@ -67,7 +68,6 @@ ImageF read_disparity_gt(const fs::path& path) {
       if (raw.data()[i] > 0) out.data()[i] = raw.data()[i] / 256.0f;
     return out;
   }
-  const std::string extension = lower(path.extension().string());
   ImageF out;
   if (extension == ".npy" || extension == ".iio") {  // the MonSter training layout's disparity/
     out = read_npy_image(path);

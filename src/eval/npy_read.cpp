@@ -116,8 +116,7 @@ std::pair<double (*)(const std::string&, std::size_t), std::size_t> element_read
     const std::filesystem::path& path, const std::string& descr) {
   const char order = descr[0];
   const std::string type = descr.substr(1);
-  if (order != '<' && order != '>' && order != '|' && order != '=')
-    refuse(path, "dtype " + descr);
+  if (order != '<' && order != '>' && order != '|' && order != '=') refuse(path, "dtype " + descr);
   if (type != "u1" && order == '>') refuse(path, "big-endian dtype " + descr);
   if (type == "f4") return {value_at<float>, 4};
   if (type == "f8") return {value_at<double>, 8};
@@ -144,15 +143,14 @@ ImageF read_npy_image(const std::filesystem::path& path) {
   const auto [read, size] = element_reader(path, h.descr);
   const std::size_t count = width * height * bands;
   if ((bytes.size() - h.data_offset) / size < count)
-    refuse(path, "the data holds fewer than the " + std::to_string(count) +
-                     " values of its shape");
+    refuse(path, "the data holds fewer than the " + std::to_string(count) + " values of its shape");
   ImageF image(static_cast<int>(width), static_cast<int>(height), static_cast<int>(bands));
   for (std::size_t y = 0; y < height; ++y)
     for (std::size_t x = 0; x < width; ++x)
       for (std::size_t b = 0; b < bands; ++b) {
         // C order: the last index runs fastest; Fortran order: the first.
-        const std::size_t index = h.fortran_order ? y + height * (x + width * b)
-                                                  : (y * width + x) * bands + b;
+        const std::size_t index =
+            h.fortran_order ? y + height * (x + width * b) : (y * width + x) * bands + b;
         image.band_data(static_cast<int>(b))[y * width + x] =
             static_cast<float>(read(bytes, h.data_offset + index * size));
       }

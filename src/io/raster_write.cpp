@@ -9,11 +9,11 @@
 #include <ogr_srs_api.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <cstring>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
 #include <memory>
 #include <set>
@@ -98,7 +98,7 @@ class RasterOutput {
 };
 
 GDALDriverH output_driver(const fs::path& path, const std::string& format) {
-  if (format != "GTiff" && format != "COG")
+  if (std::ranges::find(output_formats(), format) == output_formats().end())
     throw_usage_error(path.string(), ": output format \"", format,
                       "\" is not supported; expected \"GTiff\" or \"COG\"");
   GDALDriverH driver = GDALGetDriverByName(format.c_str());
@@ -342,17 +342,17 @@ void apply_description(const fs::path& path, GDALDatasetH dataset,
                                       const GdalErrorCapture& errors) {
   const std::string details = errors.suffix();
   if (details.find(std::strerror(ENOSPC)) != std::string::npos)
-    throw_resource_error(path.string(), ": ", what, ": the disk is full; free space on ",
-                         path.parent_path().empty() ? std::string(".") : path.parent_path().string(),
-                         " or write elsewhere", details);
+    throw_resource_error(
+        path.string(), ": ", what, ": the disk is full; free space on ",
+        path.parent_path().empty() ? std::string(".") : path.parent_path().string(),
+        " or write elsewhere", details);
   throw_runtime_error(path.string(), ": ", what, details);
 }
 
 // Closing writes the last blocks and the TIFF directory: failures (disk full) surface there.
 void close_written(const fs::path& path, DatasetHandle& dataset, GdalErrorCapture& errors) {
   dataset.reset();
-  if (errors.has_failure())
-    throw_write_failure(path, "GDAL failed while writing the file", errors);
+  if (errors.has_failure()) throw_write_failure(path, "GDAL failed while writing the file", errors);
 }
 
 // GTiff: created in place, so every metadata domain goes into the TIFF's GDAL_METADATA tag.
@@ -364,16 +364,14 @@ void write_gtiff(const fs::path& path, GDALDriverH driver, const fs::path& temp_
   GdalErrorCapture errors;
   DatasetHandle dataset(GDALCreate(driver, temp_path.c_str(), image.width(), image.height(),
                                    image.bands(), type, creation_options.List()));
-  if (!dataset)
-    throw_write_failure(path, "GDAL could not create the file", errors);
+  if (!dataset) throw_write_failure(path, "GDAL could not create the file", errors);
   apply_description(path, dataset.get(), description);
   // Band-sequential buffer: GDAL's default spacings for a band-by-band layout. GF_Write only
   // reads the buffer, whatever its pointer type says.
   const CPLErr status = GDALDatasetRasterIO(
       dataset.get(), GF_Write, 0, 0, image.width(), image.height(), const_cast<T*>(image.data()),
       image.width(), image.height(), type, image.bands(), nullptr, 0, 0, 0);
-  if (status != CE_None)
-    throw_write_failure(path, "GDAL could not write the pixels", errors);
+  if (status != CE_None) throw_write_failure(path, "GDAL could not write the pixels", errors);
   close_written(path, dataset, errors);
 }
 
@@ -416,8 +414,7 @@ void write_cog(const fs::path& path, GDALDriverH driver, const fs::path& temp_pa
   GdalErrorCapture errors;
   DatasetHandle written(GDALCreateCopy(driver, temp_path.c_str(), source.get(), FALSE,
                                        creation_options.List(), nullptr, nullptr));
-  if (!written)
-    throw_write_failure(path, "GDAL could not write the file", errors);
+  if (!written) throw_write_failure(path, "GDAL could not write the file", errors);
   close_written(path, written, errors);
 }
 

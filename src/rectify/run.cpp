@@ -156,8 +156,8 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
   std::error_code ec;
   fs::create_directories(job.out_dir, ec);
   if (ec)
-    throw_runtime_error("cannot create the output folder ", job.out_dir.string(), " (", ec.message(),
-                        "); give a folder this user can write");
+    throw_runtime_error("cannot create the output folder ", job.out_dir.string(), " (",
+                        ec.message(), "); give a folder this user can write");
   const PairInputs pair = read_pair_inputs(job);
   RectifyJob resolved = job;
   resolve_dem_range(resolved, pair);

@@ -283,8 +283,8 @@ json write_dataset(const DatasetSpec& given, const WriteSpec& out, const io::Pro
   std::error_code ec;
   fs::create_directories(out.out_dir, ec);
   if (ec)
-    throw_runtime_error("cannot create the output folder ", out.out_dir.string(), " (", ec.message(),
-                        "); give a folder this user can write");
+    throw_runtime_error("cannot create the output folder ", out.out_dir.string(), " (",
+                        ec.message(), "); give a folder this user can write");
 
   Progress& progress = execution.progress_sink();
   // The ground truth is the town as the first view sees it (its cars, its buildings), as a

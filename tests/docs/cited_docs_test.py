@@ -9,6 +9,7 @@ after it that is not a numbered heading of that file.
 
     tests/docs/cited_docs_test.py REPO_ROOT
 """
+import functools
 import pathlib
 import re
 import sys
@@ -40,10 +41,9 @@ def resolve(root, citing, cited, names):
     return names.get(cited) if "/" not in cited else None
 
 
-def sections(path, cache={}):
-    if path not in cache:
-        cache[path] = set(HEADING.findall(path.read_text(encoding="utf-8")))
-    return cache[path]
+@functools.lru_cache(maxsize=None)
+def sections(path):
+    return set(HEADING.findall(path.read_text(encoding="utf-8")))
 
 
 def main():

@@ -81,9 +81,9 @@ struct Agreement {
 };
 
 Agreement agreement_with_the_exact_disparities(const ImageF& d, const rectify::Rectification& r,
-                                              const fs::path& scene, const std::string& left,
-                                              const std::string& right, const fs::path& dsm_file,
-                                              int epsg) {
+                                               const fs::path& scene, const std::string& left,
+                                               const std::string& right, const fs::path& dsm_file,
+                                               int epsg) {
   const Truth truth = exact_correspondences(scene, left, right, epsg, 2);
   const Image<double> xyz = io::read_raster_as<double>(scene / (left + ".xyz.tif"));
   // The views see the town past the GT tile; only points over the DSM (1 m inside) can get GT.
@@ -165,8 +165,8 @@ TEST_F(DsmToDisparity, TheTrainingSetsDisparitiesAgreeWithTheExactXyz) {
   ASSERT_EQ(scene.exit_code, 0) << scene.err;
   const CommandResult made = run_command(
       "/usr/bin/python3 " +
-      shell_quoted(fs::path(DIASTEREO_SOURCE_DIR) / "scripts" / "make_dataset.py") +
-      " --dataset " + shell_quoted(dataset) + " --out " + shell_quoted(out) +
+      shell_quoted(fs::path(DIASTEREO_SOURCE_DIR) / "scripts" / "make_dataset.py") + " --dataset " +
+      shell_quoted(dataset) + " --out " + shell_quoted(out) +
       " --synchronic 1 --diachronic 0 --bin " + shell_quoted(DIASTEREO_BIN_DIR) + " --quiet");
   ASSERT_EQ(made.exit_code, 0) << made.err;
   const std::string left = aoi + "_001_RGB", right = aoi + "_002_RGB";

@@ -67,9 +67,9 @@ TEST(ReadNpy, WhatWriteNpyImageWroteComesBackBitForBit) {
 // (H, W) = (2, 3): C order runs along rows, Fortran order down columns.
 TEST(ReadNpy, FortranOrderAndIntegerTypesAndVersion2) {
   ScratchDir dir;
-  io::write_file_atomically(
-      dir / "f.npy", npy("{'descr': '<i2', 'fortran_order': True, 'shape': (2, 3), }",
-                         raw<std::int16_t>({0, 3, 1, 4, 2, -5})));
+  io::write_file_atomically(dir / "f.npy",
+                            npy("{'descr': '<i2', 'fortran_order': True, 'shape': (2, 3), }",
+                                raw<std::int16_t>({0, 3, 1, 4, 2, -5})));
   const ImageF f = read_npy_image(dir / "f.npy");
   ASSERT_EQ(f.width(), 3);
   ASSERT_EQ(f.height(), 2);
@@ -83,9 +83,9 @@ TEST(ReadNpy, FortranOrderAndIntegerTypesAndVersion2) {
   ASSERT_EQ(u.bands(), 2);
   EXPECT_EQ(u(1, 0, 0), 3.f);
   EXPECT_EQ(u(1, 0, 1), 255.f);
-  io::write_file_atomically(dir / "d.npy",
-                            npy("{'descr': '<f8', 'fortran_order': False, 'shape': (1, 1), }",
-                                raw<double>({-1.5})));
+  io::write_file_atomically(
+      dir / "d.npy",
+      npy("{'descr': '<f8', 'fortran_order': False, 'shape': (1, 1), }", raw<double>({-1.5})));
   EXPECT_EQ(read_npy_image(dir / "d.npy")(0, 0), -1.5f);
 }
 
@@ -129,8 +129,8 @@ TEST(ReadNpy, EvalDisparityReadsTheTrainingLayoutsDisparity) {
   EXPECT_EQ(gt(0, 0), 7.5f);
   EXPECT_TRUE(std::isnan(gt(3, 1)));
   write_npy_image(dir / "rgb.npy", ImageF(4, 2, 3));
-  EXPECT_TRUE(contains(error_from([&] { read_disparity_gt(dir / "rgb.npy"); }).what(),
-                       "1 channel"));
+  EXPECT_TRUE(
+      contains(error_from([&] { read_disparity_gt(dir / "rgb.npy"); }).what(), "1 channel"));
 }
 
 }  // namespace

@@ -41,7 +41,7 @@ struct RasterizeJob {
   int t_srs_epsg = 0;  // output CRS (0: --like's, else the first cloud's)
   AccumulateOptions accumulate;
   FusionOptions fusion;
-  int fill_holes = 0;            // fill NaN holes of at most this many cells (0: off)
+  int fill_holes = 0;  // fill NaN holes of at most this many cells (0: off)
   // DSMs are COGs unless asked otherwise: the format GIS clients and web maps read directly.
   io::OutputFormat raster_format{"COG", {}};
   double memory_limit_mb = 8192;

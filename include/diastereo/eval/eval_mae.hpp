@@ -42,7 +42,7 @@ struct EvalMaeJob {
   std::filesystem::path error_map, quicklook;  // optional outputs
   std::string map_variant = "no_trees_water";  // the variant the error map shows
   double quicklook_range_m = 0;                // 0: from the errors (error_picture_range)
-  io::OutputFormat raster_format;  // --of / --co of every raster written
+  io::OutputFormat raster_format;              // --of / --co of every raster written
 };
 
 // Labels with every empty field filled: aoi = the DFC AOI of the GT name (OMA_247), else the

@@ -31,7 +31,7 @@ struct RectifyJob {
   // The classical matcher looks for a keypoint's match only this many rows above and below it
   // on the rectified canvas (the RPCs' epipolar geometry, up to the pointing error); 0: anywhere.
   double row_band_px = 20;
-  RectifyOptions options;  // roi, alt range, margins...
+  RectifyOptions options;          // roi, alt range, margins...
   io::OutputFormat raster_format;  // --of / --co of every raster written
   // The pair's survey (survey.hpp). Without one, the pair is surveyed here over the ROI grown
   // by `survey_context_px` (< 0: by the ROI's larger side) and survey.json is written beside

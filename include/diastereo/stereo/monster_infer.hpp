@@ -31,7 +31,7 @@ struct MonsterInferJob {
   int iterations = 0;   // >0: refuse an export with another iteration count
   int batch = 0;        // 0: the export's
   std::string architecture = "monster";
-  bool strict_range = false;  // refuse (instead of warn) when the range only partly fits
+  bool strict_range = false;       // refuse (instead of warn) when the range only partly fits
   io::OutputFormat raster_format;  // --of / --co of every raster written
 };
 
