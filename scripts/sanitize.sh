@@ -2,22 +2,27 @@
 # Builds diastereo with AddressSanitizer + UndefinedBehaviorSanitizer + _GLIBCXX_ASSERTIONS
 # (clang, which also instruments for libFuzzer: the fuzz targets come out of the same build)
 # and runs the unit and end-to-end tests under them. A sanitizer report fails its test.
-#   scripts/sanitize.sh [--build-dir DIR] [--unit-only] [--fuzz SECONDS] [extra ctest args...]
+#   scripts/sanitize.sh [--build-dir DIR] [--unit-only] [--instrument-renderer] [--fuzz SECONDS]
+#                       [extra ctest args...]
 # --fuzz S then runs every fuzz target for S seconds (scripts/fuzz.sh); --fuzz-runs N for N
 # inputs each, with the fixed seed (what CI runs: the same inputs every time). --unit-only runs the
 # unit tests and the bad-input matrix only (what CI runs, to stay within its time; the other e2e
 # tests under the sanitizers are run by hand, without it). Excluded here: the
 # LibTorch runners (not built: DIASTEREO_WITH_TORCH=OFF; the uninstrumented LibTorch is 10x
-# slower under ASan and is not our code) and the real-Slurm test (it starts daemons).
+# slower under ASan and is not our code) and the real-Slurm test (it starts daemons). The
+# synthetic scenes' ray marcher (src/synth/heightfield.cpp, test-data generation) is built plain
+# and -O2 unless --instrument-renderer: instrumented it is ~10x slower and the end-to-end tests
+# that render scenes would take hours.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-build="$root/build-san"; fuzz_seconds=0; fuzz_runs=0; ctest_args=(); unit_only=0
+build="$root/build-san"; fuzz_seconds=0; fuzz_runs=0; ctest_args=(); unit_only=0; renderer=OFF
 while [ $# -gt 0 ]; do
   case "$1" in
     --build-dir) build="$2"; shift ;;
     --fuzz) fuzz_seconds="$2"; shift ;;
     --fuzz-runs) fuzz_runs="$2"; shift ;;
     --unit-only) unit_only=1 ;;
+    --instrument-renderer) renderer=ON ;;
     *) ctest_args+=("$1") ;;
   esac
   shift
@@ -28,7 +33,8 @@ start=$(date +%s)
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -gline-tables-only" \
   -DCMAKE_C_FLAGS="-O1 -gline-tables-only" \
   -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
-  -DDIASTEREO_FUZZ=ON -DDIASTEREO_WITH_TORCH=OFF -DDIASTEREO_BUILD_BENCH=OFF > /dev/null
+  -DDIASTEREO_FUZZ=ON -DDIASTEREO_WITH_TORCH=OFF -DDIASTEREO_BUILD_BENCH=OFF \
+  -DDIASTEREO_SANITIZE_RENDERER="$renderer" > /dev/null
 cmake --build "$build" --parallel "$jobs"
 built=$(date +%s)
 echo "sanitize.sh: build took $((built - start)) s"

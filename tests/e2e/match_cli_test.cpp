@@ -164,9 +164,16 @@ TEST_F(MatchCli, LearnedMethodSaysWhatItNeeds) {
   const std::string pair = shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " -o " +
                            shell_quoted(out("m.json")) + " -q";
   expect_error(run_tool("lightglue-match", pair + " --method disk-lightglue"), 2, "--model");
+#if defined(DIASTEREO_WITH_TORCH)
   expect_error(run_tool("lightglue-match",
                         pair + " --method disk-lightglue --model " + shell_quoted(out("none.pt"))),
                3, "none.pt");
+#else
+  // Without LibTorch the model is never opened: the build itself is what is missing.
+  expect_error(run_tool("lightglue-match",
+                        pair + " --method disk-lightglue --model " + shell_quoted(out("none.pt"))),
+               2, "rebuild with LibTorch");
+#endif
 }
 
 TEST_F(MatchCli, PairClassifyLabelsByDateAndReportsTheCount) {

@@ -157,7 +157,8 @@ TEST_F(Pipeline, RerunReusesCompleteUnitsAndRedoesDamagedOnes) {
   ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
   const ImageF first = io::read_raster(out("rerun") / "dsm.tif");
   ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
-  for (const json& u : run_log("rerun")["units"]) EXPECT_EQ(u["status"], "skipped");
+  const json reused = run_log("rerun");  // named: a temporary's ["units"] would dangle
+  for (const json& u : reused["units"]) EXPECT_EQ(u["status"], "skipped");
   const std::string damaged = run_log("rerun")["units"][2]["dir"];
   fs::remove(out("rerun") / damaged / "cloud.ply");
   ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
@@ -187,7 +188,8 @@ TEST_F(Pipeline, RerunDetectsTruncatedOrDamagedOutputsOfAnOkUnit) {
   disparity[disparity.size() / 2] ^= 0x20;
   write_text(flipped / "disp.tif", disparity);
   ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(cfg) + " --quiet").exit_code, 0);
-  for (const json& u : run_log("damaged")["units"]) {
+  const json log = run_log("damaged");  // a named copy: a temporary would die before the loop
+  for (const json& u : log["units"]) {
     const bool redone = u["index"] == 1 || u["index"] == 3;
     EXPECT_EQ(u["status"], redone ? "ok" : "skipped") << u["dir"];
     EXPECT_EQ(u["timings_s"].contains("match"), redone) << u["dir"];
@@ -203,7 +205,8 @@ TEST_F(Pipeline, ConfigChangeRecomputesEveryStage) {
   ASSERT_EQ(run_tool("diastereo", "run " + shell_quoted(config("change", 256, p2)) + " --quiet")
                 .exit_code,
             0);
-  for (const json& u : run_log("change")["units"]) {
+  const json log = run_log("change");
+  for (const json& u : log["units"]) {
     EXPECT_EQ(u["status"], "ok");
     for (const char* stage : {"rectify", "match", "triangulate"})
       EXPECT_TRUE(u["timings_s"].contains(stage)) << u["dir"] << " " << stage;
