@@ -44,8 +44,9 @@ diastereo_add_module(stereo DEPS diastereo_rectify diastereo_io)
 # writes: no fused multiply-add contraction where a target offers FMA. The kernels' generic
 # vectors (src/stereo/sgm_kernels.hpp) pass 32-byte values between helpers that are always
 # inlined into one level's copy, so the ABI change -Wpsabi warns about never happens.
+target_compile_options(diastereo_stereo PRIVATE -Wno-psabi)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  target_compile_options(diastereo_stereo PRIVATE -ffp-contract=off -Wno-psabi)
+  target_compile_options(diastereo_stereo PRIVATE -ffp-contract=off)
 endif()
 diastereo_add_module(dsm DEPS diastereo_io diastereo_core Eigen3::Eigen nlohmann_json::nlohmann_json)
 diastereo_add_module(eval DEPS diastereo_rectify diastereo_rpc diastereo_io Eigen3::Eigen)

@@ -343,32 +343,59 @@ TEST_F(PipelineDiachronic, DefaultFiltersRefuseTheSeasonChangeHonestly) {
   EXPECT_FALSE(fs::exists(out("refused") / "dsm.tif"));
 }
 
-// The real Pléiades pair over s2p's test ROI (700 px), on s2p's DSM grid, at the pipeline's
-// defaults (512-px tiles, the DSM mean as s2p). Measured: mean −0.038 m, MAE 0.285 m, p99
-// 1.25 m, our valid cells 95.5 % of s2p's (milestone 1: −0.034, 0.41, 1.89, 96.8 %). Issue 15
-// asks for MAE ≤ 0.25 m and 99 % of the cells; the bounds here hold what was reached.
-TEST(PipelinePleiades, AgreesWithS2p) {
-  DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
-  DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
-  DIASTEREO_REQUIRE_DATA(s2p, "pleiades_pair/s2p_dsm.tif");
+// The real Pléiades pair over s2p's test ROI (700 px), on s2p's DSM grid, with `matcher` over
+// the pipeline's defaults; prints and returns the comparison with s2p's DSM.
+Comparison run_pleiades_against_s2p(const fs::path& left, const fs::path& right, const fs::path& s2p,
+                                    const json& matcher, const std::string& label) {
   ScratchDir scratch;
   const json doc = {{"images", {left.string(), right.string()}},
                     {"roi", {{"x", 150}, {"y", 150}, {"w", 700}, {"h", 700}}},
+                    {"matcher", matcher},
                     {"dsm", {{"like", s2p.string()}}},
                     {"output", "out"}};
   write_text(scratch / "config.json", doc.dump());
   const CommandResult r =
       run_tool("diastereo", "run " + shell_quoted(scratch / "config.json") + " --quiet");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const ImageF ours = io::read_raster(scratch.path() / "out" / "dsm.tif");
-  const ImageF theirs = io::read_raster(s2p);
-  const Comparison c = compare(ours, theirs, 1.0);
-  std::cout << "Pleiades vs s2p: mean " << c.mean << " m, MAE " << c.mae << " m, p99 |d| "
-            << c.p99_abs << " m, valid " << 100 * c.valid_ratio() << " % of s2p's\n";
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  if (r.exit_code != 0) return {};
+  const Comparison c =
+      compare(io::read_raster(scratch.path() / "out" / "dsm.tif"), io::read_raster(s2p), 1.0);
+  std::cout << "Pleiades vs s2p, " << label << ": mean " << c.mean << " m, MAE " << c.mae
+            << " m, p99 |d| " << c.p99_abs << " m, valid " << 100 * c.valid_ratio()
+            << " % of s2p's\n";
+  return c;
+}
+
+// At the defaults (512-px tiles, SGM, the DSM mean as s2p). Measured: mean −0.038 m, MAE
+// 0.285 m, p99 1.25 m, our valid cells 95.5 % of s2p's (milestone 1: −0.034, 0.41, 1.89,
+// 96.8 %). Issue 15's bounds (MAE ≤ 0.25 m, 99 % of the cells) are met by s2p's selection rule
+// below, not here: the defaults are the more accurate on ground truth
+// (docs/design/dense-accuracy.md, "The overcount fix"); these bounds hold what they reach.
+TEST(PipelinePleiades, AgreesWithS2p) {
+  DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
+  DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
+  DIASTEREO_REQUIRE_DATA(s2p, "pleiades_pair/s2p_dsm.tif");
+  const Comparison c = run_pleiades_against_s2p(left, right, s2p, json::object(), "defaults");
   EXPECT_LT(std::abs(c.mean), 0.05);
   EXPECT_LT(c.mae, 0.31);
   EXPECT_LT(c.p99_abs, 1.4);
   EXPECT_GE(c.valid_ratio(), 0.94);
+}
+
+// s2p's selection rule (MGM, the data term counted once: configs/pleiades_s2p_selection.json)
+// meets issue 15's bounds. Measured: mean −0.038 m, MAE 0.243 m, p99 1.04 m, 99.4 % of s2p's
+// cells; SGM with the overcount fix alone gives 0.249 m and 98.8 %.
+TEST(PipelinePleiades, S2pSelectionRuleMeetsTheAgreementBounds) {
+  DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
+  DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
+  DIASTEREO_REQUIRE_DATA(s2p, "pleiades_pair/s2p_dsm.tif");
+  const json config = json::parse(read_text(fs::path(DIASTEREO_SOURCE_DIR) / "configs" /
+                                            "pleiades_s2p_selection.json"));
+  const Comparison c = run_pleiades_against_s2p(left, right, s2p, config.at("matcher"), "s2p's selection rule");
+  EXPECT_LE(std::abs(c.mean), 0.05);
+  EXPECT_LE(c.mae, 0.25);
+  EXPECT_LE(c.p99_abs, 1.5);
+  EXPECT_GE(c.valid_ratio(), 0.99);
 }
 
 }  // namespace
