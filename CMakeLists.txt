@@ -27,9 +27,10 @@ diastereo_add_module(core DEPS Eigen3::Eigen)
 diastereo_add_module(io DEPS diastereo_core GDAL::GDAL PROJ::proj nlohmann_json::nlohmann_json)
 diastereo_add_module(rpc DEPS diastereo_core diastereo_io GDAL::GDAL Eigen3::Eigen nlohmann_json::nlohmann_json)
 diastereo_add_module(synth DEPS diastereo_rpc diastereo_io Eigen3::Eigen)
-# The synthetic scenes' ray marcher is ~10x slower instrumented, which keeps the end-to-end tests
-# that render scenes out of a sanitizer run's time; OFF builds that one file plain and -O2
-# (docs/reliability.md, "Sanitizers"): every other file, and every stage under test, stays instrumented.
+# The synthetic scenes' ray marcher is ~10x slower instrumented, which keeps the end-to-end
+# tests that render scenes out of a sanitizer run's time; OFF builds that one file plain and
+# -O2 (docs/reliability.md, "Sanitizers"): every other file, every stage under test, stays
+# instrumented.
 option(DIASTEREO_SANITIZE_RENDERER "Instrument the synthetic renderer's ray marcher too" ON)
 if(DIASTEREO_SANITIZE AND NOT DIASTEREO_SANITIZE_RENDERER)
   set_source_files_properties(src/synth/heightfield.cpp TARGET_DIRECTORY diastereo_synth
@@ -41,10 +42,7 @@ diastereo_add_module(rectify DEPS diastereo_match diastereo_rpc diastereo_io Eig
 diastereo_add_module(bundle DEPS diastereo_match diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(stereo DEPS diastereo_rectify diastereo_io)
 # The AVX2 / AVX-512 copies of the hot loops (core/simd.hpp) must write the bytes the SSE2 build
-# writes: no fused multiply-add contraction where a target offers FMA. The kernels' generic
-# vectors (src/stereo/sgm_kernels.hpp) pass 32-byte values between helpers that are always
-# inlined into one level's copy, so the ABI change -Wpsabi warns about never happens.
-target_compile_options(diastereo_stereo PRIVATE -Wno-psabi)
+# writes: no fused multiply-add contraction where a target offers FMA.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   target_compile_options(diastereo_stereo PRIVATE -ffp-contract=off)
 endif()
