@@ -70,7 +70,11 @@ DatasetSpec multidate(int count) {
                   30 + i % 25);
     char name[16];
     std::snprintf(name, sizeof name, "view_%02d", i + 1);
-    d.views.push_back(view(name, when, rng.uniform(8, 30), rng.uniform(0, 360)));
+    // Drawn one statement each: as two arguments of one call their order would be the
+    // compiler's (GCC and clang differ, and so did the scenes). This is GCC's old order.
+    const double azimuth = rng.uniform(0, 360);
+    const double incidence = rng.uniform(8, 30);
+    d.views.push_back(view(name, when, incidence, azimuth));
   }
   return d;
 }

@@ -293,3 +293,24 @@ TEST(SyntheticDataset, ImagesCarryAcquisitionTimeAndRgbOnRequest) {
 
 }  // namespace
 }  // namespace diastereo::synth
+
+namespace diastereo::synth {
+namespace {
+
+// The multidate geometry is drawn in a fixed order: the same scene from every compiler. (Drawn
+// as two arguments of one call, clang and GCC once rendered different views from one seed.)
+TEST(SyntheticDataset, MultidateGeometryIsTheSameFromEveryCompiler) {
+  const DatasetSpec d = preset_spec("multidate", 4);
+  ASSERT_EQ(d.views.size(), 4u);
+  const double expected[3][2] = {
+      {9.73001742759038, 191.144887802066},
+      {27.460309510486585, 308.0906342012285},
+      {16.760214161093167, 358.686838273357}};
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(d.views[k].incidence_deg, expected[k][0], 1e-12) << d.views[k].name;
+    EXPECT_NEAR(d.views[k].azimuth_deg, expected[k][1], 1e-12) << d.views[k].name;
+  }
+}
+
+}  // namespace
+}  // namespace diastereo::synth
