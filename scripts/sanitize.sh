@@ -41,10 +41,9 @@ echo "sanitize.sh: build took $((built - start)) s"
 export ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:strict_string_checks=1:detect_stack_use_after_return=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0"
-# --unit-only also leaves out the unit tests that render synthetic scenes (ASan makes the
-# renderer ~10x slower: 20-120 s each); the full run has them.
-heavy='^e2e\.|Synthetic|Survey|ClassifyPairs|AcquisitionDate|^Rectify\.'
-if [ $unit_only = 1 ]; then ctest_args+=(-LE "e2e|synth" -E "$heavy"); else ctest_args+=(-E "e2e\.slurm"); fi
+# --unit-only runs every unit test, those that render synthetic scenes included (about two
+# minutes of the stage with the ray marcher plain; instrumented it would be ten times that).
+if [ $unit_only = 1 ]; then ctest_args+=(-LE "e2e"); else ctest_args+=(-E "e2e\.slurm"); fi
 (cd "$build" && ctest --output-on-failure --parallel "$jobs" "${ctest_args[@]}")
 # The bad-input matrix is where crashes hide, and it renders nothing: --unit-only keeps it (about
 # a minute; its LibTorch case and pixel-type DSM comparison are skipped in this build).
