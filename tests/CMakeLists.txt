@@ -1,6 +1,13 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# Seconds one gtest case may take: the instrumented build runs some end-to-end cases 5x longer.
+if(DIASTEREO_SANITIZE)
+  set(DIASTEREO_GTEST_TIMEOUT 1200)
+else()
+  set(DIASTEREO_GTEST_TIMEOUT 300)
+endif()
+
 # One test executable per module: tests/<module>/*_test.cpp.
 function(diastereo_add_module_tests module)
   cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
@@ -18,7 +25,7 @@ function(diastereo_add_module_tests module)
     DIASTEREO_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     DIASTEREO_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
   gtest_discover_tests(${_target} DISCOVERY_TIMEOUT 60
-                       PROPERTIES LABELS ${module} TIMEOUT 300)
+                       PROPERTIES LABELS ${module} TIMEOUT ${DIASTEREO_GTEST_TIMEOUT})
 endfunction()
 
 diastereo_add_module_tests(core LIBS diastereo_core)
