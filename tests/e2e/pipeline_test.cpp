@@ -345,8 +345,9 @@ TEST_F(PipelineDiachronic, DefaultFiltersRefuseTheSeasonChangeHonestly) {
 
 // The real Pléiades pair over s2p's test ROI (700 px), on s2p's DSM grid, with `matcher` over
 // the pipeline's defaults; prints and returns the comparison with s2p's DSM.
-Comparison run_pleiades_against_s2p(const fs::path& left, const fs::path& right, const fs::path& s2p,
-                                    const json& matcher, const std::string& label) {
+Comparison run_pleiades_against_s2p(const fs::path& left, const fs::path& right,
+                                    const fs::path& s2p, const json& matcher,
+                                    const std::string& label) {
   ScratchDir scratch;
   const json doc = {{"images", {left.string(), right.string()}},
                     {"roi", {{"x", 150}, {"y", 150}, {"w", 700}, {"h", 700}}},
@@ -389,9 +390,10 @@ TEST(PipelinePleiades, S2pSelectionRuleMeetsTheAgreementBounds) {
   DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
   DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
   DIASTEREO_REQUIRE_DATA(s2p, "pleiades_pair/s2p_dsm.tif");
-  const json config = json::parse(read_text(fs::path(DIASTEREO_SOURCE_DIR) / "configs" /
-                                            "pleiades_s2p_selection.json"));
-  const Comparison c = run_pleiades_against_s2p(left, right, s2p, config.at("matcher"), "s2p's selection rule");
+  const json config = json::parse(
+      read_text(fs::path(DIASTEREO_SOURCE_DIR) / "configs" / "pleiades_s2p_selection.json"));
+  const Comparison c =
+      run_pleiades_against_s2p(left, right, s2p, config.at("matcher"), "s2p's selection rule");
   EXPECT_LE(std::abs(c.mean), 0.05);
   EXPECT_LE(c.mae, 0.25);
   EXPECT_LE(c.p99_abs, 1.5);

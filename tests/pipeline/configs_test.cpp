@@ -33,7 +33,7 @@ TEST(Configs, EveryShippedConfigLoads) {
   }
   std::set<std::string> listed;
   const std::string readme = test::read_text(dir / "README.md");
-  const std::regex link(R"(\]\(([a-z0-9_]+\.json)\))");
+  const std::regex link(R"(\]\(([^()/]+\.json)\))");
   for (auto m = std::sregex_iterator(readme.begin(), readme.end(), link);
        m != std::sregex_iterator(); ++m)
     listed.insert((*m)[1].str());

@@ -264,11 +264,13 @@ TEST(SyntheticDataset, PointingBiasGoesIntoTheWrittenRpcOnly) {
       const double e = right.xyz(x, y, 0), n = right.xyz(x, y, 1), h = right.xyz(x, y, 2);
       if (!std::isfinite(e)) continue;
       // The image was rendered with the exact camera: the true RPC finds the pixel...
-      worst_true = std::max(worst_true, distance(project_xyz(truth, to_lonlat, e, n, h), {double(x), double(y)}));
+      worst_true = std::max(
+          worst_true, distance(project_xyz(truth, to_lonlat, e, n, h), {double(x), double(y)}));
       // ...and the written one is off by the rotation about the centre plus the shift.
       const Point2 expected{cx + std::cos(a) * (x - cx) - std::sin(a) * (y - cy) + 2.5,
                             cy + std::sin(a) * (x - cx) + std::cos(a) * (y - cy) - 1.25};
-      worst_biased = std::max(worst_biased, distance(project_xyz(right.rpc, to_lonlat, e, n, h), expected));
+      worst_biased =
+          std::max(worst_biased, distance(project_xyz(right.rpc, to_lonlat, e, n, h), expected));
     }
   EXPECT_LT(worst_true, 0.05);
   EXPECT_LT(worst_biased, 0.05);
@@ -291,22 +293,16 @@ TEST(SyntheticDataset, ImagesCarryAcquisitionTimeAndRgbOnRequest) {
   EXPECT_GT(*hi - *lo, 500);
 }
 
-}  // namespace
-}  // namespace diastereo::synth
-
-namespace diastereo::synth {
-namespace {
-
 // The multidate geometry is drawn in a fixed order: the same scene from every compiler. (Drawn
 // as two arguments of one call, clang and GCC once rendered different views from one seed.)
 TEST(SyntheticDataset, MultidateGeometryIsTheSameFromEveryCompiler) {
   const DatasetSpec d = preset_spec("multidate", 4);
   ASSERT_EQ(d.views.size(), 4u);
-  const double expected[3][2] = {
-      {9.73001742759038, 191.144887802066},
-      {27.460309510486585, 308.0906342012285},
-      {16.760214161093167, 358.686838273357}};
-  for (int k = 0; k < 3; ++k) {
+  const double expected[4][2] = {{9.73001742759038, 191.144887802066},
+                                 {27.460309510486585, 308.0906342012285},
+                                 {16.760214161093167, 358.686838273357},
+                                 {29.946298526131425, 228.6784956140636}};
+  for (int k = 0; k < 4; ++k) {
     EXPECT_NEAR(d.views[k].incidence_deg, expected[k][0], 1e-12) << d.views[k].name;
     EXPECT_NEAR(d.views[k].azimuth_deg, expected[k][1], 1e-12) << d.views[k].name;
   }
