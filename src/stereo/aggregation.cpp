@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <limits>
 #include <mutex>
 
 #include "diastereo/core/error.hpp"
@@ -211,15 +212,30 @@ inline std::int16_t mgm_finish_any(int count, const std::uint8_t* cost, const st
 // A group of passes that share a scan order, run by one thread over the whole image: its line
 // buffers stay in that core's cache. Each finished line is added into S under the line's lock;
 // the sums are exact (they cannot saturate, see check_aggregation_options), so the order in
-// which groups add does not change them.
+// which groups add does not change them. With a row consumer, the last group to finish a row
+// hands the row's sums over instead of storing them.
 class GroupRunner {
  public:
-  // Shared by the groups of one phase: a lock per line, and whether the line's sums hold a
-  // value yet (the first group to finish a line writes it, the others add).
+  // Shared by the groups of one phase: a lock per line, how many groups have added the line,
+  // and whether S already holds a value for it from an earlier phase (the first group to
+  // finish a line writes it, the others add).
   struct LineLocks {
-    explicit LineLocks(std::size_t lines) : locks(lines), written(lines, 0) {}
+    LineLocks(std::size_t lines, int groups, bool earlier_phase, const RowConsumer* consume,
+              std::uint8_t* narrow_sums)
+        : locks(lines),
+          added(lines, 0),
+          groups(groups),
+          earlier_phase(earlier_phase),
+          consume(consume),
+          narrow_sums(narrow_sums) {}
     std::vector<std::mutex> locks;
-    std::vector<std::uint8_t> written;
+    std::vector<int> added;
+    const int groups;
+    const bool earlier_phase;
+    const RowConsumer* const consume;  // null: keep every line in S
+    // Where the lines wait for their last group, when their partial sums fit a byte (see
+    // narrow_partial_sums); null: in S.
+    std::uint8_t* const narrow_sums;
   };
 
   GroupRunner(const SweepPlan& plan, const CostVolume& costs, const DisparityWindows& windows,
@@ -436,20 +452,66 @@ class GroupRunner {
     }
   }
 
-  // Adds the line's total into S: the first group to finish the line writes it.
+  // Adds the line's total into S: the first group to finish the line writes it. The last one,
+  // given a consumer, hands the line over instead.
   void commit_line(int line) {
     const Pixel first = pixel_at(0, line);
     const std::size_t lock = plan_.order.row_major ? first.y : first.x;
-    std::lock_guard<std::mutex> guard(locks_.locks[lock]);
-    const bool write = !locks_.written[lock];
-    locks_.written[lock] = 1;
+    bool stored, last;
+    {
+      std::lock_guard<std::mutex> guard(locks_.locks[lock]);
+      stored = locks_.earlier_phase || locks_.added[lock] > 0;
+      last = ++locks_.added[lock] == locks_.groups;
+      if (!(last && locks_.consume)) {
+        add_line_into_sums(line, stored);
+        return;
+      }
+    }
+    // No other group touches this row of S any more: it is read without the lock.
+    hand_over_row(line, first.y, stored);
+  }
+
+  void add_line_into_sums(int line, bool stored) {
+    if (locks_.narrow_sums)
+      add_line_into(line, stored, locks_.narrow_sums);
+    else
+      add_line_into(line, stored, out_.sum.data());
+  }
+
+  template <class T>
+  void add_line_into(int line, bool stored, T* sums) {
     for (int position = 0; position < length_; ++position) {
-      std::int16_t* sum = out_.sum.data() + pixel_at(position, line).index * span_;
+      T* sum = sums + pixel_at(position, line).index * span_;
       const std::int16_t* total = total_at(position);
-      if (write)
-        std::copy(total, total + span_, sum);
-      else
-        for (int k = 0; k < span_; ++k) sum[k] = static_cast<std::int16_t>(sum[k] + total[k]);
+      for (int k = 0; k < span_; ++k) sum[k] = static_cast<T>((stored ? sum[k] : 0) + total[k]);
+    }
+  }
+
+  // The row's final sums, in x order, to the consumer (rows only).
+  void hand_over_row(int line, int y, bool stored) {
+    if (row_.empty()) row_.resize(static_cast<std::size_t>(length_) * span_);
+    if (!stored)
+      gather_row<std::int16_t>(line, nullptr);
+    else if (locks_.narrow_sums)
+      gather_row(line, locks_.narrow_sums);
+    else
+      gather_row<std::int16_t>(line, out_.sum.data());
+    (*locks_.consume)({y, row_.data(), &out_, omp_get_thread_num()});
+  }
+
+  // row_ in x order = the line's total + the stored partial sums (none: null).
+  template <class T>
+  void gather_row(int line, const T* sums) {
+    for (int position = 0; position < length_; ++position) {
+      const Pixel px = pixel_at(position, line);
+      std::int16_t* dst = row_.data() + static_cast<std::size_t>(px.x) * span_;
+      const std::int16_t* total = total_at(position);
+      if (!sums) {
+        std::copy(total, total + span_, dst);
+        continue;
+      }
+      const T* sum = sums + px.index * span_;
+      for (int k = 0; k < span_; ++k) dst[k] = static_cast<std::int16_t>(sum[k] + total[k]);
     }
   }
 
@@ -464,6 +526,7 @@ class GroupRunner {
   std::vector<std::vector<std::int16_t>> buffers_;  // per pass: kRing lines × length × stride
   std::vector<std::vector<std::int16_t>> minima_;   // per pass: kRing lines × length
   std::vector<std::int16_t> line_total_;            // Σ of the group's passes, length × span
+  std::vector<std::int16_t> row_;  // a finished row handed to the consumer, x × span
   Scratch scratch_;
   std::vector<std::size_t> forward_;  // indices of the passes that scan forward
   bool fusable_ = false;
@@ -519,7 +582,8 @@ int aggregation_passes(const AggregationOptions& options) {
 std::size_t aggregation_scratch_bytes(int width, int height, int span,
                                       const AggregationOptions& options, int threads) {
   // The groups of a phase run at once: each pass holds kRing lines of L and minima, each group
-  // a line of totals and its scratch (at most one group per pass), each line a lock.
+  // a line of totals and its scratch (at most one group per pass) and, scanning rows, a row
+  // to hand over; each line a lock.
   std::size_t largest = 0;
   for (const bool rows : {true, false}) {
     std::size_t bytes = 0;
@@ -528,6 +592,7 @@ std::size_t aggregation_scratch_bytes(int width, int height, int span,
       const std::size_t length = rows ? width : height, lines = rows ? height : width;
       bytes += group.passes.size() * kRing * length * (span + 2 * kGuard + 1) * 2;
       bytes += length * span * 2 + (kMaxFusedPasses + 1) * (span + 2 * kGuard) * 2;
+      if (rows) bytes += length * span * 2;  // the row it hands to a consumer
       bytes += lines * (sizeof(std::mutex) + 1);
     }
     largest = std::max(largest, bytes);
@@ -535,21 +600,53 @@ std::size_t aggregation_scratch_bytes(int width, int height, int span,
   return largest;
 }
 
-AggregatedVolume aggregate_costs(const CostVolume& costs, const DisparityWindows& windows,
-                                 const AggregationOptions& options, const Execution& execution) {
+namespace {
+
+bool has_column_groups(const std::vector<SweepPlan>& groups) {
+  return std::any_of(groups.begin(), groups.end(),
+                     [](const SweepPlan& g) { return !g.order.row_major; });
+}
+
+// Whether the lines waiting for their last row group fit a byte: they hold at most all passes
+// but the smallest group's, each L ≤ max cost + P2 (halving the volume the rows wait in).
+bool narrow_partial_sums(const std::vector<SweepPlan>& groups, const AggregationOptions& o,
+                         int max_cost) {
+  std::size_t passes = 0, smallest = std::numeric_limits<std::size_t>::max();
+  for (const SweepPlan& g : groups)
+    passes += g.passes.size(), smallest = std::min(smallest, g.passes.size());
+  return (passes - smallest) * static_cast<std::size_t>(max_cost + o.p2) <= 255;
+}
+
+// Hands the rows of a complete volume to the consumer.
+void hand_over_rows(const AggregatedVolume& volume, const RowConsumer& consume, int threads) {
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (int y = 0; y < volume.height; ++y)
+    consume({y, volume.at(0, y), &volume, omp_get_thread_num()});
+}
+
+// Both entry points: with a consumer, the rows go to it (from the last row group when every
+// group scans rows, else from the complete volume).
+AggregatedVolume aggregate(const CostVolume& costs, const DisparityWindows& windows,
+                           const AggregationOptions& options, const Execution& execution,
+                           const RowConsumer* consume) {
   check_aggregation_options(options, costs.max_cost);
   if (windows.width != costs.width || windows.height != costs.height || windows.span != costs.span)
     throw_runtime_error("internal: cost volume and disparity windows differ in shape");
   AggregatedVolume out;
   out.width = costs.width, out.height = costs.height, out.span = costs.span;
   out.passes = aggregation_passes(options);
-  // Neither is cleared: the first sweep writes every sum, each pass every argmin.
-  out.sum = VolumeBuffer<std::int16_t>(costs.cost.size());
+  const int threads = execution.resolved_threads();
+  const std::vector<SweepPlan> groups = split_into_groups(plan_for(options), threads);
+  const bool rows_only = !has_column_groups(groups);
+  const bool hand_over = consume && rows_only;
+  const bool waits = !hand_over || groups.size() > 1;  // else each row goes as it is done
+  const bool narrow = waits && hand_over && narrow_partial_sums(groups, options, costs.max_cost);
+  // Not cleared: the first sweep writes every sum, each pass every argmin.
+  VolumeBuffer<std::uint8_t> narrow_sums(narrow ? costs.cost.size() : 0);
+  if (waits && !narrow) out.sum = VolumeBuffer<std::int16_t>(costs.cost.size());
   out.pass_best = VolumeBuffer<std::uint16_t>(static_cast<std::size_t>(out.passes) * costs.width *
                                               costs.height);
 
-  const int threads = execution.resolved_threads();
-  const std::vector<SweepPlan> groups = split_into_groups(plan_for(options), threads);
   std::size_t total_lines = 0;
   for (const SweepPlan& g : groups) total_lines += g.order.row_major ? costs.height : costs.width;
   ProgressCounter progress(execution.progress_sink(), total_lines, "aggregating");
@@ -562,8 +659,9 @@ AggregatedVolume aggregate_costs(const CostVolume& costs, const DisparityWindows
       if (g.order.row_major == rows) phase.push_back(&g);
     if (phase.empty()) continue;
     if (!rows && !initialised) std::fill(out.sum.data(), out.sum.data() + out.sum.size(), 0);
-    GroupRunner::LineLocks locks(rows ? costs.height : costs.width);
-    if (!rows) std::fill(locks.written.begin(), locks.written.end(), 1);  // S holds the rows'
+    GroupRunner::LineLocks locks(rows ? costs.height : costs.width, static_cast<int>(phase.size()),
+                                 initialised, hand_over ? consume : nullptr,
+                                 narrow ? narrow_sums.data() : nullptr);
     const int team = std::min(threads, static_cast<int>(phase.size()));
 #pragma omp parallel for schedule(dynamic, 1) num_threads(team)
     for (std::size_t g = 0; g < phase.size(); ++g) {
@@ -572,7 +670,28 @@ AggregatedVolume aggregate_costs(const CostVolume& costs, const DisparityWindows
     }
     initialised = true;
   }
+  if (consume && !rows_only) hand_over_rows(out, *consume, threads);
   return out;
+}
+
+}  // namespace
+
+AggregatedVolume aggregate_costs(const CostVolume& costs, const DisparityWindows& windows,
+                                 const AggregationOptions& options, const Execution& execution) {
+  return aggregate(costs, windows, options, execution, nullptr);
+}
+
+int waiting_sum_bytes(const AggregationOptions& options, int max_cost, int threads) {
+  const std::vector<SweepPlan> groups = split_into_groups(plan_for(options), threads);
+  if (has_column_groups(groups)) return 2;
+  if (groups.size() == 1) return 0;
+  return narrow_partial_sums(groups, options, max_cost) ? 1 : 2;
+}
+
+void aggregate_costs_by_row(const CostVolume& costs, const DisparityWindows& windows,
+                            const AggregationOptions& options, const RowConsumer& consume,
+                            const Execution& execution) {
+  aggregate(costs, windows, options, execution, &consume);
 }
 
 }  // namespace diastereo::stereo

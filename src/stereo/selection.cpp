@@ -48,10 +48,12 @@ constexpr std::int16_t kNone = std::numeric_limits<std::int16_t>::max();
 // One row of the scores the selection compares, S or S − (passes − 1)·C, as 16-bit values
 // (0 ≤ (passes − 1)·C ≤ S < 2^15, so both fit), computed once and shared by both views.
 // Slots past a pixel's window get kNone, so that no winner can come from them.
-void row_scores(const AggregatedVolume& v, const CostVolume& c, const DisparityWindows& win,
-                int weight, int y, std::int16_t* out) {
+void row_scores(const AggregatedRow& row, const CostVolume& c, const DisparityWindows& win,
+                int weight, std::int16_t* out) {
+  const AggregatedVolume& v = *row.volume;
+  const int y = row.y;
   const std::size_t n = static_cast<std::size_t>(v.width) * v.span;
-  const std::int16_t* sum = v.at(0, y);
+  const std::int16_t* sum = row.sums;
   const std::uint8_t* cost = c.at(0, y);
   const auto w = static_cast<std::int16_t>(weight);
   for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::int16_t>(sum[i] - w * cost[i]);
@@ -242,39 +244,56 @@ void select_right_row(const std::int16_t* scores, const DisparityWindows& win,
 
 }  // namespace
 
-Selection select_disparities(const AggregatedVolume& volume, const CostVolume& costs,
-                             const DisparityWindows& windows, const ImageU8& left_valid,
-                             const ImageU8& right_valid, const SelectionOptions& options,
-                             const Execution& execution) {
+struct RowSelection::Scratch {
+  std::vector<std::int16_t> scores;      // one row of S or S − (passes − 1)·C
+  std::vector<std::int16_t> best, from;  // the right view's winners, padded
+  std::size_t not_unique = 0;
+};
+
+RowSelection::RowSelection(const CostVolume& costs, const DisparityWindows& windows,
+                           const ImageU8& left_valid, const ImageU8& right_valid,
+                           const SelectionOptions& options, int threads)
+    : costs_(costs),
+      windows_(windows),
+      left_valid_(left_valid),
+      right_valid_(right_valid),
+      options_(options),
+      scratch_(std::max(1, threads)) {
   const int w = windows.width, h = windows.height;
   if (w > std::numeric_limits<std::int16_t>::max())
     throw_input_error("rectified pair is ", w,
                       " px wide; the matcher takes up to 32767: ", "match it in tiles");
-  Selection out{ImageF(w, h), ImageF(w, h), ImageF(), ImageU8(w, h), 0};
+  out_ = Selection{ImageF(w, h), ImageF(w, h), ImageF(), ImageU8(w, h), 0};
   if (options.subpixel != Subpixel::None && options.subpixel_on_costs)
-    out.left_for_check = ImageF(w, h);
-  const int weight = options.overcount_fix ? volume.passes - 1 : 0;
-  std::size_t not_unique = 0;
-  const int threads = execution.resolved_threads();
-#pragma omp parallel num_threads(threads) reduction(+ : not_unique)
-  {
-    std::vector<std::int16_t> scores(static_cast<std::size_t>(w) * windows.span);
-    // Offers reach right pixels xl − lo − k: up to d_max + span before the image and −d_min
-    // after it.
-    const int pad = windows.span + std::max(std::abs(windows.d_min), std::abs(windows.d_max)) + 8;
-    std::vector<std::int16_t> best(w + 2 * pad), from(w + 2 * pad);
-#pragma omp for schedule(static)
-    for (int y = 0; y < h; ++y)
-      with_simd([&] {
-        row_scores(volume, costs, windows, weight, y, scores.data());
-        select_left_row(volume, costs, scores.data(), windows, left_valid, options, y, out,
-                        not_unique);
-        select_right_row(scores.data(), windows, left_valid, right_valid, options, y, pad, best,
-                         from, out.right);
-      });
+    out_.left_for_check = ImageF(w, h);
+}
+
+RowSelection::~RowSelection() = default;
+
+void RowSelection::select_row(const AggregatedRow& row) {
+  Scratch& s = scratch_.at(static_cast<std::size_t>(row.thread));
+  const int w = windows_.width;
+  // Offers reach right pixels xl − lo − k: up to d_max + span before the image and −d_min
+  // after it.
+  const int pad = windows_.span + std::max(std::abs(windows_.d_min), std::abs(windows_.d_max)) + 8;
+  if (s.scores.empty()) {
+    s.scores.resize(static_cast<std::size_t>(w) * windows_.span);
+    s.best.resize(w + 2 * pad), s.from.resize(w + 2 * pad);
   }
-  out.not_unique = not_unique;
-  return out;
+  const int weight = options_.overcount_fix ? row.volume->passes - 1 : 0;
+  with_simd([&] {
+    row_scores(row, costs_, windows_, weight, s.scores.data());
+    select_left_row(*row.volume, costs_, s.scores.data(), windows_, left_valid_, options_, row.y,
+                    out_, s.not_unique);
+    select_right_row(s.scores.data(), windows_, left_valid_, right_valid_, options_, row.y, pad,
+                     s.best, s.from, out_.right);
+  });
+}
+
+Selection RowSelection::take() {
+  out_.not_unique = 0;
+  for (const Scratch& s : scratch_) out_.not_unique += s.not_unique;
+  return std::move(out_);
 }
 
 }  // namespace diastereo::stereo

@@ -122,15 +122,16 @@ MemoryEstimate estimate_memory(int width, int height, int span, const SgmOptions
   const std::uint64_t pixels = static_cast<std::uint64_t>(width) * height;
   MemoryEstimate m;
   m.cost_volume = pixels * span;
-  m.aggregate = 2 * pixels * span;
+  m.aggregate = static_cast<std::uint64_t>(
+                    waiting_sum_bytes(aggregation_options(o), census_bits(o.census), threads)) *
+                pixels * span;
   m.pass_minima = 2 * pixels * o.paths;
-  // The aggregation's line buffers, or the selection's per-thread rows of scores and right-view
-  // winners, whichever is larger (they do not coexist).
+  // The aggregation's line buffers and the selection's per-thread rows of scores and right-view
+  // winners: the selection runs inside the aggregation.
   const std::uint64_t selection_rows =
       static_cast<std::uint64_t>(threads) * (2ull * width * span + 4ull * (width + 4 * span));
-  m.line_buffers = std::max<std::uint64_t>(
-      aggregation_scratch_bytes(width, height, span, aggregation_options(o), threads),
-      selection_rows);
+  m.line_buffers = aggregation_scratch_bytes(width, height, span, aggregation_options(o), threads) +
+                   selection_rows;
   // Two float inputs (8), two census images with masks (18), the windows (8), three maps (left,
   // left for the check, right: 12) and the confidence (1), the median's copies (12) and the
   // speckle filter's marks and stack (≤ 9): 68 bytes, rounded up.
@@ -188,20 +189,21 @@ SgmResult match_sgm(const ImageF& left, const ImageF& right, const DisparityWind
   stats.seconds["cost"] = clock.lap();
   sink.update(0.15, "costs");
 
-  const auto aggregation_progress = stage(0.15, 0.9);
-  auto volume = std::make_unique<AggregatedVolume>(aggregate_costs(
-      *costs, windows, aggregation_options(options), {threads, aggregation_progress.get()}));
-  stats.seconds["aggregation"] = clock.lap();
-
   SelectionOptions select;
   select.subpixel = options.subpixel;
   select.subpixel_on_costs = options.subpixel_from_costs;
   select.uniqueness = options.uniqueness;
   select.overcount_fix = uses_overcount_fix(options);
-  Selection maps =
-      select_disparities(*volume, *costs, windows, cl.valid, cr.valid, select, {threads, nullptr});
-  volume.reset();  // the volumes go before the post-processing allocates
-  costs.reset();
+  // The selection takes each row of S as the aggregation finishes it (aggregation.hpp), so
+  // the "aggregation" time includes the selection of most rows.
+  RowSelection selector(*costs, windows, cl.valid, cr.valid, select, threads);
+  const auto aggregation_progress = stage(0.15, 0.95);
+  aggregate_costs_by_row(*costs, windows, aggregation_options(options),
+                         [&](const AggregatedRow& row) { selector.select_row(row); },
+                         {threads, aggregation_progress.get()});
+  stats.seconds["aggregation"] = clock.lap();
+  Selection maps = selector.take();
+  costs.reset();  // the volume goes before the post-processing allocates
   stats.seconds["selection"] = clock.lap();
   sink.update(0.95, "selection");
 

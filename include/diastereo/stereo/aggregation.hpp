@@ -15,6 +15,7 @@
 // order of the additions: the result is bit-identical for any thread count.
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
@@ -57,5 +58,31 @@ struct AggregatedVolume {
 AggregatedVolume aggregate_costs(const CostVolume& costs, const DisparityWindows& windows,
                                  const AggregationOptions& options,
                                  const Execution& execution = {});
+
+// One row of final sums, handed over while aggregate_costs_by_row runs.
+struct AggregatedRow {
+  int y = 0;
+  const std::int16_t* sums = nullptr;        // S(x, y, k) at sums[x · span + k]
+  const AggregatedVolume* volume = nullptr;  // shape, passes, and pass_best (final for row y)
+  int thread = 0;  // 0 … threads − 1: the worker calling, for per-thread scratch
+};
+using RowConsumer = std::function<void(const AggregatedRow&)>;
+
+// The aggregation for a consumer that needs one row at a time (the selection): every row of S
+// goes to `consume` exactly once, as soon as it is final, in no fixed order and from several
+// threads at once (rows differ, so a consumer that writes only its row needs no lock). When
+// every pass scans rows (SGM with 4, 5 or 8 paths), the last pass group to finish a row hands
+// it over from its own cache: S is written once and read once instead of twice each, which
+// is what the selection used to cost (docs/design/dense-accuracy.md, "Speed"). Other plans
+// complete the volume first. The rows' values are those of aggregate_costs, bit for bit.
+// Bytes per pixel and slot of the sums aggregate_costs_by_row keeps while rows wait for their
+// last pass group: none when one group runs every pass (SGM 5 on one thread); 1 when
+// they fit a byte (every pass scans rows, and all passes but one group's sum to at most 255 at
+// this max cost and P2: SGM 4, 5 and 8 at the default penalties on 1 or 2 threads); else 2.
+int waiting_sum_bytes(const AggregationOptions& options, int max_cost, int threads);
+
+void aggregate_costs_by_row(const CostVolume& costs, const DisparityWindows& windows,
+                            const AggregationOptions& options, const RowConsumer& consume,
+                            const Execution& execution = {});
 
 }  // namespace diastereo::stereo

@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/core/image.hpp"
@@ -49,9 +50,30 @@ struct Selection {
   std::size_t not_unique = 0;  // left pixels the uniqueness test rejected
 };
 
-Selection select_disparities(const AggregatedVolume& volume, const CostVolume& costs,
-                             const DisparityWindows& windows, const ImageU8& left_valid,
-                             const ImageU8& right_valid, const SelectionOptions& options,
-                             const Execution& execution = {});
+// Chooses the disparities row by row from the rows of S that aggregate_costs_by_row hands
+// over, in any order and from several threads at once (each writes only its row of the maps).
+class RowSelection {
+ public:
+  // `threads`: the most workers that will call select_row at once (AggregatedRow::thread).
+  RowSelection(const CostVolume& costs, const DisparityWindows& windows, const ImageU8& left_valid,
+               const ImageU8& right_valid, const SelectionOptions& options, int threads);
+  RowSelection(const RowSelection&) = delete;
+  RowSelection& operator=(const RowSelection&) = delete;
+  ~RowSelection();
+
+  void select_row(const AggregatedRow& row);
+  // The maps, once every row has been selected.
+  Selection take();
+
+ private:
+  struct Scratch;
+  const CostVolume& costs_;
+  const DisparityWindows& windows_;
+  const ImageU8& left_valid_;
+  const ImageU8& right_valid_;
+  const SelectionOptions options_;
+  Selection out_;
+  std::vector<Scratch> scratch_;  // per worker
+};
 
 }  // namespace diastereo::stereo

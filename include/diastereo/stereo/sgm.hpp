@@ -64,7 +64,7 @@ AggregationOptions aggregation_options(const SgmOptions& options);
 
 struct MemoryEstimate {
   std::uint64_t cost_volume = 0;  // 1 byte per pixel and slot
-  std::uint64_t aggregate = 0;    // 2 bytes per pixel and slot
+  std::uint64_t aggregate = 0;    // 1 or 2 bytes per pixel and slot (waiting_sum_bytes)
   std::uint64_t pass_minima = 0;  // 2 bytes per pixel and pass
   std::uint64_t line_buffers = 0;
   std::uint64_t images = 0;  // inputs, census codes, windows, output maps
