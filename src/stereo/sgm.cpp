@@ -146,11 +146,14 @@ void check_memory(const MemoryEstimate& m, const SgmOptions& o, int width, int h
   const double per_pixel = static_cast<double>(m.total()) / pixels;
   const double fitting_pixels = static_cast<double>(limit) / per_pixel;
   const double fixed = static_cast<double>(m.pass_minima + m.images) / pixels;
-  const double fitting_span = (static_cast<double>(limit) / pixels - fixed) / 3.0;
+  // Per pixel and disparity: the costs' byte and the sums' 0, 1 or 2 (waiting_sum_bytes); the
+  // line buffers grow with the span too, but are a few percent.
+  const double per_slot = static_cast<double>(m.cost_volume + m.aggregate) / (pixels * span);
+  const double fitting_span = (static_cast<double>(limit) / pixels - fixed) / per_slot;
   throw_resource_error(
       "matching ", width, "x", height, " pixels over ", span, " disparities needs ",
-      (m.total() >> 20),
-      " MiB (cost volume and sums: 3 bytes per pixel and disparity), above "
+      (m.total() >> 20), " MiB (cost volume and sums: ", static_cast<int>(std::lround(per_slot)),
+      " bytes per pixel and disparity), above "
       "--memory-limit-mb ",
       o.memory_limit_mb, ": tile the pair smaller (about ",
       static_cast<long long>(std::sqrt(fitting_pixels)),

@@ -237,6 +237,12 @@ TEST(Sgm, MemoryIsComputedFirstAndRefusedAboveTheLimit) {
   EXPECT_EQ(m.cost_volume, 256'000'000u);
   EXPECT_EQ(m.aggregate, 512'000'000u);
   EXPECT_EQ(m.pass_minima, 16'000'000u);
+  // Four pass groups on four threads: three wait for the last in 16-bit sums. On two threads
+  // the two groups' rows wait in bytes, on one thread with 5 paths they do not wait at all.
+  EXPECT_EQ(estimate_memory(1000, 1000, 256, o, 2).aggregate, 256'000'000u);
+  SgmOptions five = o;
+  five.paths = 5;
+  EXPECT_EQ(estimate_memory(1000, 1000, 256, five, 1).aggregate, 0u);
   // 3 bytes per pixel and disparity, plus per-pixel overheads (images, codes, maps: 64 bytes;
   // per-pass minima: 2 bytes a pass) and line buffers: below 15% at 256 disparities.
   EXPECT_LT(m.total(), 1.15 * 3 * 256e6);

@@ -68,19 +68,19 @@ struct AggregatedRow {
 };
 using RowConsumer = std::function<void(const AggregatedRow&)>;
 
-// The aggregation for a consumer that needs one row at a time (the selection): every row of S
-// goes to `consume` exactly once, as soon as it is final, in no fixed order and from several
-// threads at once (rows differ, so a consumer that writes only its row needs no lock). When
-// every pass scans rows (SGM with 4, 5 or 8 paths), the last pass group to finish a row hands
-// it over from its own cache: S is written once and read once instead of twice each, which
-// is what the selection used to cost (docs/design/dense-accuracy.md, "Speed"). Other plans
-// complete the volume first. The rows' values are those of aggregate_costs, bit for bit.
 // Bytes per pixel and slot of the sums aggregate_costs_by_row keeps while rows wait for their
 // last pass group: none when one group runs every pass (SGM 5 on one thread); 1 when
 // they fit a byte (every pass scans rows, and all passes but one group's sum to at most 255 at
 // this max cost and P2: SGM 4, 5 and 8 at the default penalties on 1 or 2 threads); else 2.
 int waiting_sum_bytes(const AggregationOptions& options, int max_cost, int threads);
 
+// The aggregation for a consumer that needs one row at a time (the selection): every row of S
+// goes to `consume` exactly once, as soon as it is final, in no fixed order and from several
+// threads at once (rows differ, so a consumer that writes only its row needs no lock). When
+// every pass scans rows (SGM with 4, 5 or 8 paths), the last pass group to finish a row hands
+// it over from its own cache: S is written once and read once instead of twice each, and
+// the waiting rows take fewer bytes (docs/sgm-match.md, "Memory"). Other plans complete the
+// volume first. The rows' values are those of aggregate_costs, bit for bit.
 void aggregate_costs_by_row(const CostVolume& costs, const DisparityWindows& windows,
                             const AggregationOptions& options, const RowConsumer& consume,
                             const Execution& execution = {});
