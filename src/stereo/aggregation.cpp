@@ -14,7 +14,10 @@
 namespace diastereo::stereo {
 namespace {
 
-using kernels::kUnreachable;
+// L of a slot outside a neighbour's window, by the type L is stored in: larger than any
+// reachable L (see plan_is_narrow for bytes).
+template <class L>
+constexpr L kUnreachable = std::is_same_v<L, std::uint8_t> ? L(255) : L(kernels::kUnreachable);
 constexpr int kMaxFusedPasses = 6;  // a sweep holds at most six SGM passes (16 paths)
 constexpr int kGuard = 8;  // sentinel slots on each side of a buffered L vector (d − 1, d + 1)
 constexpr int kRing = 2;   // buffered lines per pass: the current one and the one before
@@ -142,27 +145,28 @@ std::vector<SweepPlan> plan_for(const AggregationOptions& o) {
 
 // One neighbour's smoothness term at slot k: min(Lq(d), Lq(d ± 1) + P1, min Lq + P2) − min Lq.
 // `q` points at slot 0 of Lq aligned to p's window, with valid guards at −1 and span.
-inline std::int16_t smoothness(const std::int16_t* q, int k, std::int16_t q_min, std::int16_t p1,
+template <class L>
+inline std::int16_t smoothness(const L* q, int k, std::int16_t q_min, std::int16_t p1,
                                std::int16_t jump) {
   const auto near = static_cast<std::int16_t>(std::min(q[k - 1], q[k + 1]) + p1);
-  return static_cast<std::int16_t>(std::min(std::min(q[k], near), jump) - q_min);
+  return static_cast<std::int16_t>(std::min(std::min<std::int16_t>(q[k], near), jump) - q_min);
 }
 
 // The kernels are flat loops over the span (a multiple of 8) that GCC vectorises with SSE2
-// 16-bit lanes; __restrict spares the run-time alias checks.
+// lanes; __restrict spares the run-time alias checks. L is the type L is stored in.
 
 // The SGM recursion with one neighbour, fused with the running total of the sweep's passes
 // (`First`: the total starts here): L = C + smoothness; returns min_k L.
-template <bool First>
-inline std::int16_t sgm_update(const std::int16_t* __restrict q, std::int16_t q_min,
+template <bool First, class L>
+inline std::int16_t sgm_update(const L* __restrict q, std::int16_t q_min,
                                const std::uint8_t* __restrict cost, std::int16_t p1,
-                               std::int16_t p2, int span, std::int16_t* __restrict out,
+                               std::int16_t p2, int span, L* __restrict out,
                                std::int16_t* __restrict total) {
   const auto jump = static_cast<std::int16_t>(q_min + p2);
-  std::int16_t lowest = kUnreachable;
+  std::int16_t lowest = kernels::kUnreachable;
   for (int k = 0; k < span; ++k) {
     const auto v = static_cast<std::int16_t>(cost[k] + smoothness(q, k, q_min, p1, jump));
-    out[k] = v;
+    out[k] = static_cast<L>(v);
     total[k] = First ? v : static_cast<std::int16_t>(total[k] + v);
     lowest = std::min(lowest, v);
   }
@@ -170,8 +174,8 @@ inline std::int16_t sgm_update(const std::int16_t* __restrict q, std::int16_t q_
 }
 
 // MGM: adds one neighbour's smoothness term into `acc` (`First`: acc starts here).
-template <bool First>
-inline void add_smoothness(const std::int16_t* __restrict q, std::int16_t q_min, std::int16_t p1,
+template <bool First, class L>
+inline void add_smoothness(const L* __restrict q, std::int16_t q_min, std::int16_t p1,
                            std::int16_t p2, int span, std::int16_t* __restrict acc) {
   const auto jump = static_cast<std::int16_t>(q_min + p2);
   for (int k = 0; k < span; ++k) {
@@ -182,24 +186,24 @@ inline void add_smoothness(const std::int16_t* __restrict q, std::int16_t q_min,
 
 // MGM: L = C + the rounded mean of `Count` neighbours' terms (a compile-time divisor, so the
 // division vectorises as a multiply-high), fused with the sweep's total; returns min_k L.
-template <int Count, bool First>
+template <int Count, bool First, class L>
 inline std::int16_t mgm_finish(const std::uint8_t* __restrict cost,
-                               const std::int16_t* __restrict acc, int span,
-                               std::int16_t* __restrict out, std::int16_t* __restrict total) {
-  std::int16_t lowest = kUnreachable;
+                               const std::int16_t* __restrict acc, int span, L* __restrict out,
+                               std::int16_t* __restrict total) {
+  std::int16_t lowest = kernels::kUnreachable;
   for (int k = 0; k < span; ++k) {
     std::int16_t v = cost[k];
     if constexpr (Count > 0) v = static_cast<std::int16_t>(v + (acc[k] + Count / 2) / Count);
-    out[k] = v;
+    out[k] = static_cast<L>(v);
     total[k] = First ? v : static_cast<std::int16_t>(total[k] + v);
     lowest = std::min(lowest, v);
   }
   return lowest;
 }
 
-template <bool First>
+template <bool First, class L>
 inline std::int16_t mgm_finish_any(int count, const std::uint8_t* cost, const std::int16_t* acc,
-                                   int span, std::int16_t* out, std::int16_t* total) {
+                                   int span, L* out, std::int16_t* total) {
   switch (count) {
     case 0: return mgm_finish<0, First>(cost, acc, span, out, total);
     case 1: return mgm_finish<1, First>(cost, acc, span, out, total);
@@ -209,35 +213,36 @@ inline std::int16_t mgm_finish_any(int count, const std::uint8_t* cost, const st
   }
 }
 
+// Shared by the groups of one phase: a lock per line, how many groups have added the line,
+// and whether S already holds a value for it from an earlier phase (the first group to
+// finish a line writes it, the others add).
+struct LineLocks {
+  LineLocks(std::size_t lines, int groups, bool earlier_phase, const RowConsumer* consume,
+            std::uint8_t* narrow_sums)
+      : locks(lines),
+        added(lines, 0),
+        groups(groups),
+        earlier_phase(earlier_phase),
+        consume(consume),
+        narrow_sums(narrow_sums) {}
+  std::vector<std::mutex> locks;
+  std::vector<int> added;
+  const int groups;
+  const bool earlier_phase;
+  const RowConsumer* const consume;  // null: keep every line in S
+  // Where the lines wait for their last group, when their partial sums fit a byte (see
+  // narrow_partial_sums); null: in S.
+  std::uint8_t* const narrow_sums;
+};
+
 // A group of passes that share a scan order, run by one thread over the whole image: its line
 // buffers stay in that core's cache. Each finished line is added into S under the line's lock;
 // the sums are exact (they cannot saturate, see check_aggregation_options), so the order in
 // which groups add does not change them. With a row consumer, the last group to finish a row
 // hands the row's sums over instead of storing them.
+template <class L>
 class GroupRunner {
  public:
-  // Shared by the groups of one phase: a lock per line, how many groups have added the line,
-  // and whether S already holds a value for it from an earlier phase (the first group to
-  // finish a line writes it, the others add).
-  struct LineLocks {
-    LineLocks(std::size_t lines, int groups, bool earlier_phase, const RowConsumer* consume,
-              std::uint8_t* narrow_sums)
-        : locks(lines),
-          added(lines, 0),
-          groups(groups),
-          earlier_phase(earlier_phase),
-          consume(consume),
-          narrow_sums(narrow_sums) {}
-    std::vector<std::mutex> locks;
-    std::vector<int> added;
-    const int groups;
-    const bool earlier_phase;
-    const RowConsumer* const consume;  // null: keep every line in S
-    // Where the lines wait for their last group, when their partial sums fit a byte (see
-    // narrow_partial_sums); null: in S.
-    std::uint8_t* const narrow_sums;
-  };
-
   GroupRunner(const SweepPlan& plan, const CostVolume& costs, const DisparityWindows& windows,
               const AggregationOptions& options, AggregatedVolume& out, LineLocks& locks,
               ProgressCounter& progress)
@@ -260,7 +265,7 @@ class GroupRunner {
     plan_forward_passes();
     const std::size_t line_values = static_cast<std::size_t>(length_) * stride_;
     for (std::size_t p = 0; p < plan.passes.size(); ++p) {
-      buffers_[p].assign(kRing * line_values, kUnreachable);  // guards stay kUnreachable
+      buffers_[p].assign(kRing * line_values, kUnreachable<L>);  // guards stay kUnreachable
       minima_[p].assign(static_cast<std::size_t>(kRing) * length_, 0);
     }
   }
@@ -276,8 +281,8 @@ class GroupRunner {
  private:
   struct Scratch {
     Scratch(int span, int stride)
-        : shifted(kMaxFusedPasses, std::vector<std::int16_t>(stride, kUnreachable)), acc(span) {}
-    std::vector<std::vector<std::int16_t>> shifted;  // neighbours re-aligned to p's window
+        : shifted(kMaxFusedPasses, std::vector<L>(stride, kUnreachable<L>)), acc(span) {}
+    std::vector<std::vector<L>> shifted;  // neighbours re-aligned to p's window
     std::vector<std::int16_t> acc;
   };
 
@@ -294,7 +299,7 @@ class GroupRunner {
     return {x, y, windows_.index(x, y)};
   }
 
-  std::int16_t* slots(std::size_t pass, int line, int position) {
+  L* slots(std::size_t pass, int line, int position) {
     return buffers_[pass].data() +
            (static_cast<std::size_t>(line % kRing) * length_ + position) * stride_ + kGuard;
   }
@@ -306,12 +311,13 @@ class GroupRunner {
   }
 
   // Re-aligns neighbour q's L vector to p's window (only with per-pixel bounds).
-  const std::int16_t* aligned(const std::int16_t* q, int shift, std::vector<std::int16_t>& buf) {
+  const L* aligned(const L* q, int shift, std::vector<L>& buf) {
     if (shift == 0) return q;
-    std::int16_t* dst = buf.data() + kGuard;
-    for (int k = -1; k <= span_; ++k) {
+    L* dst = buf.data() + kGuard;
+    const int n = span_;  // a local: a byte store may alias span_
+    for (int k = -1; k <= n; ++k) {
       const int src = k + shift;
-      dst[k] = src >= 0 && src < span_ ? q[src] : kUnreachable;
+      dst[k] = src >= 0 && src < n ? q[src] : kUnreachable<L>;
     }
     return dst;
   }
@@ -321,17 +327,17 @@ class GroupRunner {
   std::uint16_t update_pass(std::size_t p, const PassPlan& pass, int position, int line,
                             const Pixel& px, std::int16_t* total, bool first) {
     const std::uint8_t* cost = costs_.at(px.x, px.y);
-    std::int16_t* out = slots(p, line, position);
+    L* out = slots(p, line, position);
     const int lo = windows_.uniform ? 0 : windows_.lo[px.index];
     const bool sgm = pass.neighbours.size() == 1;
     int used = 0;
-    const std::int16_t* single = nullptr;
+    const L* single = nullptr;
     std::int16_t single_min = 0;
     for (const Neighbour& n : pass.neighbours) {
       const int qpos = position + n.along, qline = line + n.across;
       if (qpos < 0 || qpos >= length_ || qline < 0) continue;
       const int shift = windows_.uniform ? 0 : lo - windows_.lo[pixel_at(qpos, qline).index];
-      const std::int16_t* lq = aligned(slots(p, qline, qpos), shift, scratch_.shifted[used]);
+      const L* lq = aligned(slots(p, qline, qpos), shift, scratch_.shifted[used]);
       const std::int16_t q_min = minimum(p, qline, qpos);
       if (sgm)
         single = lq, single_min = q_min;
@@ -375,17 +381,16 @@ class GroupRunner {
   }
 
   template <int R>
-  void fused_kernel(const std::int16_t* const* q, const std::int16_t* q_min,
-                    const std::uint8_t* cost, std::int16_t* const* out, std::int16_t* lowest,
-                    std::int16_t* total, bool accumulate) {
+  void fused_kernel(const L* const* q, const std::int16_t* q_min, const std::uint8_t* cost,
+                    L* const* out, std::int16_t* lowest, std::int16_t* total, bool accumulate) {
     kernels::sgm_fused<R>(q, q_min, cost, p1_, p2_, span_, out, lowest, total, accumulate);
   }
 
   // All forward SGM passes of one interior pixel in one loop over the slots.
   void update_fused(int position, int line, const Pixel& px, bool accumulate) {
-    const std::int16_t* q[kMaxFusedPasses];
+    const L* q[kMaxFusedPasses];
     std::int16_t q_min[kMaxFusedPasses], lowest[kMaxFusedPasses];
-    std::int16_t* out[kMaxFusedPasses];
+    L* out[kMaxFusedPasses];
     const int lo = windows_.uniform ? 0 : windows_.lo[px.index];
     const int r = static_cast<int>(forward_.size());
     for (int i = 0; i < r; ++i) {
@@ -481,9 +486,15 @@ class GroupRunner {
   template <class T>
   void add_line_into(int line, bool stored, T* sums) {
     for (int position = 0; position < length_; ++position) {
-      T* sum = sums + pixel_at(position, line).index * span_;
-      const std::int16_t* total = total_at(position);
-      for (int k = 0; k < span_; ++k) sum[k] = static_cast<T>((stored ? sum[k] : 0) + total[k]);
+      T* __restrict sum = sums + pixel_at(position, line).index * span_;
+      const std::int16_t* __restrict total = total_at(position);
+      // Two loops rather than one with a condition inside, and the span in a local (a byte
+      // store may alias span_): GCC vectorises these.
+      const int n = span_;
+      if (stored)
+        for (int k = 0; k < n; ++k) sum[k] = static_cast<T>(sum[k] + total[k]);
+      else
+        for (int k = 0; k < n; ++k) sum[k] = static_cast<T>(total[k]);
     }
   }
 
@@ -511,7 +522,8 @@ class GroupRunner {
         continue;
       }
       const T* sum = sums + px.index * span_;
-      for (int k = 0; k < span_; ++k) dst[k] = static_cast<std::int16_t>(sum[k] + total[k]);
+      const int n = span_;
+      for (int k = 0; k < n; ++k) dst[k] = static_cast<std::int16_t>(sum[k] + total[k]);
     }
   }
 
@@ -523,9 +535,9 @@ class GroupRunner {
   ProgressCounter& progress_;
   const std::int16_t p1_, p2_;
   const int span_, stride_, lines_, length_;
-  std::vector<std::vector<std::int16_t>> buffers_;  // per pass: kRing lines × length × stride
-  std::vector<std::vector<std::int16_t>> minima_;   // per pass: kRing lines × length
-  std::vector<std::int16_t> line_total_;            // Σ of the group's passes, length × span
+  std::vector<std::vector<L>> buffers_;            // per pass: kRing lines × length × stride
+  std::vector<std::vector<std::int16_t>> minima_;  // per pass: kRing lines × length
+  std::vector<std::int16_t> line_total_;           // Σ of the group's passes, length × span
   std::vector<std::int16_t> row_;  // a finished row handed to the consumer, x × span
   Scratch scratch_;
   std::vector<std::size_t> forward_;  // indices of the passes that scan forward
@@ -607,10 +619,19 @@ bool has_column_groups(const std::vector<SweepPlan>& groups) {
                      [](const SweepPlan& g) { return !g.order.row_major; });
 }
 
+// Whether L can be stored in bytes, exactly: every L ≤ max cost + P2 (the term added to C lies
+// in [0, P2]), but the jump min L(q) + P2 must fit too, and min L(q) itself reaches max cost +
+// P2 where per-pixel windows shift q's minimum out of p's window. So max cost + 2 P2 ≤ 254
+// keeps every compared value below the guards' 255, and the sums are those of 16-bit L.
+bool plan_is_narrow(const AggregationOptions& o, int max_cost) {
+  return o.byte_storage && max_cost + 2 * o.p2 <= 254;
+}
+
 // Whether the lines waiting for their last row group fit a byte: they hold at most all passes
 // but the smallest group's, each L ≤ max cost + P2 (halving the volume the rows wait in).
 bool narrow_partial_sums(const std::vector<SweepPlan>& groups, const AggregationOptions& o,
                          int max_cost) {
+  if (!o.byte_storage) return false;
   std::size_t passes = 0, smallest = std::numeric_limits<std::size_t>::max();
   for (const SweepPlan& g : groups)
     passes += g.passes.size(), smallest = std::min(smallest, g.passes.size());
@@ -639,6 +660,7 @@ AggregatedVolume aggregate(const CostVolume& costs, const DisparityWindows& wind
   const std::vector<SweepPlan> groups = split_into_groups(plan_for(options), threads);
   const bool rows_only = !has_column_groups(groups);
   const bool hand_over = consume && rows_only;
+  const bool narrow_l = plan_is_narrow(options, costs.max_cost);
   const bool waits = !hand_over || groups.size() > 1;  // else each row goes as it is done
   const bool narrow = waits && hand_over && narrow_partial_sums(groups, options, costs.max_cost);
   // Not cleared: the first sweep writes every sum, each pass every argmin.
@@ -659,14 +681,18 @@ AggregatedVolume aggregate(const CostVolume& costs, const DisparityWindows& wind
       if (g.order.row_major == rows) phase.push_back(&g);
     if (phase.empty()) continue;
     if (!rows && !initialised) std::fill(out.sum.data(), out.sum.data() + out.sum.size(), 0);
-    GroupRunner::LineLocks locks(rows ? costs.height : costs.width, static_cast<int>(phase.size()),
-                                 initialised, hand_over ? consume : nullptr,
-                                 narrow ? narrow_sums.data() : nullptr);
+    LineLocks locks(rows ? costs.height : costs.width, static_cast<int>(phase.size()), initialised,
+                    hand_over ? consume : nullptr, narrow ? narrow_sums.data() : nullptr);
     const int team = std::min(threads, static_cast<int>(phase.size()));
 #pragma omp parallel for schedule(dynamic, 1) num_threads(team)
     for (std::size_t g = 0; g < phase.size(); ++g) {
-      GroupRunner runner(*phase[g], costs, windows, options, out, locks, progress);
-      with_simd([&] { runner.run(); });
+      if (narrow_l) {
+        GroupRunner<std::uint8_t> runner(*phase[g], costs, windows, options, out, locks, progress);
+        with_simd([&] { runner.run(); });
+      } else {
+        GroupRunner<std::int16_t> runner(*phase[g], costs, windows, options, out, locks, progress);
+        with_simd([&] { runner.run(); });
+      }
     }
     initialised = true;
   }

@@ -80,6 +80,83 @@ inline void sgm_fused(const std::int16_t* const* q, const std::int16_t* q_min,
 #endif
 }
 
+// The same with L stored in bytes (every L ≤ max cost + P2 ≤ 254, checked by the caller, so
+// the results are those of the 16-bit kernel bit for bit): 16 slots per SSE2 register instead
+// of 8, and half the line-buffer traffic. The guards hold 255. A span that is not a multiple
+// of 16 ends with one 8-slot block.
+template <int R>
+inline void sgm_fused(const std::uint8_t* const* q, const std::int16_t* q_min,
+                      const std::uint8_t* cost, std::int16_t p1, std::int16_t p2, int span,
+                      std::uint8_t* const* out, std::int16_t* lowest, std::int16_t* sum,
+                      bool accumulate) {
+#if defined(__SSE2__)
+  const __m128i zero = _mm_setzero_si128();
+  const __m128i near_penalty = _mm_set1_epi8(static_cast<char>(std::min<int>(p1, 255)));
+  __m128i base[R], jump[R], low[R];
+  for (int r = 0; r < R; ++r) {
+    base[r] = _mm_set1_epi8(static_cast<char>(q_min[r]));
+    jump[r] = _mm_set1_epi8(static_cast<char>(q_min[r] + p2));
+    low[r] = _mm_set1_epi8(static_cast<char>(0xff));
+  }
+  // One block of 16 slots (or 8, `half`: loads of 8 bytes, whose upper lanes are zero and kept
+  // out of the minimum and the stores).
+  const auto block = [&](int b, bool half) {
+    const auto load = [half](const std::uint8_t* p) {
+      return half ? _mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))
+                  : _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+    };
+    const __m128i upper = half ? _mm_set_epi32(-1, -1, 0, 0) : zero;
+    const __m128i c = load(cost + b);
+    __m128i total_lo =
+        accumulate ? _mm_loadu_si128(reinterpret_cast<const __m128i*>(sum + b)) : zero;
+    __m128i total_hi =
+        accumulate && !half ? _mm_loadu_si128(reinterpret_cast<const __m128i*>(sum + b + 8)) : zero;
+    for (int r = 0; r < R; ++r) {
+      const std::uint8_t* qr = q[r] + b;
+      const __m128i same = load(qr), below = load(qr - 1), above = load(qr + 1);
+      const __m128i near = _mm_adds_epu8(_mm_min_epu8(below, above), near_penalty);
+      const __m128i best = _mm_min_epu8(_mm_min_epu8(same, near), jump[r]);
+      const __m128i v = _mm_add_epi8(c, _mm_sub_epi8(best, base[r]));
+      if (half)
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(out[r] + b), v);
+      else
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(out[r] + b), v);
+      low[r] = _mm_min_epu8(low[r], _mm_or_si128(v, upper));
+      total_lo = _mm_adds_epi16(total_lo, _mm_unpacklo_epi8(v, zero));
+      total_hi = _mm_adds_epi16(total_hi, _mm_unpackhi_epi8(v, zero));
+    }
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(sum + b), total_lo);
+    if (!half) _mm_storeu_si128(reinterpret_cast<__m128i*>(sum + b + 8), total_hi);
+  };
+  int b = 0;
+  for (; b + 16 <= span; b += 16) block(b, false);
+  if (b < span) block(b, true);
+  for (int r = 0; r < R; ++r) {
+    __m128i m = _mm_min_epu8(low[r], _mm_srli_si128(low[r], 8));
+    m = _mm_min_epu8(m, _mm_srli_si128(m, 4));
+    m = _mm_min_epu8(m, _mm_srli_si128(m, 2));
+    m = _mm_min_epu8(m, _mm_srli_si128(m, 1));
+    lowest[r] = static_cast<std::int16_t>(_mm_cvtsi128_si32(m) & 0xff);
+  }
+#else
+  for (int r = 0; r < R; ++r) {
+    const std::uint8_t* qr = q[r];
+    const int jump = q_min[r] + p2;
+    int low = 255;
+    for (int k = 0; k < span; ++k) {
+      const int near = std::min(qr[k - 1], qr[k + 1]) + p1;
+      const int best = std::min(std::min<int>(qr[k], near), jump);
+      const int v = cost[k] + best - q_min[r];
+      out[r][k] = static_cast<std::uint8_t>(v);
+      low = std::min(low, v);
+      const int s = (accumulate || r > 0 ? sum[k] : 0) + v;
+      sum[k] = static_cast<std::int16_t>(std::min(s, 32767));
+    }
+    lowest[r] = static_cast<std::int16_t>(low);
+  }
+#endif
+}
+
 // The first slot of v[0 … span) holding `value` (which occurs: it is the minimum).
 inline std::uint16_t first_slot_of(const std::int16_t* v, std::int16_t value, int span) {
 #if defined(__SSE2__)
@@ -89,6 +166,30 @@ inline std::uint16_t first_slot_of(const std::int16_t* v, std::int16_t value, in
         _mm_cmpeq_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v + b)), target);
     const int mask = _mm_movemask_epi8(hit);
     if (mask) return static_cast<std::uint16_t>(b + __builtin_ctz(mask) / 2);
+  }
+  return static_cast<std::uint16_t>(span);
+#else
+  for (int k = 0; k < span; ++k)
+    if (v[k] == value) return static_cast<std::uint16_t>(k);
+  return static_cast<std::uint16_t>(span);
+#endif
+}
+
+inline std::uint16_t first_slot_of(const std::uint8_t* v, std::int16_t value, int span) {
+#if defined(__SSE2__)
+  const __m128i target = _mm_set1_epi8(static_cast<char>(value));
+  int b = 0;
+  for (; b + 16 <= span; b += 16) {
+    const __m128i hit =
+        _mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(v + b)), target);
+    const int mask = _mm_movemask_epi8(hit);
+    if (mask) return static_cast<std::uint16_t>(b + __builtin_ctz(mask));
+  }
+  if (b < span) {
+    const __m128i hit =
+        _mm_cmpeq_epi8(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(v + b)), target);
+    const int mask = _mm_movemask_epi8(hit) & 0xff;
+    if (mask) return static_cast<std::uint16_t>(b + __builtin_ctz(mask));
   }
   return static_cast<std::uint16_t>(span);
 #else

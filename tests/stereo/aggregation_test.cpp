@@ -1,6 +1,7 @@
-// aggregate_costs_by_row hands over, row by row, exactly the sums aggregate_costs keeps: for
-// every plan (SGM 4/5/8/16, MGM), thread count (which decides the pass groups, whether a row
-// waits in bytes, in 16-bit sums or not at all) and penalty, every row once and bit for bit.
+// aggregate_costs_by_row hands over, row by row, exactly the sums aggregate_costs keeps with
+// everything in 16 bits: for every plan (SGM 4/5/8/16, MGM), thread count (which decides the
+// pass groups, whether a row waits in bytes, in 16-bit sums or not at all), penalty (whether L
+// is stored in bytes) and L storage, every row once and bit for bit.
 
 #include "diastereo/stereo/aggregation.hpp"
 
@@ -50,9 +51,12 @@ Volume noisy_volume(bool per_pixel_windows) {
   return v;
 }
 
-// Runs both entry points and compares; returns how many rows came.
+// Runs both entry points and compares; returns how many rows came. The reference keeps L in
+// 16 bits, on one thread.
 int compare_rows(const Volume& v, const AggregationOptions& o, int threads) {
-  const AggregatedVolume whole = aggregate_costs(*v.costs, v.windows, o, {threads, nullptr});
+  AggregationOptions sixteen_bits = o;
+  sixteen_bits.byte_storage = false;
+  const AggregatedVolume whole = aggregate_costs(*v.costs, v.windows, sixteen_bits, {1, nullptr});
   const std::size_t row_values = static_cast<std::size_t>(whole.width) * whole.span;
   std::vector<std::atomic<int>> seen(whole.height);
   std::vector<int> differing(whole.height, 0), bad_pass_best(whole.height, 0);
@@ -85,8 +89,12 @@ TEST(AggregationByRow, EveryRowOnceAndBitForBitWhateverThePlanAndThreads) {
   struct Plan {
     int paths, neighbours, p2;
   };
-  const Plan plans[] = {{4, 1, 32}, {5, 1, 32}, {8, 1, 32}, {16, 1, 32},
-                        {8, 3, 32}, {4, 2, 32}, {8, 1, 200}};
+  // P2 = 115 is the largest with L in bytes at 24 census bits (24 + 2 · 115 = 254), 116 the
+  // first without; L then reaches 139, and with per-pixel windows the jump 254. At P2 = 230
+  // L fits a byte but the jump does not (bytes there fail this test with per-pixel windows).
+  const Plan plans[] = {{4, 1, 32},  {5, 1, 32},   {8, 1, 32},  {16, 1, 32},
+                        {8, 3, 32},  {4, 2, 32},   {8, 1, 200}, {8, 1, 115},
+                        {5, 1, 116}, {16, 1, 115}, {8, 4, 115}, {8, 1, 230}};
   for (const bool per_pixel : {false, true}) {
     const Volume v = noisy_volume(per_pixel);
     for (const Plan& plan : plans)
@@ -96,6 +104,8 @@ TEST(AggregationByRow, EveryRowOnceAndBitForBitWhateverThePlanAndThreads) {
                                         << threads << (per_pixel ? ", per-pixel windows" : ""));
         AggregationOptions o;
         o.paths = plan.paths, o.mgm_neighbours = plan.neighbours, o.p2 = plan.p2;
+        EXPECT_EQ(compare_rows(v, o, threads), 61);
+        o.byte_storage = false;
         EXPECT_EQ(compare_rows(v, o, threads), 61);
       }
   }
@@ -118,6 +128,8 @@ TEST(AggregationByRow, RowsWaitInTheNarrowestTypeTheirSumsFit) {
   o.paths = 16;  // column sweeps: the volume is completed first
   EXPECT_EQ(waiting_sum_bytes(o, census_5x5, 1), 2);
   o.paths = 8, o.mgm_neighbours = 3;
+  EXPECT_EQ(waiting_sum_bytes(o, census_5x5, 1), 2);
+  o.mgm_neighbours = 1, o.byte_storage = false;
   EXPECT_EQ(waiting_sum_bytes(o, census_5x5, 1), 2);
 }
 

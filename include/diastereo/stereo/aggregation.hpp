@@ -29,6 +29,11 @@ struct AggregationOptions {
   int mgm_neighbours = 1;  // 1: SGM; 2 … 4: MGM, s2p's TSGM (its 'mgm' recipe uses 3)
   int p1 = 8;              // penalties in cost units (already scaled to the census window)
   int p2 = 32;
+  // Store L, and the rows waiting for their last pass group, in bytes wherever that is exact
+  // (L: max cost + 2 P2 ≤ 254, the defaults by far; the rows: waiting_sum_bytes): twice the lanes
+  // per register and half the memory traffic, the same sums bit for bit. false keeps 16 bits (the
+  // tests compare both).
+  bool byte_storage = true;
 };
 
 // Error(Usage) for an unsupported path count or neighbour count, P1 < 0, P2 < P1, or a P2 so
