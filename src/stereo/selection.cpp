@@ -56,7 +56,10 @@ void row_scores(const AggregatedRow& row, const CostVolume& c, const DisparityWi
   const std::int16_t* sum = row.sums;
   const std::uint8_t* cost = c.at(0, y);
   const auto w = static_cast<std::int16_t>(weight);
-  for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::int16_t>(sum[i] - w * cost[i]);
+  if (w == 0)  // plain S (the default): no pass over the costs
+    std::copy(sum, sum + n, out);
+  else
+    for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::int16_t>(sum[i] - w * cost[i]);
   for (int x = 0; x < v.width; ++x) {
     const std::size_t i = win.index(x, y);
     std::int16_t* s = out + static_cast<std::size_t>(x) * v.span;
