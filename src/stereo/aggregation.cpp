@@ -623,8 +623,11 @@ bool has_column_groups(const std::vector<SweepPlan>& groups) {
 // in [0, P2]), but the jump min L(q) + P2 must fit too, and min L(q) itself reaches max cost +
 // P2 where per-pixel windows shift q's minimum out of p's window. So max cost + 2 P2 ≤ 254
 // keeps every compared value below the guards' 255, and the sums are those of 16-bit L.
+// MGM keeps 16 bits: its generic kernels (several neighbours, a rounded mean) vectorise worse
+// on bytes widened to 16 bits than on 16 bits throughout (hard preset, one thread: 1.26 against
+// 1.06 s), while SGM's fused kernel gains (0.18 against 0.26 s).
 bool plan_is_narrow(const AggregationOptions& o, int max_cost) {
-  return o.byte_storage && max_cost + 2 * o.p2 <= 254;
+  return o.byte_storage && o.mgm_neighbours == 1 && max_cost + 2 * o.p2 <= 254;
 }
 
 // Whether the lines waiting for their last row group fit a byte: they hold at most all passes

@@ -30,7 +30,7 @@ struct AggregationOptions {
   int p1 = 8;              // penalties in cost units (already scaled to the census window)
   int p2 = 32;
   // Store L, and the rows waiting for their last pass group, in bytes wherever that is exact
-  // (L: max cost + 2 P2 ≤ 254, the defaults by far; the rows: waiting_sum_bytes): twice the lanes
+  // (L: SGM with max cost + 2 P2 ≤ 254, the defaults by far; the rows: waiting_sum_bytes): twice the lanes
   // per register and half the memory traffic, the same sums bit for bit. false keeps 16 bits (the
   // tests compare both).
   bool byte_storage = true;
