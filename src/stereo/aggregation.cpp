@@ -641,6 +641,16 @@ bool narrow_partial_sums(const std::vector<SweepPlan>& groups, const Aggregation
   return (passes - smallest) * static_cast<std::size_t>(max_cost + o.p2) <= 255;
 }
 
+// Bytes per slot of the sums the rows keep while they wait for their last group: 0 when one
+// group hands each row over as it finishes it, 1 when the partial sums fit a byte, else 2 (as
+// without a consumer, or with column sweeps, where the whole volume is kept).
+int waiting_bytes(const std::vector<SweepPlan>& groups, const AggregationOptions& o, int max_cost,
+                  bool consumer) {
+  if (!consumer || has_column_groups(groups)) return 2;
+  if (groups.size() == 1) return 0;
+  return narrow_partial_sums(groups, o, max_cost) ? 1 : 2;
+}
+
 // Hands the rows of a complete volume to the consumer.
 void hand_over_rows(const AggregatedVolume& volume, const RowConsumer& consume, int threads) {
 #pragma omp parallel for schedule(static) num_threads(threads)
@@ -664,11 +674,11 @@ AggregatedVolume aggregate(const CostVolume& costs, const DisparityWindows& wind
   const bool rows_only = !has_column_groups(groups);
   const bool hand_over = consume && rows_only;
   const bool narrow_l = plan_is_narrow(options, costs.max_cost);
-  const bool waits = !hand_over || groups.size() > 1;  // else each row goes as it is done
-  const bool narrow = waits && hand_over && narrow_partial_sums(groups, options, costs.max_cost);
+  const int wait_bytes = waiting_bytes(groups, options, costs.max_cost, consume != nullptr);
+  const bool narrow = wait_bytes == 1;
   // Not cleared: the first sweep writes every sum, each pass every argmin.
   VolumeBuffer<std::uint8_t> narrow_sums(narrow ? costs.cost.size() : 0);
-  if (waits && !narrow) out.sum = VolumeBuffer<std::int16_t>(costs.cost.size());
+  if (wait_bytes == 2) out.sum = VolumeBuffer<std::int16_t>(costs.cost.size());
   out.pass_best = VolumeBuffer<std::uint16_t>(static_cast<std::size_t>(out.passes) * costs.width *
                                               costs.height);
 
@@ -711,10 +721,7 @@ AggregatedVolume aggregate_costs(const CostVolume& costs, const DisparityWindows
 }
 
 int waiting_sum_bytes(const AggregationOptions& options, int max_cost, int threads) {
-  const std::vector<SweepPlan> groups = split_into_groups(plan_for(options), threads);
-  if (has_column_groups(groups)) return 2;
-  if (groups.size() == 1) return 0;
-  return narrow_partial_sums(groups, options, max_cost) ? 1 : 2;
+  return waiting_bytes(split_into_groups(plan_for(options), threads), options, max_cost, true);
 }
 
 void aggregate_costs_by_row(const CostVolume& costs, const DisparityWindows& windows,
