@@ -38,14 +38,16 @@ std::array<int, 2> image_size(const fs::path& path) {
 
 }  // namespace
 
-// Matches on the preliminary rectified pair: the epipolar lines are rows there, so the
-// F-RANSAC of the matcher is a weak check; the vertical gate of the rectification is the strong
-// one.
+// Matches on the preliminary rectified pair: the epipolar lines are rows there, and the checks
+// that count are the survey's: the vertical gate, then the height support. No F-RANSAC: fitted
+// to a scene that is mostly ground, its general F took the few matches on tall roofs for
+// outliers, and blind runs never searched those roofs (docs/design/dense-accuracy.md).
 RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats& stats) {
   match::PairMatchOptions m;
   m.features.method = match::feature_method_from_string(job.matcher);
   m.learned.model = job.model.string();
   m.matching.row_band_px = job.row_band_px;
+  m.ransac.reset();
   return [m, &stats](const ImageF& left, const ImageF& right) {
     match::MatchResult result = match::match_images(left, right, m);
     stats = result.stats;

@@ -41,6 +41,7 @@ bool triangulate_match(const PairInputs& pair, SurveyMatch& m) {
   const double tx = ahead.x - at.x, ty = ahead.y - at.y, norm = std::hypot(tx, ty);
   if (!(norm > 0)) return false;
   m.h = s.h;
+  m.m_per_px = 10 / norm;
   m.residual_px = ((m.right.x - at.x) * -ty + (m.right.y - at.y) * tx) / norm;
   return std::isfinite(m.residual_px);
 }
@@ -83,6 +84,47 @@ void set_range(PairSurvey& s, const PairInputs& pair, const SurveyOptions& o) {
 }
 
 }  // namespace
+
+// Wrong matches that pass the vertical gate lie on their epipolar line at a random parallax, so
+// each has a height of its own, far from any other; a roof or the ground is seen by several
+// features close together in the image and in height. Without this filter the range's
+// quantiles (near the extremes) follow the few stray heights: tens or hundreds of metres of
+// range for nothing. The matcher's F-RANSAC, which used to remove them, also removed the few
+// matches of the tall buildings, whose roofs were then never searched
+// (docs/design/dense-accuracy.md, "The survey's range").
+std::vector<SurveyMatch> keep_height_supported(const std::vector<SurveyMatch>& matches,
+                                               const HeightSupport& support, double scale) {
+  std::vector<std::size_t> by_height(matches.size());
+  for (std::size_t i = 0; i < matches.size(); ++i) by_height[i] = i;
+  std::sort(by_height.begin(), by_height.end(),
+            [&](std::size_t a, std::size_t b) { return matches[a].h < matches[b].h; });
+  double largest_m_per_px = 0;
+  for (const SurveyMatch& m : matches) largest_m_per_px = std::max(largest_m_per_px, m.m_per_px);
+  const double radius_px = support.radius_px * scale;
+  const auto allowed_px = [&](double apart) {
+    return support.tolerance_px * scale + support.slope * apart;
+  };
+  const double reach_m = allowed_px(radius_px) * largest_m_per_px;
+  const auto supports = [&](const SurveyMatch& a, const SurveyMatch& b) {
+    const double apart = std::hypot(a.left.x - b.left.x, a.left.y - b.left.y);
+    return apart <= radius_px && apart >= support.distinct_px * scale &&
+           std::abs(a.h - b.h) <= allowed_px(apart) * std::max(a.m_per_px, b.m_per_px);
+  };
+  std::vector<char> supported(matches.size(), 0);
+  for (std::size_t k = 0; k < by_height.size(); ++k) {
+    const SurveyMatch& a = matches[by_height[k]];
+    // Heights sorted: only the matches within reach_m above can support a.
+    for (std::size_t l = k + 1; l < by_height.size(); ++l) {
+      const SurveyMatch& b = matches[by_height[l]];
+      if (b.h - a.h > reach_m) break;
+      if (supports(a, b)) supported[by_height[k]] = supported[by_height[l]] = 1;
+    }
+  }
+  std::vector<SurveyMatch> kept;
+  for (std::size_t i = 0; i < matches.size(); ++i)
+    if (supported[i]) kept.push_back(matches[i]);
+  return kept;
+}
 
 PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& o, const CanvasWarp& warp,
                        const RectifiedMatcher& matcher, const Execution& execution) {
@@ -130,8 +172,10 @@ PairSurvey survey_pair(const PairInputs& pair, const SurveyOptions& o, const Can
   s.residual_median_px = quantile(residuals, 0.5);
   // Overview matches are f times less precise: the gate widens with them.
   const double gate = o.vertical_gate_px * s.overview_factor;
+  std::vector<SurveyMatch> gated;
   for (const SurveyMatch& m : placed)
-    if (std::abs(m.residual_px - s.residual_median_px) <= gate) s.matches.push_back(m);
+    if (std::abs(m.residual_px - s.residual_median_px) <= gate) gated.push_back(m);
+  s.matches = keep_height_supported(gated, o.support, s.overview_factor);
   set_range(s, pair, o);
   RectifyOptions at_heights = geometry;
   at_heights.roi = s.region;

@@ -65,11 +65,18 @@ TEST(Survey, HeightsOfTheMatchesAreTheScenesAndBoundItsRange) {
   EXPECT_EQ(s.range_source, "matches");
   EXPECT_TRUE(s.warning.empty());
   EXPECT_EQ(s.overview_factor, 1);
-  // Every exact match is kept and triangulates back to its own height.
-  ASSERT_EQ(s.matches.size(), p.truth.pairs.size());
+  // The exact matches are kept but for the odd lone feature whose height no other supports
+  // (SurveyHeightSupport), and each triangulates back to its own height.
+  ASSERT_GE(s.matches.size(), p.truth.pairs.size() * 999 / 1000);
   std::vector<double> dh;
-  for (std::size_t i = 0; i < s.matches.size(); ++i)
-    dh.push_back(std::abs(s.matches[i].h - p.truth.heights[i]));
+  for (std::size_t i = 0, t = 0; i < s.matches.size(); ++i, ++t) {
+    while (t < p.truth.pairs.size() &&
+           std::hypot(p.truth.pairs[t].left.x - s.matches[i].left.x,
+                      p.truth.pairs[t].left.y - s.matches[i].left.y) > 1e-6)
+      ++t;
+    ASSERT_LT(t, p.truth.pairs.size());
+    dh.push_back(std::abs(s.matches[i].h - p.truth.heights[t]));
+  }
   EXPECT_LT(quantile(dh, 0.99), 0.01);
   EXPECT_LT(std::abs(s.residual_median_px), 0.01);  // unbiased RPCs: no pointing error
   const double lo = quantile(p.truth.heights, 0.005), hi = quantile(p.truth.heights, 0.995);
@@ -87,7 +94,8 @@ TEST(Survey, LargeRegionsAreMatchedOnAnOverview) {
   o.max_overview_pixels = 2e4;  // the 256² canvas then needs a factor of 2
   const PairSurvey s = survey_with_truth(p, o);
   EXPECT_EQ(s.overview_factor, 2);
-  ASSERT_EQ(s.matches.size(), p.truth.pairs.size());  // mapped back to full-image pixels
+  ASSERT_GE(s.matches.size(), p.truth.pairs.size() * 999 / 1000);
+  // Mapped back to full-image pixels (the first match has support).
   EXPECT_NEAR(s.matches[0].left.x, p.truth.pairs[0].left.x, 1e-6);
   EXPECT_NEAR(s.matches[0].right.y, p.truth.pairs[0].right.y, 1e-6);
 }
@@ -229,6 +237,62 @@ TEST(SurveyFile, RoundTripsAndIsReusedOnlyWithItsFingerprint) {
   EXPECT_FALSE(read_survey_if_current(file, "another"));
   test::write_text(file, "{ damaged");
   EXPECT_FALSE(read_survey_if_current(file, "abc"));  // surveyed again, not an error
+}
+
+}  // namespace
+}  // namespace diastereo::rectify
+
+namespace diastereo::rectify {
+namespace {
+
+SurveyMatch at(double x, double y, double h, double m_per_px = 0.75) {
+  SurveyMatch m;
+  m.left = {x, y};
+  m.right = {x - 50, y};
+  m.h = h;
+  m.m_per_px = m_per_px;
+  return m;
+}
+
+std::vector<double> heights_of(const std::vector<SurveyMatch>& matches) {
+  std::vector<double> h;
+  for (const SurveyMatch& m : matches) h.push_back(m.h);
+  return h;
+}
+
+// The hard preset's survey in miniature: ground, one tall roof seen by three features, and
+// what the gate lets through: stray heights, one of them a SIFT twin (two keypoints 1 px apart).
+TEST(SurveyHeightSupport, StrayHeightsGoTheRoofsFewMatchesStay) {
+  std::vector<SurveyMatch> m;
+  for (int i = 0; i < 10; ++i) m.push_back(at(40.0 * i, 300 + 7 * i, -26 + 0.1 * i));
+  m.push_back(at(200, 100, 29.0));
+  m.push_back(at(230, 110, 29.3));
+  m.push_back(at(215, 140, 28.8));
+  m.push_back(at(100, 400, 113));
+  m.push_back(at(300, 50, -96));
+  m.push_back(at(301, 50, -96.2));
+  const std::vector<SurveyMatch> kept = keep_height_supported(m, HeightSupport{});
+  std::vector<double> want;
+  for (int i = 0; i < 10; ++i) want.push_back(-26 + 0.1 * i);
+  want.insert(want.end(), {29.0, 29.3, 28.8});
+  EXPECT_EQ(heights_of(kept), want);
+}
+
+TEST(SurveyHeightSupport, SupportIsWithinItsRadiusToleranceAndSlope) {
+  const HeightSupport s;  // 512 px, 2 px of parallax + 0.1 px per px, distinct beyond 3 px
+  // 2 px of parallax at 0.75 m/px is 1.5 m; 100 px apart add 10 px, 7.5 m.
+  EXPECT_EQ(keep_height_supported({at(0, 0, 0), at(10, 0, 2.2)}, s).size(), 2u);  // 2.25 m
+  EXPECT_EQ(keep_height_supported({at(0, 0, 0), at(10, 0, 2.4)}, s).size(), 0u);
+  EXPECT_EQ(keep_height_supported({at(0, 0, 0), at(100, 0, 8.9)}, s).size(), 2u);  // 9 m
+  EXPECT_EQ(keep_height_supported({at(0, 0, 0), at(100, 0, 9.1)}, s).size(), 0u);
+  EXPECT_EQ(keep_height_supported({at(0, 0, 0), at(0, 511, 0)}, s).size(), 2u);
+  EXPECT_EQ(keep_height_supported({at(0, 0, 0), at(0, 513, 0)}, s).size(), 0u);
+  EXPECT_EQ(keep_height_supported({at(0, 0, 0), at(2.9, 0, 0)}, s).size(), 0u);  // twins
+  // The tolerance is in parallax: the match with the coarser height scale sets it.
+  EXPECT_EQ(keep_height_supported({at(0, 0, 0, 0.75), at(10, 0, 5.9, 2.0)}, s).size(), 2u);
+  // On an overview of factor 4 every pixel distance is 4 times larger.
+  EXPECT_EQ(keep_height_supported({at(0, 0, 0), at(10, 0, 0)}, s, 4).size(), 0u);  // twins
+  EXPECT_EQ(keep_height_supported({at(0, 0, 0), at(40, 0, 8.9)}, s, 4).size(), 2u);
 }
 
 }  // namespace

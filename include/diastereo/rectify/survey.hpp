@@ -23,6 +23,18 @@ namespace diastereo::rectify {
 
 inline constexpr const char* kSurveyKind = "survey";
 
+// When a survey match's height counts: another match, a distinct feature (at least
+// `distinct_px` away: SIFT's twin keypoints at one spot are one feature) within `radius_px` in
+// the left image, lies within tolerance_px + slope · distance of parallax of it (full-res px;
+// the distances scaled by the overview factor). The slope term lets sparse matches on steep
+// terrain support each other (0.1 px per px is ~20° on Pléiades).
+struct HeightSupport {
+  double radius_px = 512;
+  double tolerance_px = 2;
+  double slope = 0.1;
+  double distinct_px = 3;
+};
+
 struct SurveyOptions {
   std::optional<Box> region;           // left-image region; default what the right image sees
   std::optional<double> h_min, h_max;  // a given altitude range: every range covers it
@@ -36,6 +48,7 @@ struct SurveyOptions {
   double quantile = 0.005;      // of the heights, each side
   double margin_m = 20;         // the range widened by max(margin_m, margin_share·span)
   double margin_share = 0.2;
+  HeightSupport support;
 };
 
 // A match in full-image pixels, triangulated: `h` its height, `residual_px` its signed distance
@@ -43,7 +56,13 @@ struct SurveyOptions {
 struct SurveyMatch {
   Point2 left, right;
   double h = 0, residual_px = 0;
+  double m_per_px = 0;  // height change per pixel of parallax at this match
 };
+
+// The matches whose height another match supports (HeightSupport), in their order; `scale`
+// multiplies the support's pixel distances (the overview factor).
+std::vector<SurveyMatch> keep_height_supported(const std::vector<SurveyMatch>& matches,
+                                               const HeightSupport& support, double scale = 1);
 
 struct PairSurvey {
   Box region;               // the left-image region surveyed
