@@ -1,5 +1,8 @@
 #include "diastereo/rectify/run.hpp"
 
+#include <algorithm>
+#include <vector>
+
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/match/matcher.hpp"
@@ -38,16 +41,18 @@ std::array<int, 2> image_size(const fs::path& path) {
 
 }  // namespace
 
-// Matches on the preliminary rectified pair: the epipolar lines are rows there, and the checks
-// that count are the survey's: the vertical gate, then the height support. No F-RANSAC: fitted
-// to a scene that is mostly ground, its general F took the few matches on tall roofs for
-// outliers, and blind runs never searched those roofs (docs/design/dense-accuracy.md).
+// Matches on the preliminary rectified pair: the epipolar lines are rows there. The F-RANSAC
+// runs at 1 px, not the matcher's 0.5: fitted to a scene that is mostly ground, its general F
+// at 0.5 px took the few matches on tall roofs for outliers, and blind runs never searched those
+// roofs. Without it, the wrong matches of diachronic pairs come in clusters (repeated
+// patterns) that the survey's height support cannot tell from a roof
+// (docs/design/dense-accuracy.md, "The survey's range").
 RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats& stats) {
   match::PairMatchOptions m;
   m.features.method = match::feature_method_from_string(job.matcher);
   m.learned.model = job.model.string();
   m.matching.row_band_px = job.row_band_px;
-  m.ransac.reset();
+  m.ransac->threshold_px = 1.0;
   return [m, &stats](const ImageF& left, const ImageF& right) {
     match::MatchResult result = match::match_images(left, right, m);
     stats = result.stats;
@@ -56,6 +61,16 @@ RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats
 }
 
 namespace {
+
+// The median of the survey's heights, not the middle of their range: the range reaches the
+// tallest roofs, and the overlap at their height would crop the ground the right image sees.
+double median_height(const PairSurvey& survey) {
+  std::vector<double> h;
+  for (const SurveyMatch& m : survey.matches) h.push_back(m.h);
+  if (h.empty()) return 0.5 * (survey.heights[0] + survey.heights[1]);
+  std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(h.size() / 2), h.end());
+  return h[h.size() / 2];
+}
 
 void write_rectified(const fs::path& path, const ImageF& image, WarpMode mode,
                      const io::OutputFormat& raster_format) {
@@ -176,10 +191,9 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
     survey.match_stats = match::to_json(stats);
     write_survey(job.out_dir / "survey.json", survey, "", provenance);
   }
-  if (!options.roi) {  // what the right image sees at the survey's heights
-    const double h = 0.5 * (survey.heights[0] + survey.heights[1]);
-    options.roi = survey.range_source == "matches" ? overlap_roi(pair, h) : survey.region;
-  }
+  if (!options.roi)  // what the right image sees at the height of most of the scene
+    options.roi =
+        survey.range_source == "matches" ? overlap_roi(pair, median_height(survey)) : survey.region;
   Rectification r = job.tile_range == TileRange::Local
                         ? rectify_tile(pair, options, survey, job.tile_range, job.range)
                         : rematched_tile(pair, options, survey, job, execution);

@@ -89,9 +89,8 @@ void set_range(PairSurvey& s, const PairInputs& pair, const SurveyOptions& o) {
 // each has a height of its own, far from any other; a roof or the ground is seen by several
 // features close together in the image and in height. Without this filter the range's
 // quantiles (near the extremes) follow the few stray heights: tens or hundreds of metres of
-// range for nothing. The matcher's F-RANSAC, which used to remove them, also removed the few
-// matches of the tall buildings, whose roofs were then never searched
-// (docs/design/dense-accuracy.md, "The survey's range").
+// range for nothing, once the matcher's F-RANSAC is loose enough to keep the tall roofs'
+// matches (docs/design/dense-accuracy.md, "The survey's range").
 std::vector<SurveyMatch> keep_height_supported(const std::vector<SurveyMatch>& matches,
                                                const HeightSupport& support, double scale) {
   std::vector<std::size_t> by_height(matches.size());

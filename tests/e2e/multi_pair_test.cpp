@@ -121,13 +121,20 @@ TEST(MultiPair, BundleAdjustmentMakesThePairsAgreeAndTheFusionBeatsTheBestPair) 
     const double mae = mae_on(dsm, gt, dsm);
     if (mae < best) best = mae, best_dsm = dsm;
   }
-  const double fused = mae_on(io::read_raster(scratch.path() / "ba" / "dsm.tif"), gt, best_dsm);
-  const double unregistered =
-      mae_on(io::read_raster(scratch.path() / "raw" / "dsm.tif"), gt, best_dsm);
+  const ImageF fused_dsm = io::read_raster(scratch.path() / "ba" / "dsm.tif");
+  const ImageF raw_dsm = io::read_raster(scratch.path() / "raw" / "dsm.tif");
+  const double fused = mae_on(fused_dsm, gt, best_dsm);
+  const double unregistered = mae_on(raw_dsm, gt, best_dsm);
+  // On every cell both fused DSMs have, not only the best pair's (where the median of six
+  // offset pairs already cancels most of their offsets).
+  const double fused_common = mae_on(fused_dsm, gt, raw_dsm);
+  const double unregistered_common = mae_on(raw_dsm, gt, fused_dsm);
   std::cout << "best pair MAE " << best << " m; on its cells: fused " << fused
-            << " m, fused without correction " << unregistered << " m\n";
+            << " m, fused without correction " << unregistered
+            << " m; on the cells of both fused DSMs: " << fused_common << " against "
+            << unregistered_common << " m\n";
   EXPECT_LT(fused, best);
-  EXPECT_GT(unregistered, fused);
+  EXPECT_GT(unregistered_common, fused_common);
 }
 
 // img_02's RPC with its image coordinates moved by (dx, dy): a third "image" of the real

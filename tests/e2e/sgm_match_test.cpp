@@ -74,13 +74,15 @@ fs::path* SgmMatch::rect_ = nullptr;
 stereo::test::DisparityTruth* SgmMatch::truth_ = nullptr;
 
 // Thresholds from measurement (GCC 12, x86-64; the run itself is deterministic): defaults give
-// 74.0% valid, bad-1px 4.7% of valid, mean |e| 0.70 px, median 0.24 px; MGM 75.6%, 5.9%,
-// 0.91 px. The margins
-// (≥ 9 points of density, ≥ 1.5× the error rates) leave room for changes in the synthetic
-// renderer and the rectification, not for a broken matcher: without the left-right check the
-// bad-1px rate is 13%, and a sign or offset error makes it ~100%. The remaining errors sit at
-// the towers' edges and on one dark roof; the invalid quarter is mostly the left margin, where
-// u − d falls outside the right image, and the occlusions.
+// 67.4% valid, bad-1px 1.8% of valid, mean |e| 0.38 px, median 0.18 px; MGM 70.9%, 3.6%,
+// 0.66 px. The density margin is small (2.4 points: the DSM-chosen filters, speckle 200 px and
+// uniqueness 0.95, trade density for fewer wrong matches, and the ROI without --roi must be
+// what the right image sees at the ground: at the middle of a range reaching the roofs it lost
+// 3 points); the error margins (≥ 2.5×) leave room for changes in the synthetic renderer and
+// the rectification, not for a broken matcher: without the left-right check the bad-1px rate
+// is 13%, and a sign or offset error makes it ~100%. The remaining errors sit at the towers'
+// edges and on one dark roof; the invalid third is mostly the left margin, where u − d falls
+// outside the right image, and the occlusions.
 TEST_F(SgmMatch, AccurateOnTheNonOccludedTruth) {
   const Accuracy a = score(match("default"), "default");
   EXPECT_GT(a.samples, 40000u);

@@ -2,8 +2,9 @@
 // Storage for the large per-pixel-and-disparity arrays. Unlike std::vector it does not fill
 // the memory first (every element is written by its producer, and a fill is one more pass over
 // hundreds of MB), it asks Linux for transparent huge pages (a volume would otherwise cost one
-// page fault per 4 KiB on first touch), and a failed allocation is an Error(Resource), not a
-// crash.
+// page fault per 4 KiB on first touch), a freed large block is kept for the next match of the
+// same size (tiles follow each other with the same volumes: no page faults and no kernel
+// clearing of the pages again), and a failed allocation is an Error(Resource), not a crash.
 
 #include <cstddef>
 #include <cstdint>
@@ -14,6 +15,7 @@ namespace diastereo::stereo {
 namespace detail {
 void* allocate_volume(std::size_t bytes);  // 64-byte aligned, 2 MiB aligned when large
 void free_volume(void* p) noexcept;
+std::size_t kept_volume_bytes();  // freed large blocks kept for the next match of their size
 }  // namespace detail
 
 template <class T>
