@@ -1,6 +1,6 @@
 #include "diastereo/rectify/run.hpp"
 
-#include <algorithm>
+#include <utility>
 #include <vector>
 
 #include "diastereo/core/error.hpp"
@@ -9,6 +9,7 @@
 #include "diastereo/rectify/dem_range.hpp"
 #include "diastereo/rectify/warp.hpp"
 #include "diastereo/rpc/read.hpp"
+#include "internal.hpp"
 
 namespace diastereo::rectify {
 namespace {
@@ -68,8 +69,7 @@ double median_height(const PairSurvey& survey) {
   std::vector<double> h;
   for (const SurveyMatch& m : survey.matches) h.push_back(m.h);
   if (h.empty()) return 0.5 * (survey.heights[0] + survey.heights[1]);
-  std::nth_element(h.begin(), h.begin() + static_cast<std::ptrdiff_t>(h.size() / 2), h.end());
-  return h[h.size() / 2];
+  return detail::quantile(std::move(h), 0.5);
 }
 
 void write_rectified(const fs::path& path, const ImageF& image, WarpMode mode,

@@ -109,16 +109,24 @@ std::vector<SurveyMatch> keep_height_supported(const std::vector<SurveyMatch>& m
     return apart <= radius_px && apart >= support.distinct_px * scale &&
            std::abs(a.h - b.h) <= allowed_px(apart) * std::max(a.m_per_px, b.m_per_px);
   };
-  std::vector<char> supported(matches.size(), 0);
-  for (std::size_t k = 0; k < by_height.size(); ++k) {
+  // Heights sorted: only the matches within reach_m of a's height can support it, and the scan
+  // stops at the first that does (on a dense ground that is the next match or so).
+  const auto has_support = [&](std::size_t k) {
     const SurveyMatch& a = matches[by_height[k]];
-    // Heights sorted: only the matches within reach_m above can support a.
     for (std::size_t l = k + 1; l < by_height.size(); ++l) {
       const SurveyMatch& b = matches[by_height[l]];
       if (b.h - a.h > reach_m) break;
-      if (supports(a, b)) supported[by_height[k]] = supported[by_height[l]] = 1;
+      if (supports(a, b)) return true;
     }
-  }
+    for (std::size_t l = k; l-- > 0;) {
+      const SurveyMatch& b = matches[by_height[l]];
+      if (a.h - b.h > reach_m) break;
+      if (supports(a, b)) return true;
+    }
+    return false;
+  };
+  std::vector<char> supported(matches.size(), 0);
+  for (std::size_t k = 0; k < by_height.size(); ++k) supported[by_height[k]] = has_support(k);
   std::vector<SurveyMatch> kept;
   for (std::size_t i = 0; i < matches.size(); ++i)
     if (supported[i]) kept.push_back(matches[i]);

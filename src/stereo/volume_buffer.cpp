@@ -32,6 +32,7 @@ class BlockCache {
       std::lock_guard lock(mutex_);
       for (std::size_t i = 0; i < idle_.size(); ++i)
         if (idle_[i].bytes == rounded) {
+          live_[idle_[i].p] = rounded;  // first: if it throws, the block stays kept
           found = idle_[i].p;
           idle_.erase(idle_.begin() + static_cast<std::ptrdiff_t>(i));
           break;
@@ -40,7 +41,6 @@ class BlockCache {
         for (const Block& b : idle_) released.push_back(b.p);
         idle_.clear();
       }
-      if (found) live_[found] = rounded;
     }
     for (void* p : released) std::free(p);
     return found;

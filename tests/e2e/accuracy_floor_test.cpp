@@ -16,6 +16,7 @@
 
 #include "diastereo/io/raster.hpp"
 #include "diastereo/io/sidecar.hpp"
+#include "support/dsm_comparison.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::test {
@@ -37,6 +38,11 @@ struct Floor {
   double tall_within_2m;
 };
 
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return sorted_quantile(v, 0.5);
+}
+
 // Of the GT cells 15 m or more above its median, the share the DSM gets within 2 m (after
 // removing the median offset; no data counts as wrong).
 double tall_cells_within_2m(const fs::path& dsm_path, const fs::path& gt_path) {
@@ -45,13 +51,11 @@ double tall_cells_within_2m(const fs::path& dsm_path, const fs::path& gt_path) {
   std::vector<double> heights, offsets;
   for (std::size_t i = 0; i < gt.size(); ++i)
     if (std::isfinite(gt.data()[i])) heights.push_back(gt.data()[i]);
-  std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
-  const double ground = heights[heights.size() / 2];
+  const double ground = median(heights);
   for (std::size_t i = 0; i < gt.size(); ++i)
     if (std::isfinite(dsm.data()[i]) && std::isfinite(gt.data()[i]))
       offsets.push_back(dsm.data()[i] - gt.data()[i]);
-  std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
-  const double offset = offsets[offsets.size() / 2];
+  const double offset = median(offsets);
   std::size_t tall = 0, right = 0;
   for (std::size_t i = 0; i < gt.size(); ++i) {
     if (!(gt.data()[i] >= ground + 15)) continue;
