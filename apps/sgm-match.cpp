@@ -101,6 +101,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--speckle-range", s.speckle_range, "Disparity step inside a region (px)")
       ->capture_default_str();
+  app.add_option("--rim-jump", s.rim_jump,
+                 "Drop pixels this many px above the nearest valid pixel of a row or column "
+                 "(foreground rims; 0: off)")
+      ->capture_default_str();
+  app.add_option("--rim-reach", s.rim_reach, "How far across a hole the rim test looks (px)")
+      ->capture_default_str();
   app.add_option("--overcount-fix", opt.overcount_fix,
                  "Choose on S - (paths - 1) C instead of S: on, off, auto (on with --mgm)")
       ->check(CLI::IsMember({"auto", "on", "off"}))

@@ -163,4 +163,47 @@ std::size_t reject_unmatched(ImageF& disparity, const ImageU8& right_valid) {
   return rejected;
 }
 
+namespace {
+
+// Marks, on one line of n pixels `step` apart, each finite pixel whose nearest finite pixel
+// before it (at most reach + 1 px back) is more than `jump` below it; `backwards` scans from
+// the far end.
+void mark_rims_on_line(const float* line, std::ptrdiff_t step, int n, bool backwards,
+                       double jump, int reach, std::vector<unsigned char>& marks,
+                       std::ptrdiff_t first_index) {
+  float previous = kNaN;
+  int previous_at = 0;
+  for (int k = 0; k < n; ++k) {
+    const int i = backwards ? n - 1 - k : k;
+    const float d = line[i * step];
+    if (!std::isfinite(d)) continue;
+    if (std::isfinite(previous) && std::abs(i - previous_at) <= reach + 1 &&
+        double(d) > double(previous) + jump)
+      marks[std::size_t(first_index + i * step)] = 1;
+    previous = d;
+    previous_at = i;
+  }
+}
+
+}  // namespace
+
+std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach) {
+  if (!(jump > 0)) return 0;
+  const int w = disparity.width(), h = disparity.height();
+  std::vector<unsigned char> marks(disparity.size(), 0);
+  const float* data = disparity.data();
+  for (bool backwards : {false, true}) {
+    for (int y = 0; y < h; ++y)
+      mark_rims_on_line(data + std::ptrdiff_t(y) * w, 1, w, backwards, jump, reach, marks,
+                        std::ptrdiff_t(y) * w);
+    for (int x = 0; x < w; ++x)
+      mark_rims_on_line(data + x, w, h, backwards, jump, reach, marks, x);
+  }
+  // Applied after all four scans, so that a removed rim does not expose the next pixel.
+  std::size_t rejected = 0;
+  for (std::size_t i = 0; i < marks.size(); ++i)
+    if (marks[i]) disparity.data()[i] = kNaN, ++rejected;
+  return rejected;
+}
+
 }  // namespace diastereo::stereo

@@ -25,6 +25,8 @@ void read_sgm_keys(io::JsonSection& s, SgmOptions& o) {
   s.get("median", o.median);
   s.get("speckle_size", o.speckle_size);
   s.get("speckle_range", o.speckle_range);
+  s.get("rim_jump", o.rim_jump);
+  s.get("rim_reach", o.rim_reach);
   if (s.has("overcount_fix")) {
     bool fix = false;
     s.get("overcount_fix", fix);
@@ -55,6 +57,8 @@ void write_sgm_keys(const SgmOptions& o, nlohmann::json& section) {
   section["median"] = o.median;
   section["speckle_size"] = o.speckle_size;
   section["speckle_range"] = o.speckle_range;
+  section["rim_jump"] = o.rim_jump;
+  section["rim_reach"] = o.rim_reach;
   // null: the stage's rule (on with MGM only)
   section["overcount_fix"] = o.overcount_fix ? nlohmann::json(*o.overcount_fix) : nlohmann::json();
   section["memory_limit_mb"] = o.memory_limit_mb;

@@ -70,6 +70,7 @@ void post_process(Selection& maps, const ImageU8& right_valid, const SgmOptions&
   }
   stats.speckles_removed = remove_speckles(maps.left, o.speckle_size, o.speckle_range);
   stats.unmatched_rejected = reject_unmatched(maps.left, right_valid);
+  stats.rims_removed = reject_foreground_rims(maps.left, o.rim_jump, o.rim_reach);
   for (std::size_t i = 0; i < maps.left.size(); ++i)
     if (!std::isfinite(maps.left.data()[i])) maps.confidence.data()[i] = 255;
 }
@@ -99,6 +100,9 @@ void check_options(const SgmOptions& o) {
   if (o.speckle_size < 0 || !(o.speckle_range >= 0))
     throw_usage_error("--speckle-size and --speckle-range must be >= 0, got ", o.speckle_size,
                       " and ", o.speckle_range);
+  if (!(o.rim_jump >= 0) || o.rim_reach < 0)
+    throw_usage_error("--rim-jump and --rim-reach must be >= 0, got ", o.rim_jump, " and ",
+                      o.rim_reach);
   if (o.memory_limit_mb <= 0)
     throw_usage_error("--memory-limit-mb must be > 0, got ", o.memory_limit_mb);
   check_aggregation_options(aggregation_options(o), census_bits(o.census));

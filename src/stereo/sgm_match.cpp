@@ -59,6 +59,8 @@ nlohmann::json params_json(const SgmOptions& o, int threads) {
           {"median_3x3", o.median},
           {"speckle_size", o.speckle_size},
           {"speckle_range_px", o.speckle_range},
+          {"rim_jump_px", o.rim_jump},
+          {"rim_reach_px", o.rim_reach},
           {"overcount_fix", uses_overcount_fix(o)},
           {"memory_limit_mb", o.memory_limit_mb},
           {"threads", threads}};
@@ -72,7 +74,8 @@ nlohmann::json statistics_json(const SgmStats& s) {
           {"lost_in_median", s.median_lost},
           {"rejected_left_right", s.left_right_rejected},
           {"removed_speckles", s.speckles_removed},
-          {"rejected_unmatched", s.unmatched_rejected}};
+          {"rejected_unmatched", s.unmatched_rejected},
+          {"removed_foreground_rims", s.rims_removed}};
 }
 
 void write_outputs(const SgmMatchJob& job, const fs::path& confidence, const SgmResult& result) {

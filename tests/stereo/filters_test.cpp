@@ -69,6 +69,52 @@ TEST(Unmatched, MatchesIntoNoDataAreRejected) {
   EXPECT_FLOAT_EQ(d(6, 0), 2.0f);
 }
 
+// A roof (disparity 20) on ground (10) with an occlusion hole between them on the left: the
+// roof's outer ring goes, whether the ground is next to it or across the hole; the ground and
+// the roof's inside stay.
+TEST(ForegroundRims, TheRoofsOuterRingGoesAcrossHoles) {
+  ImageF d(30, 20, 1, 10.0f);
+  for (int y = 5; y < 15; ++y)
+    for (int x = 12; x < 22; ++x) d(x, y) = 20.0f;
+  for (int y = 5; y < 15; ++y)
+    for (int x = 8; x < 12; ++x) d(x, y) = NAN;  // the hole left of the roof
+  ImageF r = d;
+  const std::size_t removed = reject_foreground_rims(r, 3, 100);
+  // The ring of a 10 × 10 square: 36 pixels.
+  EXPECT_EQ(removed, 36u);
+  EXPECT_TRUE(std::isnan(r(12, 9)));   // left edge, across the 4-px hole
+  EXPECT_TRUE(std::isnan(r(21, 9)));   // right edge, next to the ground
+  EXPECT_TRUE(std::isnan(r(15, 5)));   // top edge
+  EXPECT_FLOAT_EQ(r(13, 9), 20.0f);    // one pixel in: kept (removing is not repeated)
+  EXPECT_FLOAT_EQ(r(22, 9), 10.0f);    // the ground beside the edge: the background is right
+  EXPECT_FLOAT_EQ(r(7, 9), 10.0f);     // the ground across the hole
+  EXPECT_TRUE(std::isnan(r(8, 9)));    // the hole stays a hole
+}
+
+TEST(ForegroundRims, JumpAndReachAreLimits) {
+  ImageF d(40, 1, 1, 10.0f);
+  d(20, 0) = 13.0f;  // exactly `jump` above: kept
+  d(30, 0) = 13.5f;  // above: removed
+  for (int x = 31; x < 36; ++x) d(x, 0) = NAN;
+  d(36, 0) = 13.0f;  // across the hole from 13.5 and next to 10: at most `jump` above either
+  ImageF r = d;
+  EXPECT_EQ(reject_foreground_rims(r, 3, 100), 1u);
+  EXPECT_FLOAT_EQ(r(20, 0), 13.0f);
+  EXPECT_TRUE(std::isnan(r(30, 0)));
+  EXPECT_FLOAT_EQ(r(36, 0), 13.0f);
+  // A roof 7 px across a hole from the ground: seen with a reach of 6 (7 = reach + 1), not 5.
+  ImageF far(20, 1, 1, NAN);
+  far(2, 0) = 10.0f;
+  far(9, 0) = 20.0f;
+  ImageF near_only = far;
+  EXPECT_EQ(reject_foreground_rims(near_only, 3, 5), 0u);
+  EXPECT_EQ(reject_foreground_rims(far, 3, 6), 1u);
+  EXPECT_TRUE(std::isnan(far(9, 0)));
+  // jump 0 turns the filter off.
+  ImageF off = d;
+  EXPECT_EQ(reject_foreground_rims(off, 0, 100), 0u);
+}
+
 TEST(Subpixel, FitsAreExactOnTheirOwnShapes) {
   // A V with slope 4 and its minimum at +0.3: samples at −1, 0, +1.
   const auto v = [](double x) { return 4 * std::abs(x - 0.3); };

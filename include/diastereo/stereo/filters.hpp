@@ -27,4 +27,11 @@ std::size_t remove_speckles(ImageF& disparity, int max_size, double max_differen
 // pixel without data (`right_valid` 0): no such match can be true.
 std::size_t reject_unmatched(ImageF& disparity, const ImageU8& right_valid);
 
+// Rejects the foreground rims: a pixel is dropped when, in one of the four directions, the
+// nearest finite pixel at most `reach + 1` px away has a disparity more than `jump` px smaller.
+// Census windows and the aggregation carry a roof's disparity over the first pixels past its
+// edge (fattening), and those pixels pass the left-right check; the background side of the same
+// edge is right (docs/design/dense-accuracy.md, "Foreground rims"). jump <= 0 does nothing.
+std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach);
+
 }  // namespace diastereo::stereo

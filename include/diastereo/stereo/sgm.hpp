@@ -42,6 +42,10 @@ struct SgmOptions {
   bool median = true;
   int speckle_size = 200;  // 0: off
   double speckle_range = 0.5;
+  // Foreground rims (reject_foreground_rims): a pixel more than rim_jump px above the nearest
+  // valid pixel within rim_reach + 1 px in a row or column is dropped. 0: off.
+  double rim_jump = 3;
+  int rim_reach = 100;
   // Choose on S − (paths − 1)·C (s2p's TSGM_FIX_OVERCOUNT) or on S. Default: with MGM only —
   // s2p's setting; plain SGM keeps the standard S (measured better on the synthetic presets:
   // docs/sgm-match.md).
@@ -84,7 +88,7 @@ void check_memory(const MemoryEstimate& estimate, const SgmOptions& options, int
 struct SgmStats {
   std::size_t pixels = 0, left_valid = 0, valid = 0;
   std::size_t not_unique = 0, median_lost = 0, left_right_rejected = 0, speckles_removed = 0,
-              unmatched_rejected = 0;
+              unmatched_rejected = 0, rims_removed = 0;
   std::map<std::string, double> seconds;  // per stage
 };
 
