@@ -29,11 +29,14 @@ struct Floor {
   const char* name;
   const char* preset;
   int seed;
-  // Measured 0.320 / 0.129 (hard 1), 0.369 / 0.189 (synchronic 1), 0.422 / 0.160 (hard 3).
+  // Measured 0.287 / 0.126 (hard 1), 0.325 / 0.180 (synchronic 1), 0.335 / 0.132 (hard 3);
+  // before the foreground-rim filter and the single-cell hole filling, 0.320 / 0.129,
+  // 0.369 / 0.189 and 0.422 / 0.160.
   double mae_m, median_m;
   // The share of the cells 15 m or more above the scene's median height (the buildings) whose
-  // height is within 2 m: measured 0.347 (hard 1: its tallest roofs are still missed), 0.679
-  // (synchronic 1) and 0.846 (hard 3). Before the survey's height support and looser F-RANSAC,
+  // height is within 2 m: measured 0.324 (hard 1: its tallest roofs are still missed), 0.633
+  // (synchronic 1) and 0.825 (hard 3); the rim filter takes the roofs' outer ring (0.347,
+  // 0.679 and 0.846 without it). Before the survey's height support and looser F-RANSAC,
   // hard seed 3's tall roofs were never searched in a blind run: 0.072.
   double tall_within_2m;
 };
@@ -94,14 +97,14 @@ TEST_P(AccuracyFloor, DefaultsStayAtTheMeasuredAccuracy) {
             << tall << "\n";
   EXPECT_LT(mae, f.mae_m);
   EXPECT_LT(median, f.median_m);
-  EXPECT_GT(raw["completeness"].get<double>(), 0.5);
+  EXPECT_GT(raw["completeness"].get<double>(), 0.55);  // measured 0.588, 0.754, 0.597
   EXPECT_GT(tall, f.tall_within_2m);
 }
 
 INSTANTIATE_TEST_SUITE_P(Presets, AccuracyFloor,
-                         ::testing::Values(Floor{"hard", "hard", 1, 0.36, 0.142, 0.3},
-                                           Floor{"synchronic", "synchronic", 1, 0.41, 0.207, 0.6},
-                                           Floor{"hard_seed3", "hard", 3, 0.47, 0.176, 0.75}),
+                         ::testing::Values(Floor{"hard", "hard", 1, 0.32, 0.139, 0.29},
+                                           Floor{"synchronic", "synchronic", 1, 0.36, 0.198, 0.58},
+                                           Floor{"hard_seed3", "hard", 3, 0.37, 0.146, 0.75}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 }  // namespace

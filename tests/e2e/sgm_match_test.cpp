@@ -74,9 +74,10 @@ fs::path* SgmMatch::rect_ = nullptr;
 stereo::test::DisparityTruth* SgmMatch::truth_ = nullptr;
 
 // Thresholds from measurement (GCC 12, x86-64; the run itself is deterministic): defaults give
-// 67.4% valid, bad-1px 1.8% of valid, mean |e| 0.38 px, median 0.18 px; MGM 70.9%, 3.6%,
-// 0.66 px. The density margin is small (2.4 points: the DSM-chosen filters, speckle 200 px and
-// uniqueness 0.95, trade density for fewer wrong matches, and the ROI without --roi must be
+// 66.4% valid, bad-1px 1.5% of valid, mean |e| 0.33 px, median 0.18 px; MGM 69.7%, 3.2%,
+// 0.56 px. The density margin is small (2.4 points: the DSM-chosen filters, speckle 200 px,
+// uniqueness 0.95 and the foreground rims (1 point), trade density for fewer wrong matches,
+// and the ROI without --roi must be
 // what the right image sees at the ground: at the middle of a range reaching the roofs it lost
 // 3 points); the error margins (≥ 2.5×) leave room for changes in the synthetic renderer and
 // the rectification, not for a broken matcher: without the left-right check the bad-1px rate
@@ -86,7 +87,7 @@ stereo::test::DisparityTruth* SgmMatch::truth_ = nullptr;
 TEST_F(SgmMatch, AccurateOnTheNonOccludedTruth) {
   const Accuracy a = score(match("default"), "default");
   EXPECT_GT(a.samples, 40000u);
-  EXPECT_GT(a.valid_fraction(), 0.65);
+  EXPECT_GT(a.valid_fraction(), 0.64);
   EXPECT_LT(a.bad1_rate(), 0.07);
   EXPECT_LT(a.mean_abs, 1.05);
   EXPECT_LT(a.median_abs, 0.35);
@@ -123,9 +124,11 @@ TEST_F(SgmMatch, LeftRightCheckRemovesMostOccludedPixels) {
 // < 0.1 px).
 // The filters that compare disparities (LR τ, speckle range) are at 1 px for all four runs:
 // at the defaults' 0.5–0.75 px they reject integer disparities far more often than refined
-// ones, and the integer run would be scored on another, easier set of pixels.
+// ones, and the integer run would be scored on another, easier set of pixels. The rim filter
+// is off for the same reason: its jump test sees the refined values.
 TEST_F(SgmMatch, SubpixelRefinementBeatsIntegerWinnerTakeAll) {
-  const std::string filters = " --lr-tau 1 --speckle-range 1 --speckle-size 25 --uniqueness 1";
+  const std::string filters =
+      " --lr-tau 1 --speckle-range 1 --speckle-size 25 --uniqueness 1 --rim-jump 0";
   const Accuracy integer = score(match("wta", "--subpixel none" + filters), "integer WTA");
   for (const std::string options :
        {"--subpixel vfit", "--subpixel parabola", "--subpixel vfit --subpixel-from costs"}) {
