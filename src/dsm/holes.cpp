@@ -77,6 +77,14 @@ void fill_hole(ImageF& dsm, const std::vector<int>& cells, std::vector<int>& ind
   for (std::size_t i = 0; i < cells.size(); ++i) index[cells[i]] = static_cast<int>(i);
   const Eigen::VectorXd harmonic =
       solve_laplace(dsm, cells, index, [](float, int) { return true; });
+  // A single empty cell is a gap between the points, not an occlusion beside a wall: it takes
+  // the mean of its four neighbours. From the lower rim it came out 0.31 m low on the Pléiades
+  // ROI against s2p's DSM (MAE 0.39 m on those cells, against 0.26 m for the mean), on rough
+  // ground and vegetation (docs/design/dense-accuracy.md, "Foreground rims").
+  if (cells.size() == 1) {
+    dsm.values()[cells[0]] = static_cast<float>(harmonic[0]);
+    return;
+  }
   // The lowest rim cell always stays linked (the harmonic solution is above it), so the second
   // system is still positive definite.
   const Eigen::VectorXd lower =

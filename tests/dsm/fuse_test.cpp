@@ -147,6 +147,24 @@ TEST(FillHoles, HolesAreFilledFromTheirLowerRim) {
     for (int x = 2; x < 6; ++x) EXPECT_NEAR(dsm(x, y), 0, 1e-4) << x << "," << y;
 }
 
+// One empty cell is a gap between points: the mean of its four neighbours, not the lowest.
+TEST(FillHoles, ASingleCellTakesTheMeanOfItsNeighbours) {
+  ImageF dsm = square(5, 0);
+  dsm(1, 2) = 1, dsm(3, 2) = 2, dsm(2, 1) = 3, dsm(2, 3) = 6;
+  dsm(1, 1) = 100;  // a diagonal neighbour: not part of the mean
+  dsm(2, 2) = kNaN;
+  EXPECT_EQ(fill_small_holes(dsm, 1), 1u);
+  EXPECT_NEAR(dsm(2, 2), 3, 1e-6);
+  // Two cells are filled from the lower rim: both at the ground's 0, not between 0 and 10.
+  ImageF wall = square(6, 0);
+  for (int y = 0; y < 6; ++y)
+    for (int x = 3; x < 6; ++x) wall(x, y) = 10;
+  wall(2, 2) = kNaN, wall(3, 2) = kNaN;
+  EXPECT_EQ(fill_small_holes(wall, 2), 2u);
+  EXPECT_NEAR(wall(2, 2), 0, 1e-4);
+  EXPECT_NEAR(wall(3, 2), 0, 1e-4);
+}
+
 TEST(FillHoles, LargeHolesAndRegionsOnTheBorderStayNaN) {
   ImageF dsm = square(10, 1);
   for (int y = 2; y < 6; ++y)

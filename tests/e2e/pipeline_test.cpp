@@ -367,10 +367,10 @@ Comparison run_pleiades_against_s2p(const fs::path& left, const fs::path& right,
   return c;
 }
 
-// At the defaults (512-px tiles, SGM, the DSM mean as s2p). Measured: mean −0.038 m, MAE
-// 0.285 m, p99 1.25 m, our valid cells 95.5 % of s2p's (milestone 1: −0.034, 0.41, 1.89,
-// 96.8 %). Issue 15's bounds (MAE ≤ 0.25 m, 99 % of the cells) are met by s2p's selection rule
-// below, not here: the defaults are the more accurate on ground truth
+// At the defaults (512-px tiles, SGM, the DSM mean as s2p, single-cell holes filled).
+// Measured: mean −0.033 m, MAE 0.281 m, p99 1.22 m, our valid cells 101.3 % of s2p's (95.2 %
+// without the filling; milestone 1: −0.034, 0.41, 1.89, 96.8 %). Issue 15's MAE bound
+// (≤ 0.25 m) is met by s2p's selection rule below, not here: the defaults are the more accurate on ground truth
 // (docs/design/dense-accuracy.md, "The overcount fix"); these bounds hold what they reach.
 TEST(PipelinePleiades, AgreesWithS2p) {
   DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
@@ -380,12 +380,13 @@ TEST(PipelinePleiades, AgreesWithS2p) {
   EXPECT_LT(std::abs(c.mean), 0.05);
   EXPECT_LT(c.mae, 0.31);
   EXPECT_LT(c.p99_abs, 1.4);
-  EXPECT_GE(c.valid_ratio(), 0.94);
+  EXPECT_GE(c.valid_ratio(), 0.99);
 }
 
 // s2p's selection rule (MGM, the data term counted once: configs/pleiades_s2p_selection.json)
-// meets issue 15's bounds. Measured: mean −0.038 m, MAE 0.243 m, p99 1.04 m, 99.4 % of s2p's
-// cells; SGM with the overcount fix alone gives 0.249 m and 98.8 %.
+// meets issue 15's bounds. Measured: mean −0.036 m, MAE 0.241 m, p99 1.02 m, 104.9 % of s2p's
+// cells (99.4 % before the single-cell hole filling); SGM with the overcount fix alone gave
+// 0.249 m and 98.8 %.
 TEST(PipelinePleiades, S2pSelectionRuleMeetsTheAgreementBounds) {
   DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
   DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");

@@ -73,7 +73,8 @@ ImageF fuse_median(const std::vector<ImageF>& dsms);
 // Fills the NaN regions (4-connected) of at most `max_area` cells that do not touch the grid
 // border, from their lower rim (s2p-hd's "descending Neumann" interpolation): solve the Laplace
 // equation with the rim as Dirichlet data, cut the rim links along which that solution
-// decreases into the hole, and solve again with the remaining links only. Bigger holes, and
+// decreases into the hole, and solve again with the remaining links only. A hole of one cell
+// (a gap between points, not an occlusion) takes the mean of its four neighbours. Bigger holes, and
 // NaN regions touching the border (outside the data, not holes), stay NaN. Returns the number of
 // cells filled.
 std::size_t fill_small_holes(ImageF& dsm, int max_area);
