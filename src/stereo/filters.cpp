@@ -168,9 +168,8 @@ namespace {
 // Marks, on one line of n pixels `step` apart, each finite pixel whose nearest finite pixel
 // before it (at most reach + 1 px back) is more than `jump` below it; `backwards` scans from
 // the far end.
-void mark_rims_on_line(const float* line, std::ptrdiff_t step, int n, bool backwards,
-                       double jump, int reach, std::vector<unsigned char>& marks,
-                       std::ptrdiff_t first_index) {
+void mark_rims_on_line(const float* line, std::ptrdiff_t step, int n, bool backwards, double jump,
+                       int reach, std::vector<unsigned char>& marks, std::ptrdiff_t first_index) {
   float previous = kNaN;
   int previous_at = 0;
   for (int k = 0; k < n; ++k) {
@@ -196,8 +195,7 @@ std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach) {
     for (int y = 0; y < h; ++y)
       mark_rims_on_line(data + std::ptrdiff_t(y) * w, 1, w, backwards, jump, reach, marks,
                         std::ptrdiff_t(y) * w);
-    for (int x = 0; x < w; ++x)
-      mark_rims_on_line(data + x, w, h, backwards, jump, reach, marks, x);
+    for (int x = 0; x < w; ++x) mark_rims_on_line(data + x, w, h, backwards, jump, reach, marks, x);
   }
   // Applied after all four scans, so that a removed rim does not expose the next pixel.
   std::size_t rejected = 0;

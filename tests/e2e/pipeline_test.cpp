@@ -370,8 +370,9 @@ Comparison run_pleiades_against_s2p(const fs::path& left, const fs::path& right,
 // At the defaults (512-px tiles, SGM, the DSM mean as s2p, single-cell holes filled).
 // Measured: mean −0.033 m, MAE 0.281 m, p99 1.22 m, our valid cells 101.3 % of s2p's (95.2 %
 // without the filling; milestone 1: −0.034, 0.41, 1.89, 96.8 %). Issue 15's MAE bound
-// (≤ 0.25 m) is met by s2p's selection rule below, not here: the defaults are the more accurate on ground truth
-// (docs/design/dense-accuracy.md, "The overcount fix"); these bounds hold what they reach.
+// (≤ 0.25 m) is met by s2p's selection rule below, not here: the defaults are the more accurate on
+// ground truth (docs/design/dense-accuracy.md, "The overcount fix"); these bounds hold what they
+// reach.
 TEST(PipelinePleiades, AgreesWithS2p) {
   DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
   DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");

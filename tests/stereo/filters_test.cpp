@@ -82,13 +82,13 @@ TEST(ForegroundRims, TheRoofsOuterRingGoesAcrossHoles) {
   const std::size_t removed = reject_foreground_rims(r, 3, 100);
   // The ring of a 10 × 10 square: 36 pixels.
   EXPECT_EQ(removed, 36u);
-  EXPECT_TRUE(std::isnan(r(12, 9)));   // left edge, across the 4-px hole
-  EXPECT_TRUE(std::isnan(r(21, 9)));   // right edge, next to the ground
-  EXPECT_TRUE(std::isnan(r(15, 5)));   // top edge
-  EXPECT_FLOAT_EQ(r(13, 9), 20.0f);    // one pixel in: kept (removing is not repeated)
-  EXPECT_FLOAT_EQ(r(22, 9), 10.0f);    // the ground beside the edge: the background is right
-  EXPECT_FLOAT_EQ(r(7, 9), 10.0f);     // the ground across the hole
-  EXPECT_TRUE(std::isnan(r(8, 9)));    // the hole stays a hole
+  EXPECT_TRUE(std::isnan(r(12, 9)));  // left edge, across the 4-px hole
+  EXPECT_TRUE(std::isnan(r(21, 9)));  // right edge, next to the ground
+  EXPECT_TRUE(std::isnan(r(15, 5)));  // top edge
+  EXPECT_FLOAT_EQ(r(13, 9), 20.0f);   // one pixel in: kept (removing is not repeated)
+  EXPECT_FLOAT_EQ(r(22, 9), 10.0f);   // the ground beside the edge: the background is right
+  EXPECT_FLOAT_EQ(r(7, 9), 10.0f);    // the ground across the hole
+  EXPECT_TRUE(std::isnan(r(8, 9)));   // the hole stays a hole
 }
 
 TEST(ForegroundRims, JumpAndReachAreLimits) {
