@@ -176,7 +176,8 @@ void mark_rims_on_line(const float* line, std::ptrdiff_t step, int n, bool backw
     const int i = backwards ? n - 1 - k : k;
     const float d = line[i * step];
     if (!std::isfinite(d)) continue;
-    if (std::isfinite(previous) && std::abs(i - previous_at) <= reach + 1 &&
+    // Written as distance − 1 <= reach: reach + 1 would overflow at INT_MAX.
+    if (std::isfinite(previous) && std::abs(i - previous_at) - 1 <= reach &&
         double(d) > double(previous) + jump)
       marks[std::size_t(first_index + i * step)] = 1;
     previous = d;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "diastereo/stereo/selection.hpp"
 
@@ -106,7 +107,8 @@ TEST(ForegroundRims, JumpAndReachAreLimits) {
   ImageF far(20, 1, 1, NAN);
   far(2, 0) = 10.0f;
   far(9, 0) = 20.0f;
-  ImageF near_only = far;
+  ImageF near_only = far, unlimited = far;
+  EXPECT_EQ(reject_foreground_rims(unlimited, 3, std::numeric_limits<int>::max()), 1u);
   EXPECT_EQ(reject_foreground_rims(near_only, 3, 5), 0u);
   EXPECT_EQ(reject_foreground_rims(far, 3, 6), 1u);
   EXPECT_TRUE(std::isnan(far(9, 0)));

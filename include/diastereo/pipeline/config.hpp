@@ -71,9 +71,9 @@ struct Config {
     // of a cell are averaged (s2p's rule; bench/accuracy_sweep.sh: MAE 0.495 → 0.471 m over the
     // 18 sweep runs against rasterize-dsm's max, the paper's z-buffer, which the paper's
     // reproduction configs set); with several pairs the per-pair DSMs are fused by their
-    // median (a single pair is never fused); and single-cell holes are filled from their lower
-    // rim (the sweep: completeness +1.2 to +8 points and MAE −0.003 to −0.017 m per row; the
-    // paper's configs set 0, its protocol fills nothing).
+    // median (a single pair is never fused); and single-cell holes are filled, each by the mean
+    // of its four neighbours (the sweep: completeness +1.2 to +8 points and MAE −0.002 to
+    // −0.017 m per row; the paper's configs set 0, its protocol fills nothing).
     dsm::RasterizeJob raster = merge_defaults();
     bool quicklook = true;  // dsm.png beside dsm.tif
 
