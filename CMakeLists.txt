@@ -44,7 +44,9 @@ diastereo_add_module(stereo DEPS diastereo_rectify diastereo_io)
 # The AVX2 / AVX-512 copies of the hot loops (core/simd.hpp) must write the bytes the SSE2 build
 # writes: no fused multiply-add contraction where a target offers FMA.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  target_compile_options(diastereo_stereo PRIVATE -ffp-contract=off)
+  # The wide kernels' generic vectors (src/stereo/sgm_wide_kernels.hpp) live only inside inlined
+  # code; no vector crosses a call, so GCC's notes on their calling convention do not apply.
+  target_compile_options(diastereo_stereo PRIVATE -ffp-contract=off -Wno-psabi)
 endif()
 diastereo_add_module(dsm DEPS diastereo_io diastereo_core Eigen3::Eigen nlohmann_json::nlohmann_json)
 diastereo_add_module(eval DEPS diastereo_rectify diastereo_rpc diastereo_io Eigen3::Eigen)

@@ -22,6 +22,16 @@ constexpr int kMaxFusedPasses = 6;  // a sweep holds at most six SGM passes (16 
 constexpr int kGuard = 8;  // sentinel slots on each side of a buffered L vector (d − 1, d + 1)
 constexpr int kRing = 2;   // buffered lines per pass: the current one and the one before
 
+// The register width of the byte kernel at an instruction-set level (0: the SSE2 kernel only).
+int wide_register_bytes(SimdLevel level) {
+  switch (level) {
+    case SimdLevel::Avx512: return 64;
+    case SimdLevel::Avx2: return 32;
+    case SimdLevel::Baseline: break;
+  }
+  return 0;
+}
+
 struct Offset {
   int dx, dy;  // image offset from p to the neighbour q whose L_r(q) feeds L_r(p)
 };
@@ -157,17 +167,16 @@ inline std::int16_t smoothness(const L* q, int k, std::int16_t q_min, std::int16
 
 // The SGM recursion with one neighbour, fused with the running total of the sweep's passes
 // (`First`: the total starts here): L = C + smoothness; returns min_k L.
-template <bool First, class L>
+template <bool First, class L, class T>
 inline std::int16_t sgm_update(const L* __restrict q, std::int16_t q_min,
                                const std::uint8_t* __restrict cost, std::int16_t p1,
-                               std::int16_t p2, int span, L* __restrict out,
-                               std::int16_t* __restrict total) {
+                               std::int16_t p2, int span, L* __restrict out, T* __restrict total) {
   const auto jump = static_cast<std::int16_t>(q_min + p2);
   std::int16_t lowest = kernels::kUnreachable;
   for (int k = 0; k < span; ++k) {
     const auto v = static_cast<std::int16_t>(cost[k] + smoothness(q, k, q_min, p1, jump));
     out[k] = static_cast<L>(v);
-    total[k] = First ? v : static_cast<std::int16_t>(total[k] + v);
+    total[k] = static_cast<T>(First ? v : total[k] + v);
     lowest = std::min(lowest, v);
   }
   return lowest;
@@ -186,24 +195,24 @@ inline void add_smoothness(const L* __restrict q, std::int16_t q_min, std::int16
 
 // MGM: L = C + the rounded mean of `Count` neighbours' terms (a compile-time divisor, so the
 // division vectorises as a multiply-high), fused with the sweep's total; returns min_k L.
-template <int Count, bool First, class L>
+template <int Count, bool First, class L, class T>
 inline std::int16_t mgm_finish(const std::uint8_t* __restrict cost,
                                const std::int16_t* __restrict acc, int span, L* __restrict out,
-                               std::int16_t* __restrict total) {
+                               T* __restrict total) {
   std::int16_t lowest = kernels::kUnreachable;
   for (int k = 0; k < span; ++k) {
     std::int16_t v = cost[k];
     if constexpr (Count > 0) v = static_cast<std::int16_t>(v + (acc[k] + Count / 2) / Count);
     out[k] = static_cast<L>(v);
-    total[k] = First ? v : static_cast<std::int16_t>(total[k] + v);
+    total[k] = static_cast<T>(First ? v : total[k] + v);
     lowest = std::min(lowest, v);
   }
   return lowest;
 }
 
-template <bool First, class L>
+template <bool First, class L, class T>
 inline std::int16_t mgm_finish_any(int count, const std::uint8_t* cost, const std::int16_t* acc,
-                                   int span, L* out, std::int16_t* total) {
+                                   int span, L* out, T* total) {
   switch (count) {
     case 0: return mgm_finish<0, First>(cost, acc, span, out, total);
     case 1: return mgm_finish<1, First>(cost, acc, span, out, total);
@@ -239,8 +248,9 @@ struct LineLocks {
 // buffers stay in that core's cache. Each finished line is added into S under the line's lock;
 // the sums are exact (they cannot saturate, see check_aggregation_options), so the order in
 // which groups add does not change them. With a row consumer, the last group to finish a row
-// hands the row's sums over instead of storing them.
-template <class L>
+// hands the row's sums over instead of storing them. L is the type L is stored in, T that of
+// the group's line totals (bytes where the sum of its passes fits one: byte_line_totals).
+template <class L, class T>
 class GroupRunner {
  public:
   GroupRunner(const SweepPlan& plan, const CostVolume& costs, const DisparityWindows& windows,
@@ -306,7 +316,7 @@ class GroupRunner {
   std::int16_t& minimum(std::size_t pass, int line, int position) {
     return minima_[pass][static_cast<std::size_t>(line % kRing) * length_ + position];
   }
-  std::int16_t* total_at(int position) {
+  T* total_at(int position) {
     return line_total_.data() + static_cast<std::size_t>(position) * span_;
   }
 
@@ -325,7 +335,7 @@ class GroupRunner {
   // L_r(p) for one pass at (position, line) into its buffer, added into `total` (`first`: the
   // total starts with it); returns the slot of its minimum.
   std::uint16_t update_pass(std::size_t p, const PassPlan& pass, int position, int line,
-                            const Pixel& px, std::int16_t* total, bool first) {
+                            const Pixel& px, T* total, bool first) {
     const std::uint8_t* cost = costs_.at(px.x, px.y);
     L* out = slots(p, line, position);
     const int lo = windows_.uniform ? 0 : windows_.lo[px.index];
@@ -382,8 +392,11 @@ class GroupRunner {
 
   template <int R>
   void fused_kernel(const L* const* q, const std::int16_t* q_min, const std::uint8_t* cost,
-                    L* const* out, std::int16_t* lowest, std::int16_t* total, bool accumulate) {
-    kernels::sgm_fused<R>(q, q_min, cost, p1_, p2_, span_, out, lowest, total, accumulate);
+                    L* const* out, std::int16_t* lowest, T* total, bool accumulate) {
+    if constexpr (std::is_same_v<L, std::uint8_t>)
+      kernels::sgm_fused<R>(q, q_min, cost, p1_, p2_, span_, out, lowest, total, accumulate, wide_);
+    else
+      kernels::sgm_fused<R>(q, q_min, cost, p1_, p2_, span_, out, lowest, total, accumulate);
   }
 
   // All forward SGM passes of one interior pixel in one loop over the slots.
@@ -403,7 +416,7 @@ class GroupRunner {
       out[i] = slots(p, line, position);
     }
     const std::uint8_t* cost = costs_.at(px.x, px.y);
-    std::int16_t* total = total_at(position);
+    T* total = total_at(position);
     switch (r) {
       case 1: fused_kernel<1>(q, q_min, cost, out, lowest, total, accumulate); break;
       case 2: fused_kernel<2>(q, q_min, cost, out, lowest, total, accumulate); break;
@@ -483,18 +496,18 @@ class GroupRunner {
       add_line_into(line, stored, out_.sum.data());
   }
 
-  template <class T>
-  void add_line_into(int line, bool stored, T* sums) {
+  template <class S>
+  void add_line_into(int line, bool stored, S* sums) {
     for (int position = 0; position < length_; ++position) {
-      T* __restrict sum = sums + pixel_at(position, line).index * span_;
-      const std::int16_t* __restrict total = total_at(position);
+      S* __restrict sum = sums + pixel_at(position, line).index * span_;
+      const T* __restrict total = total_at(position);
       // Two loops rather than one with a condition inside, and the span in a local (a byte
       // store may alias span_): GCC vectorises these.
       const int n = span_;
       if (stored)
-        for (int k = 0; k < n; ++k) sum[k] = static_cast<T>(sum[k] + total[k]);
+        for (int k = 0; k < n; ++k) sum[k] = static_cast<S>(sum[k] + total[k]);
       else
-        for (int k = 0; k < n; ++k) sum[k] = static_cast<T>(total[k]);
+        for (int k = 0; k < n; ++k) sum[k] = static_cast<S>(total[k]);
     }
   }
 
@@ -511,17 +524,17 @@ class GroupRunner {
   }
 
   // row_ in x order = the line's total + the stored partial sums (none: null).
-  template <class T>
-  void gather_row(int line, const T* sums) {
+  template <class S>
+  void gather_row(int line, const S* sums) {
     for (int position = 0; position < length_; ++position) {
       const Pixel px = pixel_at(position, line);
       std::int16_t* dst = row_.data() + static_cast<std::size_t>(px.x) * span_;
-      const std::int16_t* total = total_at(position);
+      const T* total = total_at(position);
       if (!sums) {
         std::copy(total, total + span_, dst);
         continue;
       }
-      const T* sum = sums + px.index * span_;
+      const S* sum = sums + px.index * span_;
       const int n = span_;
       for (int k = 0; k < n; ++k) dst[k] = static_cast<std::int16_t>(sum[k] + total[k]);
     }
@@ -537,12 +550,13 @@ class GroupRunner {
   const int span_, stride_, lines_, length_;
   std::vector<std::vector<L>> buffers_;            // per pass: kRing lines × length × stride
   std::vector<std::vector<std::int16_t>> minima_;  // per pass: kRing lines × length
-  std::vector<std::int16_t> line_total_;           // Σ of the group's passes, length × span
+  std::vector<T> line_total_;                      // Σ of the group's passes, length × span
   std::vector<std::int16_t> row_;  // a finished row handed to the consumer, x × span
   Scratch scratch_;
   std::vector<std::size_t> forward_;  // indices of the passes that scan forward
   bool fusable_ = false;
   int lowest_along_ = 0, highest_along_ = 0;
+  const int wide_ = wide_register_bytes(simd_level());  // the byte kernel's register width
 };
 
 // Splits the sweeps into about `threads` groups (never splitting below one pass), so that the
@@ -630,6 +644,16 @@ bool plan_is_narrow(const AggregationOptions& o, int max_cost) {
   return o.byte_storage && o.mgm_neighbours == 1 && max_cost + 2 * o.p2 <= 254;
 }
 
+// Whether every group's line totals fit a byte: each of its passes adds at most max cost + P2.
+// The fused kernel then adds in bytes, without widening each L to 16 bits (docs/sgm-match.md,
+// "Speed").
+bool byte_line_totals(const std::vector<SweepPlan>& groups, const AggregationOptions& o,
+                      int max_cost) {
+  return std::all_of(groups.begin(), groups.end(), [&](const SweepPlan& g) {
+    return g.passes.size() * static_cast<std::size_t>(max_cost + o.p2) <= 255;
+  });
+}
+
 // Whether the lines waiting for their last row group fit a byte: they hold at most all passes
 // but the smallest group's, each L ≤ max cost + P2 (halving the volume the rows wait in).
 bool narrow_partial_sums(const std::vector<SweepPlan>& groups, const AggregationOptions& o,
@@ -674,6 +698,7 @@ AggregatedVolume aggregate(const CostVolume& costs, const DisparityWindows& wind
   const bool rows_only = !has_column_groups(groups);
   const bool hand_over = consume && rows_only;
   const bool narrow_l = plan_is_narrow(options, costs.max_cost);
+  const bool byte_totals = byte_line_totals(groups, options, costs.max_cost);
   const int wait_bytes = waiting_bytes(groups, options, costs.max_cost, consume != nullptr);
   const bool narrow = wait_bytes == 1;
   // Not cleared: the first sweep writes every sum, each pass every argmin.
@@ -699,11 +724,17 @@ AggregatedVolume aggregate(const CostVolume& costs, const DisparityWindows& wind
     const int team = std::min(threads, static_cast<int>(phase.size()));
 #pragma omp parallel for schedule(dynamic, 1) num_threads(team)
     for (std::size_t g = 0; g < phase.size(); ++g) {
-      if (narrow_l) {
-        GroupRunner<std::uint8_t> runner(*phase[g], costs, windows, options, out, locks, progress);
+      if (narrow_l && byte_totals) {
+        GroupRunner<std::uint8_t, std::uint8_t> runner(*phase[g], costs, windows, options, out,
+                                                       locks, progress);
+        with_simd([&] { runner.run(); });
+      } else if (narrow_l) {
+        GroupRunner<std::uint8_t, std::int16_t> runner(*phase[g], costs, windows, options, out,
+                                                       locks, progress);
         with_simd([&] { runner.run(); });
       } else {
-        GroupRunner<std::int16_t> runner(*phase[g], costs, windows, options, out, locks, progress);
+        GroupRunner<std::int16_t, std::int16_t> runner(*phase[g], costs, windows, options, out,
+                                                       locks, progress);
         with_simd([&] { runner.run(); });
       }
     }

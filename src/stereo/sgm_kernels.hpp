@@ -6,10 +6,13 @@
 
 #include <algorithm>
 #include <cstdint>
+#include <type_traits>
 
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+
+#include "sgm_wide_kernels.hpp"
 
 namespace diastereo::stereo::kernels {
 
@@ -83,12 +86,27 @@ inline void sgm_fused(const std::int16_t* const* q, const std::int16_t* q_min,
 // The same with L stored in bytes (every L ≤ max cost + P2 ≤ 254, checked by the caller, so
 // the results are those of the 16-bit kernel bit for bit): 16 slots per SSE2 register instead
 // of 8, and half the line-buffer traffic. The guards hold 255. A span that is not a multiple
-// of 16 ends with one 8-slot block.
-template <int R>
+// of 16 ends with one 8-slot block. `wide` (32 or 64, 0: none) runs the slots it can on
+// registers of that many bytes first (sgm_wide_kernels.hpp); the caller passes a width the CPU
+// has. The sums are 16-bit, or bytes (T = std::uint8_t) where the caller knows that the R
+// passes, and what `sum` holds with `accumulate`, add up to at most 255.
+template <int R, class T>
 inline void sgm_fused(const std::uint8_t* const* q, const std::int16_t* q_min,
                       const std::uint8_t* cost, std::int16_t p1, std::int16_t p2, int span,
-                      std::uint8_t* const* out, std::int16_t* lowest, std::int16_t* sum,
-                      bool accumulate) {
+                      std::uint8_t* const* out, std::int16_t* lowest, T* sum, bool accumulate,
+                      int wide) {
+  constexpr bool kByteSums = std::is_same_v<T, std::uint8_t>;
+  int start = 0;
+  std::int16_t wide_low[R];
+  for (int r = 0; r < R; ++r) wide_low[r] = 255;
+#ifdef DIASTEREO_WIDE_KERNELS
+  if (wide == 64)
+    start = sgm_fused_wide<Wide64, R>(q, q_min, cost, p1, p2, span, out, wide_low, sum, accumulate);
+  else if (wide == 32)
+    start = sgm_fused_wide<Wide32, R>(q, q_min, cost, p1, p2, span, out, wide_low, sum, accumulate);
+#else
+  (void)wide;
+#endif
 #if defined(__SSE2__)
   const __m128i zero = _mm_setzero_si128();
   const __m128i near_penalty = _mm_set1_epi8(static_cast<char>(std::min<int>(p1, 255)));
@@ -107,10 +125,14 @@ inline void sgm_fused(const std::uint8_t* const* q, const std::int16_t* q_min,
     };
     const __m128i upper = half ? _mm_set_epi32(-1, -1, 0, 0) : zero;
     const __m128i c = load(cost + b);
-    __m128i total_lo =
-        accumulate ? _mm_loadu_si128(reinterpret_cast<const __m128i*>(sum + b)) : zero;
-    __m128i total_hi =
-        accumulate && !half ? _mm_loadu_si128(reinterpret_cast<const __m128i*>(sum + b + 8)) : zero;
+    __m128i total_lo = zero, total_hi = zero;
+    if constexpr (kByteSums) {
+      if (accumulate) total_lo = load(reinterpret_cast<const std::uint8_t*>(sum) + b);
+    } else {
+      if (accumulate) total_lo = _mm_loadu_si128(reinterpret_cast<const __m128i*>(sum + b));
+      if (accumulate && !half)
+        total_hi = _mm_loadu_si128(reinterpret_cast<const __m128i*>(sum + b + 8));
+    }
     for (int r = 0; r < R; ++r) {
       const std::uint8_t* qr = q[r] + b;
       const __m128i same = load(qr), below = load(qr - 1), above = load(qr + 1);
@@ -122,13 +144,24 @@ inline void sgm_fused(const std::uint8_t* const* q, const std::int16_t* q_min,
       else
         _mm_storeu_si128(reinterpret_cast<__m128i*>(out[r] + b), v);
       low[r] = _mm_min_epu8(low[r], _mm_or_si128(v, upper));
-      total_lo = _mm_adds_epi16(total_lo, _mm_unpacklo_epi8(v, zero));
-      total_hi = _mm_adds_epi16(total_hi, _mm_unpackhi_epi8(v, zero));
+      if constexpr (kByteSums) {
+        total_lo = _mm_add_epi8(total_lo, v);
+      } else {
+        total_lo = _mm_adds_epi16(total_lo, _mm_unpacklo_epi8(v, zero));
+        total_hi = _mm_adds_epi16(total_hi, _mm_unpackhi_epi8(v, zero));
+      }
     }
-    _mm_storeu_si128(reinterpret_cast<__m128i*>(sum + b), total_lo);
-    if (!half) _mm_storeu_si128(reinterpret_cast<__m128i*>(sum + b + 8), total_hi);
+    if constexpr (kByteSums) {
+      if (half)
+        _mm_storel_epi64(reinterpret_cast<__m128i*>(sum + b), total_lo);
+      else
+        _mm_storeu_si128(reinterpret_cast<__m128i*>(sum + b), total_lo);
+    } else {
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(sum + b), total_lo);
+      if (!half) _mm_storeu_si128(reinterpret_cast<__m128i*>(sum + b + 8), total_hi);
+    }
   };
-  int b = 0;
+  int b = start;
   for (; b + 16 <= span; b += 16) block(b, false);
   if (b < span) block(b, true);
   for (int r = 0; r < R; ++r) {
@@ -136,21 +169,21 @@ inline void sgm_fused(const std::uint8_t* const* q, const std::int16_t* q_min,
     m = _mm_min_epu8(m, _mm_srli_si128(m, 4));
     m = _mm_min_epu8(m, _mm_srli_si128(m, 2));
     m = _mm_min_epu8(m, _mm_srli_si128(m, 1));
-    lowest[r] = static_cast<std::int16_t>(_mm_cvtsi128_si32(m) & 0xff);
+    lowest[r] = std::min(static_cast<std::int16_t>(_mm_cvtsi128_si32(m) & 0xff), wide_low[r]);
   }
 #else
   for (int r = 0; r < R; ++r) {
     const std::uint8_t* qr = q[r];
     const int jump = q_min[r] + p2;
-    int low = 255;
-    for (int k = 0; k < span; ++k) {
+    int low = wide_low[r];
+    for (int k = start; k < span; ++k) {
       const int near = std::min(qr[k - 1], qr[k + 1]) + p1;
       const int best = std::min(std::min<int>(qr[k], near), jump);
       const int v = cost[k] + best - q_min[r];
       out[r][k] = static_cast<std::uint8_t>(v);
       low = std::min(low, v);
       const int s = (accumulate || r > 0 ? sum[k] : 0) + v;
-      sum[k] = static_cast<std::int16_t>(std::min(s, 32767));
+      sum[k] = static_cast<T>(std::min(s, kByteSums ? 255 : 32767));
     }
     lowest[r] = static_cast<std::int16_t>(low);
   }

@@ -7,9 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstring>
 #include <random>
 
+#include "diastereo/stereo/aggregation.hpp"
 #include "diastereo/stereo/sgm.hpp"
 #include "synthetic_pair.hpp"
 
@@ -80,6 +82,66 @@ TEST_F(SimdLevels, EveryLevelWritesTheBaselineBytes) {
     }
   }
   EXPECT_GE(compared, 7);
+}
+
+// A random cost volume: every candidate an independent cost in [0, max cost], so that every
+// branch of the recursion (same slot, ±1 + P1, the jump) wins somewhere.
+CostVolume random_volume(int width, int height, int span, int max_cost, unsigned seed) {
+  CostVolume v;
+  v.width = width, v.height = height, v.span = span, v.max_cost = max_cost;
+  v.cost = VolumeBuffer<std::uint8_t>(static_cast<std::size_t>(width) * height * span);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> cost(0, max_cost);
+  for (std::size_t i = 0; i < v.cost.size(); ++i) v.cost[i] = static_cast<std::uint8_t>(cost(rng));
+  return v;
+}
+
+// The wide kernels run 64 or 32 slots a register and hand the rest to the 16- and 8-slot ones:
+// spans below, at and between those widths, uniform and per-pixel windows, byte and 16-bit line
+// totals (P2 = 32: a group of four passes sums to at most 224; P2 = 60: to 336), SGM 4, 5 and 8
+// on one and two threads: sums and pass argmins equal to the baseline's, bit for bit.
+TEST_F(SimdLevels, WideKernelsWriteTheBaselineSumsOnEverySpan) {
+  if (detected_simd_level() == SimdLevel::Baseline)
+    GTEST_SKIP() << "this CPU has no AVX2: only the baseline copy can run here";
+  const int w = 37, h = 13, bits = 24;
+  int compared = 0;
+  for (const int window : {8, 17, 32, 45, 64, 72, 100, 136, 192, 201}) {
+    const DisparityWindows uniform = uniform_windows(w, h, -3, window - 4);
+    ImageF lo(w, h, 1, 0.0f), hi(w, h, 1, 0.0f);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        lo(x, y) = float(x % 5 - y % 3),
+              hi(x, y) = std::max(lo(x, y), float(window - 1 - (x + 2 * y) % 7));
+    const DisparityWindows bounded = windows_from_bounds(lo, hi, 0, window - 1);
+    for (const DisparityWindows* windows : {&uniform, &bounded}) {
+      const CostVolume costs = random_volume(w, h, windows->span, bits, 11u + window);
+      for (const int paths : {4, 5, 8})
+        for (const int p2 : {32, 60})
+          for (const int threads : {1, 2}) {
+            AggregationOptions o;
+            o.paths = paths, o.p2 = p2;
+            set_simd_level_override(SimdLevel::Baseline);
+            const AggregatedVolume base = aggregate_costs(costs, *windows, o, {threads, nullptr});
+            for (const SimdLevel level : {SimdLevel::Avx2, SimdLevel::Avx512}) {
+              if (level > detected_simd_level()) continue;
+              set_simd_level_override(level);
+              const AggregatedVolume other =
+                  aggregate_costs(costs, *windows, o, {threads, nullptr});
+              SCOPED_TRACE(testing::Message()
+                           << to_string(level) << ", span " << windows->span << ", paths " << paths
+                           << ", P2 " << p2 << ", threads " << threads
+                           << (windows == &bounded ? ", per-pixel windows" : ""));
+              ASSERT_EQ(base.sum.size(), other.sum.size());
+              EXPECT_EQ(0, std::memcmp(base.sum.data(), other.sum.data(),
+                                       base.sum.size() * sizeof(std::int16_t)));
+              EXPECT_EQ(0, std::memcmp(base.pass_best.data(), other.pass_best.data(),
+                                       base.pass_best.size() * sizeof(std::uint16_t)));
+              ++compared;
+            }
+          }
+    }
+  }
+  EXPECT_GE(compared, 240);
 }
 
 TEST(Simd, NamesAndCaps) {
