@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
@@ -175,8 +176,9 @@ ImageF from_opencv(const cv::Mat& raw, int d_min, const ImageF& left) {
   return d;
 }
 
-// Runs one match; `seconds` is the call itself (no conversion).
-ImageF run_method(const Method& m, const Pair& p, int threads, double& seconds) {
+// Runs one match; `seconds` is the call itself (no conversion), `stages` ours per stage.
+ImageF run_method(const Method& m, const Pair& p, int threads, double& seconds,
+                  std::map<std::string, double>* stages = nullptr) {
   const auto start = std::chrono::steady_clock::now();
   ImageF out;
   if (m.opencv) {
@@ -189,8 +191,11 @@ ImageF run_method(const Method& m, const Pair& p, int threads, double& seconds) 
   }
   const stereo::DisparityWindows windows =
       stereo::uniform_windows(p.left.width(), p.left.height(), p.d_min, p.d_max);
-  out = stereo::match_sgm(p.left, p.right, windows, our_options(m), {threads, nullptr}).disparity;
+  stereo::SgmResult result =
+      stereo::match_sgm(p.left, p.right, windows, our_options(m), {threads, nullptr});
   seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  out = std::move(result.disparity);
+  if (stages) *stages = result.stats.seconds;
   return out;
 }
 
@@ -262,6 +267,7 @@ struct Row {
   ImageF disparity;
   stereo::test::Accuracy accuracy;
   double bias = 0, occluded_nan = 0;
+  std::map<std::string, std::vector<double>> stage_times;  // ours: per stage, per run
 };
 
 double median(std::vector<double> v) {
@@ -315,8 +321,10 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
   for (int r = 0; r < runs; ++r)
     for (std::size_t i = 0; i < rows.size(); ++i) {
       double s = 0;
-      rows[i].disparity = run_method(rows[i].method, p, rows[i].threads, s);
+      std::map<std::string, double> stages;
+      rows[i].disparity = run_method(rows[i].method, p, rows[i].threads, s, &stages);
       times[i].push_back(s);
+      for (const auto& [stage, seconds] : stages) rows[i].stage_times[stage].push_back(seconds);
     }
   // OpenCV evaluates only the columns x in [max(d_max + 1, 0), width + min(d_min, 0)): its
   // documented left band of numDisparities + minDisparity columns stays invalid. The second
@@ -352,6 +360,21 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
                   r.bias, 100 * r.occluded_nan);
     else
       std::printf(" - | - | - | - | - | - | - |\n");
+  }
+  // Where our time goes (the aggregation's time includes the selection of the rows it hands
+  // over: aggregation.hpp).
+  std::printf(
+      "\nOurs per stage, median s:\n\n| method | threads | census | cost | aggregation + "
+      "selection | post-processing |\n|---|---|---|---|---|---|\n");
+  for (const Row& r : rows) {
+    if (r.method.opencv) continue;
+    const auto stage = [&](const char* name) {
+      const auto it = r.stage_times.find(name);
+      return it == r.stage_times.end() ? NAN : median(it->second);
+    };
+    std::printf("| %s | %d | %.4f | %.4f | %.4f | %.4f |\n", r.method.name.c_str(), r.threads,
+                stage("census"), stage("cost"), stage("aggregation") + stage("selection"),
+                stage("post_processing"));
   }
   std::printf(
       "\nRatios, ours / OpenCV at the same path count and threads (throughput on the same "

@@ -399,6 +399,16 @@ class GroupRunner {
       kernels::sgm_fused<R>(q, q_min, cost, p1_, p2_, span_, out, lowest, total, accumulate);
   }
 
+  std::uint16_t first_slot_of(const L* v, std::int16_t value) const {
+#ifdef DIASTEREO_WIDE_KERNELS
+    if constexpr (std::is_same_v<L, std::uint8_t>) {
+      if (wide_ == 64) return kernels::first_slot_of_avx512(v, value, span_);
+      if (wide_ == 32) return kernels::first_slot_of_avx2(v, value, span_);
+    }
+#endif
+    return kernels::first_slot_of(v, value, span_);
+  }
+
   // All forward SGM passes of one interior pixel in one loop over the slots.
   void update_fused(int position, int line, const Pixel& px, bool accumulate) {
     const L* q[kMaxFusedPasses];
@@ -428,7 +438,7 @@ class GroupRunner {
     for (int i = 0; i < r; ++i) {
       const std::size_t p = forward_[i];
       minimum(p, line, position) = lowest[i];
-      store_best(plan_.passes[p], px, kernels::first_slot_of(out[i], lowest[i], span_));
+      store_best(plan_.passes[p], px, first_slot_of(out[i], lowest[i]));
     }
   }
 
@@ -496,9 +506,18 @@ class GroupRunner {
       add_line_into(line, stored, out_.sum.data());
   }
 
+  // The i-th position of a line in the order its pixels lie in memory: S and the waiting sums
+  // are streamed forwards, which the hardware prefetchers follow best (a backward sweep's
+  // rows were read backwards, pixel by pixel: 12 % of the aggregation's time waited there).
+  int in_memory_order(int i) const {
+    const bool backwards = plan_.order.row_major ? plan_.order.sx < 0 : plan_.order.sy < 0;
+    return backwards ? length_ - 1 - i : i;
+  }
+
   template <class S>
   void add_line_into(int line, bool stored, S* sums) {
-    for (int position = 0; position < length_; ++position) {
+    for (int i = 0; i < length_; ++i) {
+      const int position = in_memory_order(i);
       S* __restrict sum = sums + pixel_at(position, line).index * span_;
       const T* __restrict total = total_at(position);
       // Two loops rather than one with a condition inside, and the span in a local (a byte
@@ -526,7 +545,8 @@ class GroupRunner {
   // row_ in x order = the line's total + the stored partial sums (none: null).
   template <class S>
   void gather_row(int line, const S* sums) {
-    for (int position = 0; position < length_; ++position) {
+    for (int i = 0; i < length_; ++i) {
+      const int position = in_memory_order(i);
       const Pixel px = pixel_at(position, line);
       std::int16_t* dst = row_.data() + static_cast<std::size_t>(px.x) * span_;
       const T* total = total_at(position);

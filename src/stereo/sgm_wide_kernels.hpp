@@ -12,6 +12,10 @@
 #include <cstring>
 #include <type_traits>
 
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
+
 namespace diastereo::stereo::kernels {
 
 #if defined(__GNUC__) && defined(__x86_64__)
@@ -74,14 +78,52 @@ inline int sgm_fused_wide(const std::uint8_t* const* q, const std::int16_t* q_mi
     std::memcpy(sum + b, &total, sizeof total);
   }
   for (int r = 0; r < R; ++r) {
-    // Halving the vector through memory: the compiler keeps it in registers where it can.
+    // Through a copy: taking the address of low[r] itself would keep the whole array (and the
+    // loop above with it) in memory.
+    const Bytes lane_minima = low[r];
     std::uint8_t lanes[kWidth];
-    std::memcpy(lanes, &low[r], sizeof lanes);
+    std::memcpy(lanes, &lane_minima, sizeof lanes);
     int m = 255;
     for (int i = 0; i < kWidth; ++i) m = lanes[i] < m ? lanes[i] : m;
     lowest[r] = static_cast<std::int16_t>(m);
   }
   return n;
+}
+
+// The first slot of v[0 … span) holding `value`, as kernels::first_slot_of, 64 or 32 slots a
+// compare. Generic vectors have no movemask, so these two are written with the intrinsics of
+// their own instruction set: GCC inlines them into the AVX-512 (AVX2) copy of the call tree and
+// leaves a call, never taken, in the others.
+__attribute__((target("avx512f,avx512bw"))) inline std::uint16_t first_slot_of_avx512(
+    const std::uint8_t* v, std::int16_t value, int span) {
+  const __m512i target = _mm512_set1_epi8(static_cast<char>(value));
+  int b = 0;
+  for (; b + 64 <= span; b += 64) {
+    const std::uint64_t hit = _mm512_cmpeq_epi8_mask(_mm512_loadu_si512(v + b), target);
+    if (hit) return static_cast<std::uint16_t>(b + __builtin_ctzll(hit));
+  }
+  if (b < span) {  // the masked-out bytes are not read
+    const __mmask64 tail = ~0ull >> (64 - (span - b));
+    const std::uint64_t hit =
+        _mm512_mask_cmpeq_epi8_mask(tail, _mm512_maskz_loadu_epi8(tail, v + b), target);
+    if (hit) return static_cast<std::uint16_t>(b + __builtin_ctzll(hit));
+  }
+  return static_cast<std::uint16_t>(span);
+}
+
+__attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const std::uint8_t* v,
+                                                                         std::int16_t value,
+                                                                         int span) {
+  const __m256i target = _mm256_set1_epi8(static_cast<char>(value));
+  int b = 0;
+  for (; b + 32 <= span; b += 32) {
+    const auto hit = static_cast<std::uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi8(
+        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(v + b)), target)));
+    if (hit) return static_cast<std::uint16_t>(b + __builtin_ctz(hit));
+  }
+  for (; b < span; ++b)  // fewer than 32 slots
+    if (v[b] == static_cast<std::uint8_t>(value)) return static_cast<std::uint16_t>(b);
+  return static_cast<std::uint16_t>(span);
 }
 #endif
 
