@@ -78,14 +78,19 @@ inline int sgm_fused_wide(const std::uint8_t* const* q, const std::int16_t* q_mi
     std::memcpy(sum + b, &total, sizeof total);
   }
   for (int r = 0; r < R; ++r) {
-    // Through a copy: taking the address of low[r] itself would keep the whole array (and the
-    // loop above with it) in memory.
+    // The lanes' minimum: the register's 16-byte quarters folded with SSE2, then halved within
+    // one (through a copy: taking the address of low[r] itself would keep the whole array, and
+    // the loop above with it, in memory).
     const Bytes lane_minima = low[r];
-    std::uint8_t lanes[kWidth];
-    std::memcpy(lanes, &lane_minima, sizeof lanes);
-    int m = 255;
-    for (int i = 0; i < kWidth; ++i) m = lanes[i] < m ? lanes[i] : m;
-    lowest[r] = static_cast<std::int16_t>(m);
+    __m128i quarter[kWidth / 16];
+    std::memcpy(quarter, &lane_minima, sizeof quarter);
+    __m128i m = quarter[0];
+    for (int i = 1; i < kWidth / 16; ++i) m = _mm_min_epu8(m, quarter[i]);
+    m = _mm_min_epu8(m, _mm_srli_si128(m, 8));
+    m = _mm_min_epu8(m, _mm_srli_si128(m, 4));
+    m = _mm_min_epu8(m, _mm_srli_si128(m, 2));
+    m = _mm_min_epu8(m, _mm_srli_si128(m, 1));
+    lowest[r] = static_cast<std::int16_t>(_mm_cvtsi128_si32(m) & 0xff);
   }
   return n;
 }
