@@ -117,13 +117,13 @@ __attribute__((target("avx512f,avx512bw"))) inline std::uint16_t first_slot_of_a
 }
 
 __attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const std::uint8_t* v,
-                                                                         std::int16_t value,
-                                                                         int span) {
+                                                                        std::int16_t value,
+                                                                        int span) {
   const __m256i target = _mm256_set1_epi8(static_cast<char>(value));
   int b = 0;
   for (; b + 32 <= span; b += 32) {
-    const auto hit = static_cast<std::uint32_t>(_mm256_movemask_epi8(_mm256_cmpeq_epi8(
-        _mm256_loadu_si256(reinterpret_cast<const __m256i*>(v + b)), target)));
+    const auto hit = static_cast<std::uint32_t>(_mm256_movemask_epi8(
+        _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(v + b)), target)));
     if (hit) return static_cast<std::uint16_t>(b + __builtin_ctz(hit));
   }
   for (; b < span; ++b)  // fewer than 32 slots
