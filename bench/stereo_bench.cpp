@@ -5,7 +5,7 @@
 // disparity of a synthetic scene.
 //
 //   stereo_bench [--preset hard|synchronic|diachronic] [--size PX] [--runs N]
-//                [--threads 1,2] [--pleiades] [--keep DIR]
+//                [--threads 1,2] [--pleiades] [--keep DIR] [--methods A,B]
 //
 // The pair is a synthetic preset (views of PX × PX at 0.5 m, rectified by rpc-rectify), and
 // with --pleiades also the Pléiades crop of the shared test data (no truth: speed, memory and
@@ -295,14 +295,21 @@ double agreement(const ImageF& a, const ImageF& b) {
 }
 
 void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int runs,
-                const std::vector<int>& thread_counts) {
-  const std::vector<Method> methods = {
+                const std::vector<int>& thread_counts, const std::string& only) {
+  std::vector<Method> methods = {
       {"ours-sgm8", 8, false},
       {"opencv-HH", 8, true, false, cv::StereoSGBM::MODE_HH},
       {"opencv-3WAY", 8, true, false, cv::StereoSGBM::MODE_SGBM_3WAY},
       {"ours-sgm5", 5, false},
       {"opencv-SGBM", 5, true, false, cv::StereoSGBM::MODE_SGBM},
       {"ours-mgm8", 8, false, true}};
+  if (!only.empty())  // a comma-separated list of method names (for profiling one of them)
+    methods.erase(std::remove_if(methods.begin(), methods.end(),
+                                 [&](const Method& m) {
+                                   return ("," + only + ",").find("," + m.name + ",") ==
+                                          std::string::npos;
+                                 }),
+                  methods.end());
   const fs::path pair_dir = work / ("child-" + p.name);
   save_for_child(p, pair_dir);
   const double pd = double(p.left.width()) * p.left.height() * (p.d_max - p.d_min + 1);
@@ -411,7 +418,7 @@ std::vector<int> parse_threads(const std::string& list) {
 
 int main(int argc, char** argv) {
   if (argc >= 8 && std::string(argv[1]) == "--child") return child_main(argv);
-  std::string preset = "hard", keep;
+  std::string preset = "hard", keep, only;
   int size = 512, runs = 5;
   bool pleiades = false;
   std::vector<int> threads = {1,
@@ -437,10 +444,12 @@ int main(int argc, char** argv) {
       pleiades = true;
     else if (a == "--keep")
       keep = next();
+    else if (a == "--methods")
+      only = next();
     else {
       std::fprintf(stderr,
                    "usage: stereo_bench [--preset hard|synchronic|diachronic] [--size PX] "
-                   "[--runs N] [--threads 1,2] [--pleiades] [--keep DIR]\n");
+                   "[--runs N] [--threads 1,2] [--pleiades] [--keep DIR] [--methods A,B]\n");
       return 2;
     }
   }
@@ -456,14 +465,14 @@ int main(int argc, char** argv) {
       static_cast<int>(std::thread::hardware_concurrency()), CV_VERSION,
       cv::checkHardwareSupport(CV_CPU_AVX2) ? "AVX2 available" : "no AVX2", runs);
   try {
-    bench_pair(synthetic_pair(preset, size, work / preset), self, work, runs, threads);
+    bench_pair(synthetic_pair(preset, size, work / preset), self, work, runs, threads, only);
     if (pleiades) {
       const fs::path data = fs::path(DIASTEREO_DEFAULT_TEST_DATA) / "pleiades_pair";
       if (fs::exists(data / "img_01.tif")) {
         rectify_or_die(data / "img_01.tif", data / "img_02.tif", work / "pleiades",
                        "--roi 150 150 700 700");
         bench_pair(load_pair("pleiades", work / "pleiades" / "rect.json"), self, work, runs,
-                   threads);
+                   threads, only);
       } else {
         std::printf("\n(no Pléiades pair at %s)\n", data.c_str());
       }

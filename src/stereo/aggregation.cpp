@@ -32,6 +32,22 @@ int wide_register_bytes(SimdLevel level) {
   return 0;
 }
 
+// The volumes are read once per sweep, pixel by pixel, from memory: the hardware prefetchers
+// do not run far enough ahead of 300-byte vectors that are each done in ~150 ns (the load of the
+// costs was a quarter of the aggregation's time). So the vectors a few pixels ahead are asked
+// for in advance.
+constexpr int kPrefetchAhead = 4;
+
+void prefetch(const void* p, std::size_t bytes, bool for_writing) {
+  const char* c = static_cast<const char*>(p);
+  for (std::size_t o = 0; o < bytes; o += 64) {
+    if (for_writing)
+      __builtin_prefetch(c + o, 1);
+    else
+      __builtin_prefetch(c + o, 0);
+  }
+}
+
 struct Offset {
   int dx, dy;  // image offset from p to the neighbour q whose L_r(q) feeds L_r(p)
 };
@@ -473,6 +489,10 @@ class GroupRunner {
     if (forward_.empty()) return;
     for (int position = 0; position < length_; ++position) {
       const Pixel px = pixel_at(position, line);
+      if (position + kPrefetchAhead < length_) {
+        const Pixel ahead = pixel_at(position + kPrefetchAhead, line);
+        prefetch(costs_.at(ahead.x, ahead.y), span_, false);
+      }
       if (fused_at(position, line))
         update_fused(position, line, px, accumulate);
       else
@@ -519,6 +539,9 @@ class GroupRunner {
     for (int i = 0; i < length_; ++i) {
       const int position = in_memory_order(i);
       S* __restrict sum = sums + pixel_at(position, line).index * span_;
+      if (i + kPrefetchAhead < length_)
+        prefetch(sums + pixel_at(in_memory_order(i + kPrefetchAhead), line).index * span_,
+                 span_ * sizeof(S), true);
       const T* __restrict total = total_at(position);
       // Two loops rather than one with a condition inside, and the span in a local (a byte
       // store may alias span_): GCC vectorises these.
@@ -555,6 +578,9 @@ class GroupRunner {
         continue;
       }
       const S* sum = sums + px.index * span_;
+      if (i + kPrefetchAhead < length_)
+        prefetch(sums + pixel_at(in_memory_order(i + kPrefetchAhead), line).index * span_,
+                 span_ * sizeof(S), false);
       const int n = span_;
       for (int k = 0; k < n; ++k) dst[k] = static_cast<std::int16_t>(sum[k] + total[k]);
     }
