@@ -296,13 +296,12 @@ double agreement(const ImageF& a, const ImageF& b) {
 
 void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int runs,
                 const std::vector<int>& thread_counts, const std::string& only) {
-  std::vector<Method> methods = {
-      {"ours-sgm8", 8, false},
-      {"opencv-HH", 8, true, false, cv::StereoSGBM::MODE_HH},
-      {"opencv-3WAY", 8, true, false, cv::StereoSGBM::MODE_SGBM_3WAY},
-      {"ours-sgm5", 5, false},
-      {"opencv-SGBM", 5, true, false, cv::StereoSGBM::MODE_SGBM},
-      {"ours-mgm8", 8, false, true}};
+  std::vector<Method> methods = {{"ours-sgm8", 8, false},
+                                 {"opencv-HH", 8, true, false, cv::StereoSGBM::MODE_HH},
+                                 {"opencv-3WAY", 8, true, false, cv::StereoSGBM::MODE_SGBM_3WAY},
+                                 {"ours-sgm5", 5, false},
+                                 {"opencv-SGBM", 5, true, false, cv::StereoSGBM::MODE_SGBM},
+                                 {"ours-mgm8", 8, false, true}};
   if (!only.empty())  // a comma-separated list of method names (for profiling one of them)
     methods.erase(std::remove_if(methods.begin(), methods.end(),
                                  [&](const Method& m) {

@@ -5,8 +5,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <vector>
+
+#include "diastereo/core/simd.hpp"
 
 namespace diastereo::stereo {
 namespace {
@@ -36,41 +40,72 @@ float median_of_finite(const ImageF& in, int x, int y) {
   return n % 2 ? values[n / 2] : 0.5f * (values[n / 2 - 1] + values[n / 2]);
 }
 
-// A column of three values in order.
-struct Sorted3 {
-  float lo, mid, hi;
-};
+// Sixteen pixels' values in one generic vector (GCC lowers it to the registers of the copy of
+// the call tree it runs in: core/simd.hpp), and their lanes' masks.
+typedef float Floats __attribute__((vector_size(64)));
+typedef std::int32_t Ints __attribute__((vector_size(64)));
+constexpr int kLanes = 16;
 
-Sorted3 sort3(float a, float b, float c) {
-  const float lo = std::min(a, b), hi = std::max(a, b);
-  return {std::min(lo, c), std::max(lo, std::min(hi, c)), std::max(hi, c)};
+// Sorts nine values in every lane with a 25-comparator network (Knuth, TAOCP vol. 3, §5.3.4):
+// no branch. The compare-and-select is exact on every instruction set.
+void sort9(Floats* v) {
+  constexpr int kPairs[25][2] = {{0, 1}, {3, 4}, {6, 7}, {1, 2}, {4, 5}, {7, 8}, {0, 1},
+                                 {3, 4}, {6, 7}, {0, 3}, {3, 6}, {0, 3}, {1, 4}, {4, 7},
+                                 {1, 4}, {2, 5}, {5, 8}, {2, 5}, {1, 3}, {5, 7}, {2, 6},
+                                 {4, 6}, {2, 4}, {2, 3}, {5, 6}};
+  for (const auto& p : kPairs) {
+    const Floats a = v[p[0]], b = v[p[1]];
+    const Ints b_lower = b < a;
+    v[p[0]] = b_lower ? b : a;
+    v[p[1]] = b_lower ? a : b;
+  }
 }
 
-float median3(float a, float b, float c) {
-  return sort3(a, b, c).mid;
+// −1 in the lanes that hold a finite value (exponent not all ones), 0 for NaN and ±inf.
+Ints finite_lanes(Floats a) {
+  Ints bits;
+  std::memcpy(&bits, &a, sizeof bits);
+  return (bits & 0x7fffffff) < 0x7f800000;
 }
 
-// With its three columns each sorted, the median of a 3×3 block is the median of the largest
-// low, the median middle and the smallest high: branch-free, and each column is sorted once
-// for three pixels.
-void median_row(const ImageF& in, int y, std::vector<Sorted3>& columns,
-                std::vector<std::uint8_t>& finite, ImageF& out) {
+// Row y of the median of the finite values around each pixel (median_of_finite), for any
+// number of them, sixteen pixels at a time: a non-finite value sorts as +inf, so the n finite
+// ones come first and their median is the middle one (n odd) or the mean of the middle two —
+// median_of_finite's values, bit for bit, without its branches (they cost more than the sort
+// next to holes, where most valid pixels are). The columns left over take the general path.
+void median_row(const ImageF& in, int y, ImageF& out) {
   const int w = in.width();
-  for (int x = 0; x < w; ++x) {
-    const float a = in(x, y - 1), b = in(x, y), c = in(x, y + 1);
-    finite[x] = std::isfinite(a) + std::isfinite(b) + std::isfinite(c);
-    columns[x] = sort3(a, b, c);
-  }
-  for (int x = 0; x < w; ++x) {
-    if (!std::isfinite(in(x, y))) continue;
-    if (x == 0 || x == w - 1 || finite[x - 1] + finite[x] + finite[x + 1] != 9) {
-      out(x, y) = median_of_finite(in, x, y);
-      continue;
+  const float* rows[3] = {&in(0, y - 1), &in(0, y), &in(0, y + 1)};
+  float* dst = &out(0, y);
+  const Floats inf = Floats{} + std::numeric_limits<float>::infinity();
+  const Floats nan = Floats{} + kNaN;
+  int x0 = 1;
+  for (; x0 + kLanes < w; x0 += kLanes) {
+    Floats v[9];
+    Ints n = Ints{};
+    for (int r = 0; r < 3; ++r)
+      for (int dx = -1; dx <= 1; ++dx) {
+        Floats a;
+        std::memcpy(&a, rows[r] + x0 + dx, sizeof a);
+        const Ints finite = finite_lanes(a);
+        n -= finite;
+        v[3 * r + dx + 1] = finite ? a : inf;
+      }
+    sort9(v);
+    const Ints lower_rank = (n - 1) >> 1, upper_rank = n >> 1;  // (n − 1) / 2 and n / 2
+    Floats lower = v[0], upper = v[0];
+    for (int i = 1; i < 9; ++i) {
+      lower = lower_rank == i ? v[i] : lower;
+      upper = upper_rank == i ? v[i] : upper;
     }
-    const Sorted3 &l = columns[x - 1], &m = columns[x], &r = columns[x + 1];
-    out(x, y) = median3(std::max({l.lo, m.lo, r.lo}), median3(l.mid, m.mid, r.mid),
-                        std::min({l.hi, m.hi, r.hi}));
+    const Floats median = (n & 1) != 0 ? upper : 0.5f * (lower + upper);
+    Floats centre;
+    std::memcpy(&centre, rows[1] + x0, sizeof centre);
+    const Floats result = finite_lanes(centre) ? median : nan;
+    std::memcpy(dst + x0, &result, sizeof result);
   }
+  for (int x = 0; x < w; x = x == 0 ? x0 : x + 1)
+    if (std::isfinite(in(x, y))) out(x, y) = median_of_finite(in, x, y);
 }
 
 }  // namespace
@@ -81,8 +116,6 @@ ImageF median3x3(const ImageF& in, int threads) {
   if (threads <= 0) threads = omp_get_max_threads();
 #pragma omp parallel num_threads(threads)
   {
-    std::vector<Sorted3> columns(w);
-    std::vector<std::uint8_t> finite(w);
 #pragma omp for schedule(static)
     for (int y = 0; y < h; ++y) {
       if (y == 0 || y == h - 1) {
@@ -90,7 +123,7 @@ ImageF median3x3(const ImageF& in, int threads) {
           if (std::isfinite(in(x, y))) out(x, y) = median_of_finite(in, x, y);
         continue;
       }
-      median_row(in, y, columns, finite, out);
+      with_simd([&] { median_row(in, y, out); });
     }
   }
   return out;

@@ -4,9 +4,14 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <random>
+#include <vector>
 
+#include "diastereo/core/simd.hpp"
 #include "diastereo/stereo/selection.hpp"
 
 namespace diastereo::stereo {
@@ -28,6 +33,55 @@ TEST(Median, IgnoresNanAndKeepsHoles) {
   const ImageF r = median3x3(ramp);
   EXPECT_FLOAT_EQ(r(3, 2), 3.0f);  // a ramp is its own median
   EXPECT_FLOAT_EQ(r(0, 2), 0.5f);  // the edge: {0, 0, 0, 1, 1, 1}
+}
+
+// The median of the finite values of the 3×3 block, written the plain way.
+float reference_median(const ImageF& in, int x, int y) {
+  std::vector<float> v;
+  for (int yy = std::max(0, y - 1); yy <= std::min(in.height() - 1, y + 1); ++yy)
+    for (int xx = std::max(0, x - 1); xx <= std::min(in.width() - 1, x + 1); ++xx)
+      if (std::isfinite(in(xx, yy))) v.push_back(in(xx, yy));
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5f * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Rows are done sixteen pixels a register: widths around multiples of 16, every count of
+// finite neighbours (NaN and ±inf holes of every density), and every instruction set, against
+// the plain median, bit for bit.
+TEST(Median, EveryPixelIsThePlainMedianOfItsFiniteNeighbours) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> value(-40.0f, 40.0f), chance(0.0f, 1.0f);
+  int compared = 0;
+  for (const int width : {17, 18, 33, 50, 64, 71})
+    for (const float holes : {0.0f, 0.2f, 0.5f, 0.85f}) {
+      ImageF d(width, 7);
+      for (float& v : d.values()) {
+        const float c = chance(rng);
+        v = c < holes ? (c < holes / 8 ? std::numeric_limits<float>::infinity() : NAN)
+                      : std::round(value(rng) * 4) / 4;  // ties, so equal values are sorted too
+      }
+      for (const SimdLevel level : {SimdLevel::Baseline, SimdLevel::Avx2, SimdLevel::Avx512}) {
+        if (level > detected_simd_level()) continue;
+        set_simd_level_override(level);
+        const ImageF m = median3x3(d, 2);
+        for (int y = 0; y < d.height(); ++y)
+          for (int x = 0; x < width; ++x) {
+            SCOPED_TRACE(testing::Message() << to_string(level) << ", width " << width << ", holes "
+                                            << holes << ", pixel " << x << ", " << y);
+            if (!std::isfinite(d(x, y))) {
+              EXPECT_TRUE(std::isnan(m(x, y)));
+              continue;
+            }
+            const float expected = reference_median(d, x, y);
+            EXPECT_EQ(std::memcmp(&expected, &m(x, y), sizeof expected), 0)
+                << expected << " against " << m(x, y);
+            ++compared;
+          }
+      }
+      set_simd_level_override(std::nullopt);
+    }
+  EXPECT_GT(compared, 2000);
 }
 
 TEST(LeftRight, KeepsConsistentPairsAndRejectsTheRest) {
