@@ -722,10 +722,11 @@ int waiting_bytes(const std::vector<SweepPlan>& groups, const AggregationOptions
 }
 
 // Hands the rows of a complete volume to the consumer.
-void hand_over_rows(const AggregatedVolume& volume, const RowConsumer& consume, int threads) {
+void hand_over_rows(AggregatedVolume& volume, const RowConsumer& consume, int threads) {
 #pragma omp parallel for schedule(static) num_threads(threads)
   for (int y = 0; y < volume.height; ++y)
-    consume({y, volume.at(0, y), &volume, omp_get_thread_num()});
+    consume({y, volume.sum.data() + static_cast<std::size_t>(y) * volume.width * volume.span,
+             &volume, omp_get_thread_num()});
 }
 
 // Both entry points: with a consumer, the rows go to it (from the last row group when every

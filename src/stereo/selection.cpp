@@ -46,25 +46,26 @@ constexpr std::uint8_t kNoConfidence = 255;
 constexpr std::int16_t kNone = std::numeric_limits<std::int16_t>::max();
 
 // One row of the scores the selection compares, S or S − (passes − 1)·C, as 16-bit values
-// (0 ≤ (passes − 1)·C ≤ S < 2^15, so both fit), computed once and shared by both views.
-// Slots past a pixel's window get kNone, so that no winner can come from them.
-void row_scores(const AggregatedRow& row, const CostVolume& c, const DisparityWindows& win,
-                int weight, std::int16_t* out) {
+// (0 ≤ (passes − 1)·C ≤ S < 2^15, so both fit), computed once and shared by both views: S is
+// the row itself (the default: no copy), S − (passes − 1)·C goes to `scratch`. Slots past a
+// pixel's window get kNone, so that no winner can come from them.
+const std::int16_t* row_scores(const AggregatedRow& row, const CostVolume& c,
+                               const DisparityWindows& win, int weight, std::int16_t* scratch) {
   const AggregatedVolume& v = *row.volume;
   const int y = row.y;
   const std::size_t n = static_cast<std::size_t>(v.width) * v.span;
   const std::int16_t* sum = row.sums;
   const std::uint8_t* cost = c.at(0, y);
   const auto w = static_cast<std::int16_t>(weight);
-  if (w == 0)  // plain S (the default): no pass over the costs
-    std::copy(sum, sum + n, out);
-  else
+  std::int16_t* out = w == 0 ? row.sums : scratch;
+  if (w != 0)
     for (std::size_t i = 0; i < n; ++i) out[i] = static_cast<std::int16_t>(sum[i] - w * cost[i]);
   for (int x = 0; x < v.width; ++x) {
     const std::size_t i = win.index(x, y);
     std::int16_t* s = out + static_cast<std::size_t>(x) * v.span;
     std::fill(s + (win.hi[i] - win.lo[i] + 1), s + v.span, kNone);
   }
+  return out;
 }
 
 std::int16_t lowest(const std::int16_t* v, int begin, int end) {
@@ -225,11 +226,21 @@ void select_right_row(const std::int16_t* scores, const DisparityWindows& win,
                       std::vector<std::int16_t>& from, ImageF& right) {
   const int w = win.width;
   std::fill(best.begin(), best.end(), kNone);
+  const bool wide = simd_level() == SimdLevel::Avx512;
   for (int xl = 0; xl < w; ++xl) {
     if (!left_valid(xl, y)) continue;
     const int base = xl - win.lo[win.index(xl, y)];
-    kernels::offer_to_right(scores + static_cast<std::size_t>(xl) * win.span, win.span, base,
-                            static_cast<std::int16_t>(xl), best.data() + pad, from.data() + pad);
+    const std::int16_t* s = scores + static_cast<std::size_t>(xl) * win.span;
+    const auto who = static_cast<std::int16_t>(xl);
+    int done = 0;
+#ifdef DIASTEREO_WIDE_KERNELS
+    if (wide)
+      done = kernels::offer_to_right_avx512(s, win.span, base, who, best.data() + pad,
+                                            from.data() + pad);
+#else
+    (void)wide;
+#endif
+    kernels::offer_to_right(s, win.span, base, who, best.data() + pad, from.data() + pad, done);
   }
   for (int xr = 0; xr < w; ++xr) {
     right(xr, y) = kNaN;
@@ -248,7 +259,7 @@ void select_right_row(const std::int16_t* scores, const DisparityWindows& win,
 }  // namespace
 
 struct RowSelection::Scratch {
-  std::vector<std::int16_t> scores;      // one row of S or S − (passes − 1)·C
+  std::vector<std::int16_t> scores;      // one row of S − (passes − 1)·C (overcount fix only)
   std::vector<std::int16_t> best, from;  // the right view's winners, padded
   std::size_t not_unique = 0;
 };
@@ -279,17 +290,15 @@ void RowSelection::select_row(const AggregatedRow& row) {
   // Offers reach right pixels xl − lo − k: up to d_max + span before the image and −d_min
   // after it.
   const int pad = windows_.span + std::max(std::abs(windows_.d_min), std::abs(windows_.d_max)) + 8;
-  if (s.scores.empty()) {
-    s.scores.resize(static_cast<std::size_t>(w) * windows_.span);
-    s.best.resize(w + 2 * pad), s.from.resize(w + 2 * pad);
-  }
   const int weight = options_.overcount_fix ? row.volume->passes - 1 : 0;
+  if (s.best.empty()) s.best.resize(w + 2 * pad), s.from.resize(w + 2 * pad);
+  if (weight != 0 && s.scores.empty()) s.scores.resize(static_cast<std::size_t>(w) * windows_.span);
   with_simd([&] {
-    row_scores(row, costs_, windows_, weight, s.scores.data());
-    select_left_row(*row.volume, costs_, s.scores.data(), windows_, left_valid_, options_, row.y,
-                    out_, s.not_unique);
-    select_right_row(s.scores.data(), windows_, left_valid_, right_valid_, options_, row.y, pad,
-                     s.best, s.from, out_.right);
+    const std::int16_t* scores = row_scores(row, costs_, windows_, weight, s.scores.data());
+    select_left_row(*row.volume, costs_, scores, windows_, left_valid_, options_, row.y, out_,
+                    s.not_unique);
+    select_right_row(scores, windows_, left_valid_, right_valid_, options_, row.y, pad, s.best,
+                     s.from, out_.right);
   });
 }
 

@@ -241,11 +241,12 @@ namespace diastereo::stereo::kernels {
 // base − k, base = xl − lo(xl). Each right pixel keeps the lowest offer (ties: the earliest
 // left pixel) and who made it. `best` and `from` are indexed by right pixel and must have room
 // for every base − k, inside the image or not. Scores of impossible slots must be int16 max.
+// `start` (a multiple of 8): the slots before it are already offered.
 inline void offer_to_right(const std::int16_t* s, int span, int base, std::int16_t xl,
-                           std::int16_t* best, std::int16_t* from) {
+                           std::int16_t* best, std::int16_t* from, int start = 0) {
 #if defined(__SSE2__)
   const __m128i who = _mm_set1_epi16(xl);
-  for (int k0 = 0; k0 < span; k0 += 8) {
+  for (int k0 = start; k0 < span; k0 += 8) {
     // Slots k0 … k0 + 7 go to right pixels base − k0 … base − k0 − 7: reversed, they are
     // eight consecutive right pixels starting at base − k0 − 7.
     __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(s + k0));
@@ -260,7 +261,7 @@ inline void offer_to_right(const std::int16_t* s, int span, int base, std::int16
                      _mm_or_si128(_mm_and_si128(better, who), _mm_andnot_si128(better, owner)));
   }
 #else
-  for (int k = 0; k < span; ++k)
+  for (int k = start; k < span; ++k)
     if (s[k] < best[base - k]) best[base - k] = s[k], from[base - k] = xl;
 #endif
 }

@@ -130,6 +130,33 @@ __attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const st
     if (v[b] == static_cast<std::uint8_t>(value)) return static_cast<std::uint16_t>(b);
   return static_cast<std::uint16_t>(span);
 }
+
+// offer_to_right (sgm_kernels.hpp) 32 slots a register: slots k0 … k0 + 31 go to the right
+// pixels base − k0 − 31 … base − k0, reversed. Returns how many slots it offered (a multiple of
+// 32); the 8-slot kernel offers the rest. Each slot of one left pixel goes to its own right
+// pixel, so the blocks' order does not matter, and ties keep the earlier left pixel as there.
+__attribute__((target("avx512f,avx512bw"))) inline int offer_to_right_avx512(const std::int16_t* s,
+                                                                             int span, int base,
+                                                                             std::int16_t xl,
+                                                                             std::int16_t* best,
+                                                                             std::int16_t* from) {
+  alignas(64) static constexpr std::uint16_t kReversed[32] = {
+      31, 30, 29, 28, 27, 26, 25, 24, 23, 22, 21, 20, 19, 18, 17, 16,
+      15, 14, 13, 12, 11, 10, 9,  8,  7,  6,  5,  4,  3,  2,  1,  0};
+  const __m512i reverse = _mm512_load_si512(kReversed);
+  const __m512i who = _mm512_set1_epi16(xl);
+  int k0 = 0;
+  for (; k0 + 32 <= span; k0 += 32) {
+    const __m512i v = _mm512_permutexvar_epi16(reverse, _mm512_loadu_si512(s + k0));
+    std::int16_t* b = best + (base - k0 - 31);
+    std::int16_t* f = from + (base - k0 - 31);
+    const __m512i current = _mm512_loadu_si512(b);
+    const __mmask32 better = _mm512_cmplt_epi16_mask(v, current);
+    _mm512_storeu_si512(b, _mm512_min_epi16(v, current));
+    _mm512_storeu_si512(f, _mm512_mask_mov_epi16(_mm512_loadu_si512(f), better, who));
+  }
+  return k0;
+}
 #endif
 
 }  // namespace diastereo::stereo::kernels

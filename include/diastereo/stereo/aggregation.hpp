@@ -30,9 +30,9 @@ struct AggregationOptions {
   int p1 = 8;              // penalties in cost units (already scaled to the census window)
   int p2 = 32;
   // Store L, and the rows waiting for their last pass group, in bytes wherever that is exact
-  // (L: SGM with max cost + 2 P2 ≤ 254, the defaults by far; the rows: waiting_sum_bytes): twice the lanes
-  // per register and half the memory traffic, the same sums bit for bit. false keeps 16 bits (the
-  // tests compare both).
+  // (L: SGM with max cost + 2 P2 ≤ 254, the defaults by far; the rows: waiting_sum_bytes): twice
+  // the lanes per register and half the memory traffic, the same sums bit for bit. false keeps 16
+  // bits (the tests compare both).
   bool byte_storage = true;
 };
 
@@ -67,7 +67,9 @@ AggregatedVolume aggregate_costs(const CostVolume& costs, const DisparityWindows
 // One row of final sums, handed over while aggregate_costs_by_row runs.
 struct AggregatedRow {
   int y = 0;
-  const std::int16_t* sums = nullptr;        // S(x, y, k) at sums[x · span + k]
+  // S(x, y, k) at sums[x · span + k]. The consumer may overwrite them (the selection marks the
+  // slots past each pixel's window there instead of copying the row).
+  std::int16_t* sums = nullptr;
   const AggregatedVolume* volume = nullptr;  // shape, passes, and pass_best (final for row y)
   int thread = 0;  // 0 … threads − 1: the worker calling, for per-thread scratch
 };
