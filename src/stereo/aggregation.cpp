@@ -37,6 +37,8 @@ int wide_register_bytes(SimdLevel level) {
 // costs was a quarter of the aggregation's time). So the vectors a few pixels ahead are asked
 // for in advance.
 constexpr int kPrefetchAhead = 4;
+// The commits add or copy a vector in a few ns: they ask further ahead.
+constexpr int kCommitAhead = 16;
 
 void prefetch(const void* p, std::size_t bytes, bool for_writing) {
   const char* c = static_cast<const char*>(p);
@@ -539,8 +541,8 @@ class GroupRunner {
     for (int i = 0; i < length_; ++i) {
       const int position = in_memory_order(i);
       S* __restrict sum = sums + pixel_at(position, line).index * span_;
-      if (i + kPrefetchAhead < length_)
-        prefetch(sums + pixel_at(in_memory_order(i + kPrefetchAhead), line).index * span_,
+      if (i + kCommitAhead < length_)
+        prefetch(sums + pixel_at(in_memory_order(i + kCommitAhead), line).index * span_,
                  span_ * sizeof(S), true);
       const T* __restrict total = total_at(position);
       // Two loops rather than one with a condition inside, and the span in a local (a byte
@@ -578,8 +580,8 @@ class GroupRunner {
         continue;
       }
       const S* sum = sums + px.index * span_;
-      if (i + kPrefetchAhead < length_)
-        prefetch(sums + pixel_at(in_memory_order(i + kPrefetchAhead), line).index * span_,
+      if (i + kCommitAhead < length_)
+        prefetch(sums + pixel_at(in_memory_order(i + kCommitAhead), line).index * span_,
                  span_ * sizeof(S), false);
       const int n = span_;
       for (int k = 0; k < n; ++k) dst[k] = static_cast<std::int16_t>(sum[k] + total[k]);
