@@ -218,6 +218,30 @@ void mark_rims_on_line(const float* line, std::ptrdiff_t step, int n, bool backw
   }
 }
 
+// The same test down (or up) every column at once, row after row: memory is read in order,
+// where walking one column at a time strides the whole image per column (2.7 ms of a
+// 634 × 636 map, against 0.9 for its rows).
+void mark_rims_on_columns(const ImageF& disparity, bool backwards, double jump, int reach,
+                          std::vector<unsigned char>& marks) {
+  const int w = disparity.width(), h = disparity.height();
+  std::vector<float> previous(w, kNaN);
+  std::vector<int> previous_at(w, 0);
+  for (int k = 0; k < h; ++k) {
+    const int y = backwards ? h - 1 - k : k;
+    const float* row = disparity.data() + std::ptrdiff_t(y) * w;
+    unsigned char* row_marks = marks.data() + std::ptrdiff_t(y) * w;
+    for (int x = 0; x < w; ++x) {
+      const float d = row[x];
+      if (!std::isfinite(d)) continue;
+      if (std::isfinite(previous[x]) && std::abs(y - previous_at[x]) - 1 <= reach &&
+          double(d) > double(previous[x]) + jump)
+        row_marks[x] = 1;
+      previous[x] = d;
+      previous_at[x] = y;
+    }
+  }
+}
+
 }  // namespace
 
 std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach) {
@@ -229,7 +253,7 @@ std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach) {
     for (int y = 0; y < h; ++y)
       mark_rims_on_line(data + std::ptrdiff_t(y) * w, 1, w, backwards, jump, reach, marks,
                         std::ptrdiff_t(y) * w);
-    for (int x = 0; x < w; ++x) mark_rims_on_line(data + x, w, h, backwards, jump, reach, marks, x);
+    mark_rims_on_columns(disparity, backwards, jump, reach, marks);
   }
   // Applied after all four scans, so that a removed rim does not expose the next pixel.
   std::size_t rejected = 0;
