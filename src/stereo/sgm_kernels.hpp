@@ -1,8 +1,11 @@
 #pragma once
 // The innermost loops of the SGM recursion (private to the stereo module). On x86-64 they are
-// written with SSE2 intrinsics — the architecture's baseline, so no -march and no dispatch —
-// because the fused form below (all passes of a pixel in one loop over d, as OpenCV's SGBM
-// does) is what GCC does not find by itself; elsewhere they are plain loops.
+// written with SSE2 intrinsics — the architecture's baseline, so no -march — because the fused
+// form below (all passes of a pixel in one loop over d, as OpenCV's SGBM does) is what GCC does
+// not find by itself; elsewhere they are plain loops. Intrinsics keep their width in the AVX2
+// and AVX-512 copies of the call tree (core/simd.hpp), so the byte kernel, the argmin search
+// and the right view's offers run the slots they can on wider registers first
+// (sgm_wide_kernels.hpp), when the caller says the CPU has them.
 
 #include <algorithm>
 #include <cstdint>
