@@ -44,10 +44,12 @@ diastereo_add_module(stereo DEPS diastereo_rectify diastereo_io)
 # The AVX2 / AVX-512 copies of the hot loops (core/simd.hpp) must write the bytes the SSE2 build
 # writes: no fused multiply-add contraction where a target offers FMA.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  # The wide kernels' generic vectors (src/stereo/sgm_wide_kernels.hpp) live only inside inlined
-  # code; no vector crosses a call, so GCC's notes on their calling convention do not apply.
-  target_compile_options(diastereo_stereo PRIVATE -ffp-contract=off -Wno-psabi)
+  target_compile_options(diastereo_stereo PRIVATE -ffp-contract=off)
 endif()
+# The generic vectors of the wide kernels and the median (src/stereo/sgm_wide_kernels.hpp,
+# filters.cpp) live only inside inlined code of this module; no vector crosses a call between
+# objects, so the compilers' notes on their calling convention do not apply (GCC and clang).
+target_compile_options(diastereo_stereo PRIVATE -Wno-psabi)
 diastereo_add_module(dsm DEPS diastereo_io diastereo_core Eigen3::Eigen nlohmann_json::nlohmann_json)
 diastereo_add_module(eval DEPS diastereo_rectify diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(triangulate DEPS diastereo_rectify diastereo_rpc diastereo_io)

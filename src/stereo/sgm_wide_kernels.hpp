@@ -12,13 +12,17 @@
 #include <cstring>
 #include <type_traits>
 
-#if defined(__GNUC__) && defined(__x86_64__)
+#include "diastereo/core/simd.hpp"
+
+// Only where the AVX2 / AVX-512 copies exist (GCC on x86-64): elsewhere simd_level() is the
+// baseline, and no caller would pick a wide kernel.
+#ifdef DIASTEREO_SIMD_DISPATCH
 #include <immintrin.h>
 #endif
 
 namespace diastereo::stereo::kernels {
 
-#if defined(__GNUC__) && defined(__x86_64__)
+#ifdef DIASTEREO_SIMD_DISPATCH
 #define DIASTEREO_WIDE_KERNELS 1
 
 struct Wide32 {
