@@ -291,10 +291,16 @@ class GroupRunner {
         line_total_(static_cast<std::size_t>(length_) * span_),
         scratch_(span_, stride_) {
     plan_forward_passes();
-    const std::size_t line_values = static_cast<std::size_t>(length_) * stride_;
     for (std::size_t p = 0; p < plan.passes.size(); ++p) {
-      buffers_[p].assign(kRing * line_values, kUnreachable<L>);  // guards stay kUnreachable
-      minima_[p].assign(static_cast<std::size_t>(kRing) * length_, 0);
+      bool along_only = true;
+      for (const Neighbour& n : plan.passes[p].neighbours) along_only &= n.across == 0;
+      along_line_only_.push_back(along_only);
+      // A pass that looks only along its line needs the previous pixel, not the previous line:
+      // two vectors instead of two lines (the line buffers are the aggregation's working set,
+      // 1.7 MB for SGM-8 at 634 px × 320 slots: more than a 1 MB L2).
+      const std::size_t vectors = along_only ? kRing : static_cast<std::size_t>(kRing) * length_;
+      buffers_[p].assign(vectors * stride_, kUnreachable<L>);  // guards stay kUnreachable
+      minima_[p].assign(vectors, 0);
     }
   }
 
@@ -327,12 +333,17 @@ class GroupRunner {
     return {x, y, windows_.index(x, y)};
   }
 
+  // Where L_r of (position, line) is kept: a ring of kRing lines, or of kRing pixels for a pass
+  // along the line only.
+  std::size_t vector_index(std::size_t pass, int line, int position) const {
+    if (along_line_only_[pass]) return static_cast<std::size_t>(position % kRing);
+    return static_cast<std::size_t>(line % kRing) * length_ + position;
+  }
   L* slots(std::size_t pass, int line, int position) {
-    return buffers_[pass].data() +
-           (static_cast<std::size_t>(line % kRing) * length_ + position) * stride_ + kGuard;
+    return buffers_[pass].data() + vector_index(pass, line, position) * stride_ + kGuard;
   }
   std::int16_t& minimum(std::size_t pass, int line, int position) {
-    return minima_[pass][static_cast<std::size_t>(line % kRing) * length_ + position];
+    return minima_[pass][vector_index(pass, line, position)];
   }
   T* total_at(int position) {
     return line_total_.data() + static_cast<std::size_t>(position) * span_;
@@ -596,7 +607,8 @@ class GroupRunner {
   ProgressCounter& progress_;
   const std::int16_t p1_, p2_;
   const int span_, stride_, lines_, length_;
-  std::vector<std::vector<L>> buffers_;            // per pass: kRing lines × length × stride
+  std::vector<std::vector<L>> buffers_;            // per pass: vector_index × stride
+  std::vector<std::uint8_t> along_line_only_;      // per pass: no neighbour on another line
   std::vector<std::vector<std::int16_t>> minima_;  // per pass: kRing lines × length
   std::vector<T> line_total_;                      // Σ of the group's passes, length × span
   std::vector<std::int16_t> row_;  // a finished row handed to the consumer, x × span
@@ -655,16 +667,20 @@ int aggregation_passes(const AggregationOptions& options) {
 
 std::size_t aggregation_scratch_bytes(int width, int height, int span,
                                       const AggregationOptions& options, int threads) {
-  // The groups of a phase run at once: each pass holds kRing lines of L and minima, each group
-  // a line of totals and its scratch (at most one group per pass) and, scanning rows, a row
-  // to hand over; each line a lock.
+  // The groups of a phase run at once: each pass holds kRing lines of L and minima (kRing
+  // pixels for a pass along its line only), each group a line of totals and its scratch (at
+  // most one group per pass) and, scanning rows, a row to hand over; each line a lock.
   std::size_t largest = 0;
   for (const bool rows : {true, false}) {
     std::size_t bytes = 0;
     for (const SweepPlan& group : split_into_groups(plan_for(options), threads)) {
       if (group.order.row_major != rows) continue;
       const std::size_t length = rows ? width : height, lines = rows ? height : width;
-      bytes += group.passes.size() * kRing * length * (span + 2 * kGuard + 1) * 2;
+      for (const PassPlan& pass : group.passes) {
+        const bool along_only = std::all_of(pass.neighbours.begin(), pass.neighbours.end(),
+                                            [](const Neighbour& n) { return n.across == 0; });
+        bytes += kRing * (along_only ? 1 : length) * (span + 2 * kGuard + 1) * 2;
+      }
       bytes += length * span * 2 + (kMaxFusedPasses + 1) * (span + 2 * kGuard) * 2;
       if (rows) bytes += length * span * 2;  // the row it hands to a consumer
       bytes += lines * (sizeof(std::mutex) + 1);
