@@ -309,6 +309,13 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
                                           std::string::npos;
                                  }),
                   methods.end());
+  if (methods.empty()) {
+    std::fprintf(stderr,
+                 "stereo_bench: --methods %s names none of ours-sgm8, opencv-HH, opencv-3WAY, "
+                 "ours-sgm5, opencv-SGBM, ours-mgm8\n",
+                 only.c_str());
+    std::exit(2);
+  }
   const fs::path pair_dir = work / ("child-" + p.name);
   save_for_child(p, pair_dir);
   const double pd = double(p.left.width()) * p.left.height() * (p.d_max - p.d_min + 1);

@@ -70,6 +70,15 @@ struct PassPlan {
   std::vector<Neighbour> neighbours;
   bool backwards = false;  // scans each line from its end (only for a single (+1, 0) neighbour)
   int index = 0;           // where its per-pixel argmin goes in AggregatedVolume::pass_best
+
+  // No neighbour on another line: the pass needs the previous pixel, not the previous line,
+  // and keeps kRing vectors instead of kRing lines (the line buffers are the aggregation's
+  // working set, 1.7 MB for SGM-8 at 634 px × 320 slots with lines for all: more than a 1 MB
+  // L2).
+  bool along_line_only() const {
+    return std::all_of(neighbours.begin(), neighbours.end(),
+                       [](const Neighbour& n) { return n.across == 0; });
+  }
 };
 
 struct SweepPlan {
@@ -292,12 +301,8 @@ class GroupRunner {
         scratch_(span_, stride_) {
     plan_forward_passes();
     for (std::size_t p = 0; p < plan.passes.size(); ++p) {
-      bool along_only = true;
-      for (const Neighbour& n : plan.passes[p].neighbours) along_only &= n.across == 0;
+      const bool along_only = plan.passes[p].along_line_only();
       along_line_only_.push_back(along_only);
-      // A pass that looks only along its line needs the previous pixel, not the previous line:
-      // two vectors instead of two lines (the line buffers are the aggregation's working set,
-      // 1.7 MB for SGM-8 at 634 px × 320 slots: more than a 1 MB L2).
       const std::size_t vectors = along_only ? kRing : static_cast<std::size_t>(kRing) * length_;
       buffers_[p].assign(vectors * stride_, kUnreachable<L>);  // guards stay kUnreachable
       minima_[p].assign(vectors, 0);
@@ -609,7 +614,7 @@ class GroupRunner {
   const int span_, stride_, lines_, length_;
   std::vector<std::vector<L>> buffers_;            // per pass: vector_index × stride
   std::vector<std::uint8_t> along_line_only_;      // per pass: no neighbour on another line
-  std::vector<std::vector<std::int16_t>> minima_;  // per pass: kRing lines × length
+  std::vector<std::vector<std::int16_t>> minima_;  // per pass: one per vector_index
   std::vector<T> line_total_;                      // Σ of the group's passes, length × span
   std::vector<std::int16_t> row_;  // a finished row handed to the consumer, x × span
   Scratch scratch_;
@@ -676,11 +681,8 @@ std::size_t aggregation_scratch_bytes(int width, int height, int span,
     for (const SweepPlan& group : split_into_groups(plan_for(options), threads)) {
       if (group.order.row_major != rows) continue;
       const std::size_t length = rows ? width : height, lines = rows ? height : width;
-      for (const PassPlan& pass : group.passes) {
-        const bool along_only = std::all_of(pass.neighbours.begin(), pass.neighbours.end(),
-                                            [](const Neighbour& n) { return n.across == 0; });
-        bytes += kRing * (along_only ? 1 : length) * (span + 2 * kGuard + 1) * 2;
-      }
+      for (const PassPlan& pass : group.passes)
+        bytes += kRing * (pass.along_line_only() ? 1 : length) * (span + 2 * kGuard + 1) * 2;
       bytes += length * span * 2 + (kMaxFusedPasses + 1) * (span + 2 * kGuard) * 2;
       if (rows) bytes += length * span * 2;  // the row it hands to a consumer
       bytes += lines * (sizeof(std::mutex) + 1);

@@ -198,21 +198,23 @@ std::size_t reject_unmatched(ImageF& disparity, const ImageU8& right_valid) {
 
 namespace {
 
-// Marks, on one line of n pixels `step` apart, each finite pixel whose nearest finite pixel
-// before it (at most reach + 1 px back) is more than `jump` below it; `backwards` scans from
-// the far end.
-void mark_rims_on_line(const float* line, std::ptrdiff_t step, int n, bool backwards, double jump,
-                       int reach, std::vector<unsigned char>& marks, std::ptrdiff_t first_index) {
+// Whether finite d is a rim: the nearest finite pixel before it on its line, `distance` px
+// away (previous NaN: none), is at most reach + 1 px back and more than `jump` below it.
+// Written as distance − 1 <= reach: reach + 1 would overflow at INT_MAX.
+bool is_rim(float d, float previous, int distance, double jump, int reach) {
+  return std::isfinite(previous) && distance - 1 <= reach && double(d) > double(previous) + jump;
+}
+
+// Marks the rims of one row; `backwards` scans it from its end.
+void mark_rims_on_row(const float* row, int n, bool backwards, double jump, int reach,
+                      unsigned char* marks) {
   float previous = kNaN;
   int previous_at = 0;
   for (int k = 0; k < n; ++k) {
     const int i = backwards ? n - 1 - k : k;
-    const float d = line[i * step];
+    const float d = row[i];
     if (!std::isfinite(d)) continue;
-    // Written as distance − 1 <= reach: reach + 1 would overflow at INT_MAX.
-    if (std::isfinite(previous) && std::abs(i - previous_at) - 1 <= reach &&
-        double(d) > double(previous) + jump)
-      marks[std::size_t(first_index + i * step)] = 1;
+    if (is_rim(d, previous, std::abs(i - previous_at), jump, reach)) marks[i] = 1;
     previous = d;
     previous_at = i;
   }
@@ -233,9 +235,7 @@ void mark_rims_on_columns(const ImageF& disparity, bool backwards, double jump, 
     for (int x = 0; x < w; ++x) {
       const float d = row[x];
       if (!std::isfinite(d)) continue;
-      if (std::isfinite(previous[x]) && std::abs(y - previous_at[x]) - 1 <= reach &&
-          double(d) > double(previous[x]) + jump)
-        row_marks[x] = 1;
+      if (is_rim(d, previous[x], std::abs(y - previous_at[x]), jump, reach)) row_marks[x] = 1;
       previous[x] = d;
       previous_at[x] = y;
     }
@@ -251,8 +251,8 @@ std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach) {
   const float* data = disparity.data();
   for (bool backwards : {false, true}) {
     for (int y = 0; y < h; ++y)
-      mark_rims_on_line(data + std::ptrdiff_t(y) * w, 1, w, backwards, jump, reach, marks,
-                        std::ptrdiff_t(y) * w);
+      mark_rims_on_row(data + std::ptrdiff_t(y) * w, w, backwards, jump, reach,
+                       marks.data() + std::ptrdiff_t(y) * w);
     mark_rims_on_columns(disparity, backwards, jump, reach, marks);
   }
   // Applied after all four scans, so that a removed rim does not expose the next pixel.
