@@ -142,8 +142,33 @@ struct Method {
   int paths = 8;
   bool opencv = false;
   bool mgm = false;
-  int cv_mode = 0;  // OpenCV's StereoSGBM mode
+  int cv_mode = 0;          // OpenCV's StereoSGBM mode
+  bool whole_width = false;  // OpenCV on the pair padded so that it matches every column
 };
+
+// Every method the bench knows. The "-whole" OpenCV runs get both images padded on the left by
+// d_max + 1 columns (on the right by −d_min): OpenCV leaves its first d_max + 1 columns
+// unmatched, so unpadded it evaluates fewer pixel-disparities than W × H × D (42 % of the
+// columns on the hard preset). Padded, it evaluates exactly W × H × D, which is what a user who
+// wants the whole map runs, and the work ours does.
+std::vector<Method> all_methods() {
+  using cv::StereoSGBM;
+  return {{"ours-sgm8", 8, false},
+          {"opencv-HH", 8, true, false, StereoSGBM::MODE_HH},
+          {"opencv-HH-whole", 8, true, false, StereoSGBM::MODE_HH, true},
+          {"opencv-3WAY", 8, true, false, StereoSGBM::MODE_SGBM_3WAY},
+          {"opencv-3WAY-whole", 8, true, false, StereoSGBM::MODE_SGBM_3WAY, true},
+          {"ours-sgm5", 5, false},
+          {"opencv-SGBM", 5, true, false, StereoSGBM::MODE_SGBM},
+          {"opencv-SGBM-whole", 5, true, false, StereoSGBM::MODE_SGBM, true},
+          {"ours-mgm8", 8, false, true}};
+}
+
+std::string method_names() {
+  std::string names;
+  for (const Method& m : all_methods()) names += (names.empty() ? "" : ", ") + m.name;
+  return names;
+}
 
 stereo::SgmOptions our_options(const Method& m) {
   stereo::SgmOptions o;  // the stage's defaults (sgm.hpp)
@@ -179,16 +204,24 @@ ImageF from_opencv(const cv::Mat& raw, int d_min, const ImageF& left) {
 // Runs one match; `seconds` is the call itself (no conversion), `stages` ours per stage.
 ImageF run_method(const Method& m, const Pair& p, int threads, double& seconds,
                   std::map<std::string, double>* stages = nullptr) {
-  const auto start = std::chrono::steady_clock::now();
-  ImageF out;
   if (m.opencv) {
     cv::setNumThreads(threads);
+    const int pad_left = m.whole_width ? std::max(p.d_max + 1, 0) : 0;
+    const int pad_right = m.whole_width ? std::max(-p.d_min, 0) : 0;
+    cv::Mat left8 = p.left8, right8 = p.right8;
+    if (m.whole_width) {  // outside the timing, as the 8-bit conversion is
+      cv::copyMakeBorder(p.left8, left8, 0, 0, pad_left, pad_right, cv::BORDER_REPLICATE);
+      cv::copyMakeBorder(p.right8, right8, 0, 0, pad_left, pad_right, cv::BORDER_REPLICATE);
+    }
+    const auto start = std::chrono::steady_clock::now();
     const cv::Ptr<cv::StereoSGBM> sgbm = make_sgbm(p, m.cv_mode);
     cv::Mat raw;
-    sgbm->compute(p.left8, p.right8, raw);
+    sgbm->compute(left8, right8, raw);
     seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    return from_opencv(raw, p.d_min, p.left);
+    return from_opencv(raw(cv::Rect(pad_left, 0, p.left8.cols, p.left8.rows)), p.d_min, p.left);
   }
+  const auto start = std::chrono::steady_clock::now();
+  ImageF out;
   const stereo::DisparityWindows windows =
       stereo::uniform_windows(p.left.width(), p.left.height(), p.d_min, p.d_max);
   stereo::SgmResult result =
@@ -214,8 +247,7 @@ long status_kb(const char* field) {
 
 double child_peak_mb(const fs::path& self, const fs::path& pair_dir, const Method& m, int threads) {
   const std::string command = quoted(self) + " --child " + quoted(pair_dir) + " " + m.name + " " +
-                              std::to_string(m.paths) + " " + std::to_string(m.opencv) + " " +
-                              std::to_string(m.mgm) + " " + std::to_string(threads);
+                              std::to_string(threads);
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return NAN;
   double kb = NAN;
@@ -234,8 +266,12 @@ void save_for_child(const Pair& p, const fs::path& dir) {
 
 int child_main(char** argv) {
   const fs::path dir = argv[2];
-  const Method m{argv[3], std::atoi(argv[4]), std::atoi(argv[5]) != 0, std::atoi(argv[6]) != 0};
-  const int threads = std::atoi(argv[7]);
+  const std::vector<Method> methods = all_methods();
+  const auto known = std::find_if(methods.begin(), methods.end(),
+                                  [&](const Method& m) { return m.name == argv[3]; });
+  if (known == methods.end()) return 2;
+  const Method m = *known;
+  const int threads = std::atoi(argv[4]);
   Pair p;
   p.left = io::read_raster(dir / "left.tif");
   p.right = io::read_raster(dir / "right.tif");
@@ -296,12 +332,7 @@ double agreement(const ImageF& a, const ImageF& b) {
 
 void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int runs,
                 const std::vector<int>& thread_counts, const std::string& only) {
-  std::vector<Method> methods = {{"ours-sgm8", 8, false},
-                                 {"opencv-HH", 8, true, false, cv::StereoSGBM::MODE_HH},
-                                 {"opencv-3WAY", 8, true, false, cv::StereoSGBM::MODE_SGBM_3WAY},
-                                 {"ours-sgm5", 5, false},
-                                 {"opencv-SGBM", 5, true, false, cv::StereoSGBM::MODE_SGBM},
-                                 {"ours-mgm8", 8, false, true}};
+  std::vector<Method> methods = all_methods();
   if (!only.empty())  // a comma-separated list of method names (for profiling one of them)
     methods.erase(std::remove_if(methods.begin(), methods.end(),
                                  [&](const Method& m) {
@@ -310,10 +341,8 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
                                  }),
                   methods.end());
   if (methods.empty()) {
-    std::fprintf(stderr,
-                 "stereo_bench: --methods %s names none of ours-sgm8, opencv-HH, opencv-3WAY, "
-                 "ours-sgm5, opencv-SGBM, ours-mgm8\n",
-                 only.c_str());
+    std::fprintf(stderr, "stereo_bench: --methods %s names none of %s\n", only.c_str(),
+                 method_names().c_str());
     std::exit(2);
   }
   const fs::path pair_dir = work / ("child-" + p.name);
@@ -348,7 +377,7 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
     Row& row = rows[i];
     row.median_s = median(times[i]);
     row.mpds = pd / row.median_s / 1e6;
-    row.computed_share = row.method.opencv ? opencv_columns / w : 1.0;
+    row.computed_share = row.method.opencv && !row.method.whole_width ? opencv_columns / w : 1.0;
     row.computed_mpds = row.mpds * row.computed_share;
     row.peak_mb = child_peak_mb(self, pair_dir, row.method, row.threads);
     if (p.has_truth) {
@@ -398,7 +427,9 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
   // 3WAY is OpenCV's fastest 8-direction-class mode (it scans 3 directions per row, then
   // combines); the bar for our 8 paths.
   const std::pair<const char*, const char*> compared[] = {
-      {"ours-sgm8", "opencv-HH"}, {"ours-sgm8", "opencv-3WAY"}, {"ours-sgm5", "opencv-SGBM"}};
+      {"ours-sgm8", "opencv-HH"},         {"ours-sgm8", "opencv-HH-whole"},
+      {"ours-sgm8", "opencv-3WAY"},       {"ours-sgm8", "opencv-3WAY-whole"},
+      {"ours-sgm5", "opencv-SGBM"},       {"ours-sgm5", "opencv-SGBM-whole"}};
   for (const auto& [ours, theirs] : compared)
     for (const Row& a : rows)
       for (const Row& b : rows) {
@@ -423,7 +454,7 @@ std::vector<int> parse_threads(const std::string& list) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc >= 8 && std::string(argv[1]) == "--child") return child_main(argv);
+  if (argc >= 5 && std::string(argv[1]) == "--child") return child_main(argv);
   std::string preset = "hard", keep, only;
   int size = 512, runs = 5;
   bool pleiades = false;

@@ -311,6 +311,7 @@ class GroupRunner {
 
   void run() {
     for (int line = 0; line < lines_; ++line) {
+      begin_line(line);
       run_line(line);
       commit_line(line);
       progress_.advance();
@@ -350,9 +351,7 @@ class GroupRunner {
   std::int16_t& minimum(std::size_t pass, int line, int position) {
     return minima_[pass][vector_index(pass, line, position)];
   }
-  T* total_at(int position) {
-    return line_total_.data() + static_cast<std::size_t>(position) * span_;
-  }
+  T* total_at(int position) { return line_base_ + position * line_step_; }
 
   // Re-aligns neighbour q's L vector to p's window (only with per-pixel bounds).
   const L* aligned(const L* q, int shift, std::vector<L>& buf) {
@@ -443,6 +442,44 @@ class GroupRunner {
     return kernels::first_slot_of(v, value, span_);
   }
 
+  // Where a forward pass of the fused kernel reads and writes along one line: the buffer
+  // indices (vector_index) of position 0, so that a pixel's are a couple of additions (the
+  // general lookup, per pass and pixel, was a tenth of the aggregation's time).
+  struct FusedCursor {
+    L* buffer;
+    std::int16_t* minima;
+    std::uint16_t* best;  // the pass's plane of AggregatedVolume::pass_best
+    std::size_t out_line, q_line;
+    int along;
+    bool ring;  // along the line only: vector_index is the position modulo kRing
+
+    std::size_t out_index(int position) const {
+      return ring ? static_cast<std::size_t>(position % kRing) : out_line + position;
+    }
+    std::size_t q_index(int position) const {
+      return ring ? static_cast<std::size_t>((position + along + kRing) % kRing)
+                  : q_line + position + along;
+    }
+  };
+
+  void prepare_cursors(int line) {
+    for (std::size_t i = 0; i < forward_.size(); ++i) {
+      const std::size_t p = forward_[i];
+      const Neighbour& n = plan_.passes[p].neighbours[0];
+      FusedCursor& c = cursors_[i];
+      c.buffer = buffers_[p].data() + kGuard;
+      c.minima = minima_[p].data();
+      c.best = out_.pass_best.data() +
+               static_cast<std::size_t>(plan_.passes[p].index) * costs_.width * costs_.height;
+      c.ring = along_line_only_[p] != 0;
+      c.along = n.along;
+      // Lines before the first are never read (fused_at): the index is then unused.
+      const int q_line = std::max(0, line + n.across);
+      c.out_line = static_cast<std::size_t>(line % kRing) * length_;
+      c.q_line = static_cast<std::size_t>(q_line % kRing) * length_;
+    }
+  }
+
   // All forward SGM passes of one interior pixel in one loop over the slots.
   void update_fused(int position, int line, const Pixel& px, bool accumulate) {
     const L* q[kMaxFusedPasses];
@@ -451,13 +488,16 @@ class GroupRunner {
     const int lo = windows_.uniform ? 0 : windows_.lo[px.index];
     const int r = static_cast<int>(forward_.size());
     for (int i = 0; i < r; ++i) {
-      const std::size_t p = forward_[i];
-      const Neighbour& n = plan_.passes[p].neighbours[0];
-      const int qpos = position + n.along, qline = line + n.across;
-      const int shift = windows_.uniform ? 0 : lo - windows_.lo[pixel_at(qpos, qline).index];
-      q[i] = aligned(slots(p, qline, qpos), shift, scratch_.shifted[i]);
-      q_min[i] = minimum(p, qline, qpos);
-      out[i] = slots(p, line, position);
+      const FusedCursor& c = cursors_[i];
+      const std::size_t qi = c.q_index(position);
+      q[i] = c.buffer + qi * stride_;
+      if (!windows_.uniform) {
+        const Neighbour& n = plan_.passes[forward_[i]].neighbours[0];
+        const int shift = lo - windows_.lo[pixel_at(position + n.along, line + n.across).index];
+        q[i] = aligned(q[i], shift, scratch_.shifted[i]);
+      }
+      q_min[i] = c.minima[qi];
+      out[i] = c.buffer + c.out_index(position) * stride_;
     }
     const std::uint8_t* cost = costs_.at(px.x, px.y);
     T* total = total_at(position);
@@ -470,9 +510,9 @@ class GroupRunner {
       default: fused_kernel<6>(q, q_min, cost, out, lowest, total, accumulate); break;
     }
     for (int i = 0; i < r; ++i) {
-      const std::size_t p = forward_[i];
-      minimum(p, line, position) = lowest[i];
-      store_best(plan_.passes[p], px, first_slot_of(out[i], lowest[i]));
+      const FusedCursor& c = cursors_[i];
+      c.minima[c.out_index(position)] = lowest[i];
+      c.best[px.index] = first_slot_of(out[i], lowest[i]);
     }
   }
 
@@ -505,6 +545,7 @@ class GroupRunner {
       accumulate = true;
     }
     if (forward_.empty()) return;
+    if (fusable_) prepare_cursors(line);
     for (int position = 0; position < length_; ++position) {
       const Pixel px = pixel_at(position, line);
       if (position + kPrefetchAhead < length_) {
@@ -518,11 +559,41 @@ class GroupRunner {
     }
   }
 
+  std::size_t lock_of(int line) const {
+    const Pixel first = pixel_at(0, line);
+    return plan_.order.row_major ? first.y : first.x;
+  }
+
+  // Where the line's total goes: the group's own line, or straight into the waiting sums when
+  // this group is the first to reach the row. It then holds the row's lock until the row is
+  // done, so that a group arriving later adds after it (it waits only where the sweeps
+  // meet). Saves copying each row's totals once (the waiting sums are bytes, as the totals).
+  void begin_line(int line) {
+    line_base_ = line_total_.data(), line_step_ = span_, direct_ = false;
+    if constexpr (std::is_same_v<T, std::uint8_t>) {
+      if (!locks_.narrow_sums || locks_.groups < 2 || locks_.earlier_phase ||
+          !plan_.order.row_major)
+        return;
+      const std::size_t lock = lock_of(line);
+      std::unique_lock<std::mutex> guard(locks_.locks[lock]);
+      if (locks_.added[lock] > 0) return;
+      claim_ = std::move(guard);
+      direct_ = true;
+      line_base_ = locks_.narrow_sums + pixel_at(0, line).index * span_;
+      line_step_ = plan_.order.sx > 0 ? span_ : -static_cast<std::ptrdiff_t>(span_);
+    }
+  }
+
   // Adds the line's total into S: the first group to finish the line writes it. The last one,
   // given a consumer, hands the line over instead.
   void commit_line(int line) {
     const Pixel first = pixel_at(0, line);
     const std::size_t lock = plan_.order.row_major ? first.y : first.x;
+    if (direct_) {  // written in place; this group is not the last (locks_.groups ≥ 2)
+      ++locks_.added[lock];
+      claim_.unlock();
+      return;
+    }
     bool stored, last;
     {
       std::lock_guard<std::mutex> guard(locks_.locks[lock]);
@@ -616,9 +687,14 @@ class GroupRunner {
   std::vector<std::uint8_t> along_line_only_;      // per pass: no neighbour on another line
   std::vector<std::vector<std::int16_t>> minima_;  // per pass: one per vector_index
   std::vector<T> line_total_;                      // Σ of the group's passes, length × span
+  T* line_base_ = nullptr;         // the current line's total at position 0 (begin_line)
+  std::ptrdiff_t line_step_ = 0;   // … and from one position to the next
+  bool direct_ = false;            // the total goes straight into the waiting sums
+  std::unique_lock<std::mutex> claim_;  // the current row's lock, held while direct_
   std::vector<std::int16_t> row_;  // a finished row handed to the consumer, x × span
   Scratch scratch_;
   std::vector<std::size_t> forward_;  // indices of the passes that scan forward
+  FusedCursor cursors_[kMaxFusedPasses] = {};  // the fused passes' on the current line
   bool fusable_ = false;
   int lowest_along_ = 0, highest_along_ = 0;
   const int wide_ = wide_register_bytes(simd_level());  // the byte kernel's register width

@@ -108,13 +108,17 @@ void median_row(const ImageF& in, int y, ImageF& out) {
     if (std::isfinite(in(x, y))) out(x, y) = median_of_finite(in, x, y);
 }
 
+// The threads a filter runs on: 0 means all.
+int team(int threads) {
+  return threads > 0 ? threads : omp_get_max_threads();
+}
+
 }  // namespace
 
 ImageF median3x3(const ImageF& in, int threads) {
   const int w = in.width(), h = in.height();
   ImageF out(w, h, 1, kNaN);
-  if (threads <= 0) threads = omp_get_max_threads();
-#pragma omp parallel num_threads(threads)
+#pragma omp parallel num_threads(team(threads))
   {
 #pragma omp for schedule(static)
     for (int y = 0; y < h; ++y) {
@@ -129,9 +133,10 @@ ImageF median3x3(const ImageF& in, int threads) {
   return out;
 }
 
-std::size_t left_right_check(ImageF& left, const ImageF& right, double tau) {
+std::size_t left_right_check(ImageF& left, const ImageF& right, double tau, int threads) {
   std::size_t rejected = 0;
   const int w = left.width();
+#pragma omp parallel for schedule(static) reduction(+ : rejected) num_threads(team(threads))
   for (int y = 0; y < left.height(); ++y)
     for (int u = 0; u < w; ++u) {
       const float d = left(u, y);
@@ -180,9 +185,10 @@ std::size_t remove_speckles(ImageF& disparity, int max_size, double max_differen
   return removed;
 }
 
-std::size_t reject_unmatched(ImageF& disparity, const ImageU8& right_valid) {
+std::size_t reject_unmatched(ImageF& disparity, const ImageU8& right_valid, int threads) {
   std::size_t rejected = 0;
   const int w = disparity.width();
+#pragma omp parallel for schedule(static) reduction(+ : rejected) num_threads(team(threads))
   for (int y = 0; y < disparity.height(); ++y)
     for (int u = 0; u < w; ++u) {
       const float d = disparity(u, y);
@@ -220,44 +226,57 @@ void mark_rims_on_row(const float* row, int n, bool backwards, double jump, int 
   }
 }
 
-// The same test down (or up) every column at once, row after row: memory is read in order,
-// where walking one column at a time strides the whole image per column (2.7 ms of a
+// The same test down (or up) the columns [x0, x1) at once, row after row: memory is read in
+// order, where walking one column at a time strides the whole image per column (2.7 ms of a
 // 634 × 636 map, against 0.9 for its rows).
-void mark_rims_on_columns(const ImageF& disparity, bool backwards, double jump, int reach,
-                          std::vector<unsigned char>& marks) {
+void mark_rims_on_columns(const ImageF& disparity, int x0, int x1, bool backwards, double jump,
+                          int reach, std::vector<unsigned char>& marks) {
   const int w = disparity.width(), h = disparity.height();
-  std::vector<float> previous(w, kNaN);
-  std::vector<int> previous_at(w, 0);
+  std::vector<float> previous(x1 - x0, kNaN);  // per column of the band
+  std::vector<int> previous_at(x1 - x0, 0);
   for (int k = 0; k < h; ++k) {
     const int y = backwards ? h - 1 - k : k;
     const float* row = disparity.data() + std::ptrdiff_t(y) * w;
     unsigned char* row_marks = marks.data() + std::ptrdiff_t(y) * w;
-    for (int x = 0; x < w; ++x) {
+    for (int x = x0; x < x1; ++x) {
       const float d = row[x];
       if (!std::isfinite(d)) continue;
-      if (is_rim(d, previous[x], std::abs(y - previous_at[x]), jump, reach)) row_marks[x] = 1;
-      previous[x] = d;
-      previous_at[x] = y;
+      const int c = x - x0;
+      if (is_rim(d, previous[c], std::abs(y - previous_at[c]), jump, reach)) row_marks[x] = 1;
+      previous[c] = d;
+      previous_at[c] = y;
     }
   }
 }
 
 }  // namespace
 
-std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach) {
+std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach, int threads) {
   if (!(jump > 0)) return 0;
   const int w = disparity.width(), h = disparity.height();
   std::vector<unsigned char> marks(disparity.size(), 0);
   const float* data = disparity.data();
-  for (bool backwards : {false, true}) {
+  // Each thread marks whole rows, then whole bands of columns: no two write the same mark.
+  // A band of 64 columns keeps a row's share one cache line of marks.
+  const int bands = (w + 63) / 64;
+#pragma omp parallel num_threads(team(threads))
+  {
+#pragma omp for schedule(static)
     for (int y = 0; y < h; ++y)
-      mark_rims_on_row(data + std::ptrdiff_t(y) * w, w, backwards, jump, reach,
-                       marks.data() + std::ptrdiff_t(y) * w);
-    mark_rims_on_columns(disparity, backwards, jump, reach, marks);
+      for (bool backwards : {false, true})
+        mark_rims_on_row(data + std::ptrdiff_t(y) * w, w, backwards, jump, reach,
+                         marks.data() + std::ptrdiff_t(y) * w);
+#pragma omp for schedule(static)
+    for (int b = 0; b < bands; ++b)
+      for (bool backwards : {false, true})
+        mark_rims_on_columns(disparity, 64 * b, std::min(w, 64 * (b + 1)), backwards, jump,
+                             reach, marks);
   }
   // Applied after all four scans, so that a removed rim does not expose the next pixel.
   std::size_t rejected = 0;
-  for (std::size_t i = 0; i < marks.size(); ++i)
+  const auto n = static_cast<std::ptrdiff_t>(marks.size());
+#pragma omp parallel for schedule(static) reduction(+ : rejected) num_threads(team(threads))
+  for (std::ptrdiff_t i = 0; i < n; ++i)
     if (marks[i]) disparity.data()[i] = kNaN, ++rejected;
   return rejected;
 }

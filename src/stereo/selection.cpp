@@ -89,10 +89,16 @@ struct Winner {
   std::int16_t runner_up = kNone;  // best at least two slots away
 };
 
-Winner left_winner(const std::int16_t* scores, int slots, bool runner_up) {
+Winner left_winner(const std::int16_t* scores, int slots, bool runner_up, bool wide) {
   Winner w;
   w.best = lowest(scores, 0, slots);
+#ifdef DIASTEREO_WIDE_KERNELS
+  w.slot = wide ? kernels::first_score_of_avx512(scores, slots, w.best)
+                : first_of(scores, slots, w.best);
+#else
+  (void)wide;
   w.slot = first_of(scores, slots, w.best);
+#endif
   if (runner_up)
     w.runner_up = std::min(lowest(scores, 0, std::max(0, w.slot - 1)),
                            lowest(scores, std::min(slots, w.slot + 2), slots));
@@ -179,6 +185,7 @@ void select_left_row(const AggregatedVolume& v, const CostVolume& c, const std::
                      const DisparityWindows& win, const ImageU8& left_valid,
                      const SelectionOptions& o, int y, Selection& out, std::size_t& not_unique) {
   const bool two_maps = !out.left_for_check.empty();
+  const bool wide = simd_level() == SimdLevel::Avx512;
   for (int x = 0; x < win.width; ++x, scores += win.span) {
     out.left(x, y) = kNaN;
     if (two_maps) out.left_for_check(x, y) = kNaN;
@@ -186,7 +193,7 @@ void select_left_row(const AggregatedVolume& v, const CostVolume& c, const std::
     if (!left_valid(x, y)) continue;
     const std::size_t i = win.index(x, y);
     const int slots = win.hi[i] - win.lo[i] + 1;
-    const Winner w = left_winner(scores, slots, o.uniqueness < 1.0);
+    const Winner w = left_winner(scores, slots, o.uniqueness < 1.0, wide);
     out.confidence(x, y) = static_cast<std::uint8_t>(agreeing_passes(v, x, y, w.slot));
     if (!unique_enough(w, o.uniqueness)) {
       ++not_unique;

@@ -34,19 +34,30 @@ std::size_t count_set(const ImageU8& mask) {
   return n;
 }
 
-std::size_t count_finite(const ImageF& image) {
+std::size_t count_finite(const ImageF& image, int threads) {
   std::size_t n = 0;
-  for (float v : image.values()) n += std::isfinite(v);
+  const float* v = image.data();
+  const auto size = static_cast<std::ptrdiff_t>(image.size());
+#pragma omp parallel for schedule(static) reduction(+ : n) num_threads(threads)
+  for (std::ptrdiff_t i = 0; i < size; ++i) n += std::isfinite(v[i]);
   return n;
 }
 
 // The left-right check's verdict, applied to `left`: pixels the check rejected in `checked`.
-std::size_t apply_rejections(const ImageF& checked, ImageF& left) {
-  std::size_t n = 0;
-  for (std::size_t i = 0; i < left.size(); ++i)
+void apply_rejections(const ImageF& checked, ImageF& left, int threads) {
+  const auto size = static_cast<std::ptrdiff_t>(left.size());
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::ptrdiff_t i = 0; i < size; ++i)
     if (!std::isfinite(checked.data()[i]) && std::isfinite(left.data()[i]))
-      left.data()[i] = std::numeric_limits<float>::quiet_NaN(), ++n;
-  return n;
+      left.data()[i] = std::numeric_limits<float>::quiet_NaN();
+}
+
+// No confidence where the post-processing left no disparity.
+void clear_confidence(const ImageF& disparity, ImageU8& confidence, int threads) {
+  const auto size = static_cast<std::ptrdiff_t>(disparity.size());
+#pragma omp parallel for schedule(static) num_threads(threads)
+  for (std::ptrdiff_t i = 0; i < size; ++i)
+    if (!std::isfinite(disparity.data()[i])) confidence.data()[i] = 255;
 }
 
 // s2p's order (docs/design/s2p-behaviour.md §4.2 step 6): median on both maps, left-right check,
@@ -57,22 +68,22 @@ void post_process(Selection& maps, const ImageU8& right_valid, const SgmOptions&
                   SgmStats& stats) {
   const bool two_maps = !maps.left_for_check.empty();
   if (o.median) {
-    const std::size_t before = count_finite(maps.left);
+    const std::size_t before = count_finite(maps.left, threads);
     maps.left = median3x3(maps.left, threads);
     maps.right = median3x3(maps.right, threads);
     if (two_maps) maps.left_for_check = median3x3(maps.left_for_check, threads);
-    stats.median_lost = before - count_finite(maps.left);
+    stats.median_lost = before - count_finite(maps.left, threads);
   }
   if (o.left_right) {
     ImageF& checked = two_maps ? maps.left_for_check : maps.left;
-    stats.left_right_rejected = left_right_check(checked, maps.right, o.left_right_tau);
-    if (two_maps) apply_rejections(checked, maps.left);
+    stats.left_right_rejected = left_right_check(checked, maps.right, o.left_right_tau, threads);
+    if (two_maps) apply_rejections(checked, maps.left, threads);
   }
+  // The speckle filter's flood fill is the one step on a single thread.
   stats.speckles_removed = remove_speckles(maps.left, o.speckle_size, o.speckle_range);
-  stats.unmatched_rejected = reject_unmatched(maps.left, right_valid);
-  stats.rims_removed = reject_foreground_rims(maps.left, o.rim_jump, o.rim_reach);
-  for (std::size_t i = 0; i < maps.left.size(); ++i)
-    if (!std::isfinite(maps.left.data()[i])) maps.confidence.data()[i] = 255;
+  stats.unmatched_rejected = reject_unmatched(maps.left, right_valid, threads);
+  stats.rims_removed = reject_foreground_rims(maps.left, o.rim_jump, o.rim_reach, threads);
+  clear_confidence(maps.left, maps.confidence, threads);
 }
 
 }  // namespace
@@ -218,7 +229,7 @@ SgmResult match_sgm(const ImageF& left, const ImageF& right, const DisparityWind
   stats.left_valid = count_set(cl.valid);
   stats.not_unique = maps.not_unique;
   post_process(maps, cr.valid, options, threads, stats);
-  stats.valid = count_finite(maps.left);
+  stats.valid = count_finite(maps.left, threads);
   stats.seconds["post_processing"] = clock.lap();
   sink.update(1.0, "done");
 

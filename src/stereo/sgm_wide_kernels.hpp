@@ -135,6 +135,25 @@ __attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const st
   return static_cast<std::uint16_t>(span);
 }
 
+// The first of `count` 16-bit scores equal to `value` (count when none), 32 a register: the
+// selection's winner once its minimum is known.
+__attribute__((target("avx512f,avx512bw"))) inline int first_score_of_avx512(
+    const std::int16_t* v, int count, std::int16_t value) {
+  const __m512i target = _mm512_set1_epi16(value);
+  int b = 0;
+  for (; b + 32 <= count; b += 32) {
+    const std::uint32_t hit = _mm512_cmpeq_epi16_mask(_mm512_loadu_si512(v + b), target);
+    if (hit) return b + __builtin_ctz(hit);
+  }
+  if (b < count) {  // the masked-out scores are not read
+    const __mmask32 tail = ~0u >> (32 - (count - b));
+    const std::uint32_t hit =
+        _mm512_mask_cmpeq_epi16_mask(tail, _mm512_maskz_loadu_epi16(tail, v + b), target);
+    if (hit) return b + __builtin_ctz(hit);
+  }
+  return count;
+}
+
 // offer_to_right (sgm_kernels.hpp) 32 slots a register: slots k0 … k0 + 31 go to the right
 // pixels base − k0 − 31 … base − k0, reversed. Returns how many slots it offered (a multiple of
 // 32); the 8-slot kernel offers the rest. Each slot of one left pixel goes to its own right
