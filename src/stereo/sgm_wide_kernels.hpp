@@ -103,36 +103,41 @@ inline int sgm_fused_wide(const std::uint8_t* const* q, const std::int16_t* q_mi
 // compare. Generic vectors have no movemask, so these two are written with the intrinsics of
 // their own instruction set: GCC inlines them into the AVX-512 (AVX2) copy of the call tree and
 // leaves a call, never taken, in the others.
+// The searches below look at every block, from the last to the first, and keep the earliest
+// hit with a conditional move: where the minimum lies is random, so a loop that stops at the
+// first hit mispredicts its exit once a vector (a tenth of the aggregation's time).
 __attribute__((target("avx512f,avx512bw"))) inline std::uint16_t first_slot_of_avx512(
     const std::uint8_t* v, std::int16_t value, int span) {
   const __m512i target = _mm512_set1_epi8(static_cast<char>(value));
-  int b = 0;
-  for (; b + 64 <= span; b += 64) {
-    const std::uint64_t hit = _mm512_cmpeq_epi8_mask(_mm512_loadu_si512(v + b), target);
-    if (hit) return static_cast<std::uint16_t>(b + __builtin_ctzll(hit));
-  }
+  int found = span;
+  int b = span / 64 * 64;
   if (b < span) {  // the masked-out bytes are not read
     const __mmask64 tail = ~0ull >> (64 - (span - b));
     const std::uint64_t hit =
         _mm512_mask_cmpeq_epi8_mask(tail, _mm512_maskz_loadu_epi8(tail, v + b), target);
-    if (hit) return static_cast<std::uint16_t>(b + __builtin_ctzll(hit));
+    found = hit ? b + __builtin_ctzll(hit) : found;
   }
-  return static_cast<std::uint16_t>(span);
+  for (b -= 64; b >= 0; b -= 64) {
+    const std::uint64_t hit = _mm512_cmpeq_epi8_mask(_mm512_loadu_si512(v + b), target);
+    found = hit ? b + __builtin_ctzll(hit) : found;
+  }
+  return static_cast<std::uint16_t>(found);
 }
 
 __attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const std::uint8_t* v,
                                                                         std::int16_t value,
                                                                         int span) {
   const __m256i target = _mm256_set1_epi8(static_cast<char>(value));
-  int b = 0;
-  for (; b + 32 <= span; b += 32) {
+  int found = span;
+  int b = span / 32 * 32;
+  for (int k = span - 1; k >= b; --k)  // fewer than 32 slots
+    found = v[k] == static_cast<std::uint8_t>(value) ? k : found;
+  for (b -= 32; b >= 0; b -= 32) {
     const auto hit = static_cast<std::uint32_t>(_mm256_movemask_epi8(
         _mm256_cmpeq_epi8(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(v + b)), target)));
-    if (hit) return static_cast<std::uint16_t>(b + __builtin_ctz(hit));
+    found = hit ? b + __builtin_ctz(hit) : found;
   }
-  for (; b < span; ++b)  // fewer than 32 slots
-    if (v[b] == static_cast<std::uint8_t>(value)) return static_cast<std::uint16_t>(b);
-  return static_cast<std::uint16_t>(span);
+  return static_cast<std::uint16_t>(found);
 }
 
 // The first of `count` 16-bit scores equal to `value` (count when none), 32 a register: the
@@ -140,18 +145,19 @@ __attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const st
 __attribute__((target("avx512f,avx512bw"))) inline int first_score_of_avx512(
     const std::int16_t* v, int count, std::int16_t value) {
   const __m512i target = _mm512_set1_epi16(value);
-  int b = 0;
-  for (; b + 32 <= count; b += 32) {
-    const std::uint32_t hit = _mm512_cmpeq_epi16_mask(_mm512_loadu_si512(v + b), target);
-    if (hit) return b + __builtin_ctz(hit);
-  }
+  int found = count;
+  int b = count / 32 * 32;
   if (b < count) {  // the masked-out scores are not read
     const __mmask32 tail = ~0u >> (32 - (count - b));
     const std::uint32_t hit =
         _mm512_mask_cmpeq_epi16_mask(tail, _mm512_maskz_loadu_epi16(tail, v + b), target);
-    if (hit) return b + __builtin_ctz(hit);
+    found = hit ? b + __builtin_ctz(hit) : found;
   }
-  return count;
+  for (b -= 32; b >= 0; b -= 32) {
+    const std::uint32_t hit = _mm512_cmpeq_epi16_mask(_mm512_loadu_si512(v + b), target);
+    found = hit ? b + __builtin_ctz(hit) : found;
+  }
+  return found;
 }
 
 // offer_to_right (sgm_kernels.hpp) 32 slots a register: slots k0 … k0 + 31 go to the right
