@@ -152,36 +152,90 @@ std::size_t left_right_check(ImageF& left, const ImageF& right, double tau, int 
   return rejected;
 }
 
-std::size_t remove_speckles(ImageF& disparity, int max_size, double max_difference) {
+namespace {
+
+// The speckle filter's regions are the connected components of the graph whose edges join
+// 4-neighbours that are both finite and at most max_difference apart: a union-find over that
+// graph finds the same regions as a flood fill, whatever order it joins them in, so the bands
+// of rows can be joined on separate threads and then stitched along their first rows.
+class Regions {
+ public:
+  explicit Regions(std::size_t n) : parent_(n) {}
+
+  void make(int p) { parent_[p] = p; }
+
+  int find(int p) {
+    while (parent_[p] != p) {
+      parent_[p] = parent_[parent_[p]];  // path halving
+      p = parent_[p];
+    }
+    return p;
+  }
+
+  // Makes p's root its parent and returns it.
+  int settle(int p) { return parent_[p] = find(p); }
+  int root_of_settled(int p) const { return parent_[p]; }
+
+  void join(int a, int b) {
+    a = find(a), b = find(b);
+    if (a == b) return;
+    // The smaller index becomes the root, so that every region's root is its first pixel.
+    if (a < b)
+      parent_[b] = a;
+    else
+      parent_[a] = b;
+  }
+
+ private:
+  std::vector<int> parent_;
+};
+
+}  // namespace
+
+std::size_t remove_speckles(ImageF& disparity, int max_size, double max_difference,
+                            int threads) {
   if (max_size <= 0) return 0;
   const int w = disparity.width(), h = disparity.height();
-  std::vector<std::uint8_t> seen(static_cast<std::size_t>(w) * h, 0);
-  std::vector<int> region, stack;
-  std::size_t removed = 0;
+  const float* d = disparity.data();
   const auto together = [&](int a, int b) {
-    const float da = disparity.data()[a], db = disparity.data()[b];
-    return std::isfinite(db) && std::abs(da - db) <= max_difference;
+    return std::isfinite(d[b]) && std::abs(d[a] - d[b]) <= max_difference;
   };
-  for (int start = 0; start < w * h; ++start) {
-    if (seen[start] || !std::isfinite(disparity.data()[start])) continue;
-    region.clear();
-    stack.assign(1, start);
-    seen[start] = 1;
-    // Grows the region, but stops remembering it once it is too large to be a speckle.
-    while (!stack.empty()) {
-      const int p = stack.back();
-      stack.pop_back();
-      if (static_cast<int>(region.size()) <= max_size) region.push_back(p);
-      const int x = p % w, y = p / w;
-      const int next[4] = {x > 0 ? p - 1 : -1, x + 1 < w ? p + 1 : -1, y > 0 ? p - w : -1,
-                           y + 1 < h ? p + w : -1};
-      for (int q : next)
-        if (q >= 0 && !seen[q] && together(p, q)) seen[q] = 1, stack.push_back(q);
+  Regions regions(static_cast<std::size_t>(w) * h);
+  const int team_size = std::min(team(threads), std::max(1, h / 16));
+  const auto band_start = [&](int band) { return static_cast<int>(std::int64_t(h) * band / team_size); };
+  // Each band joins only its own pixels: the threads never touch the same entries.
+#pragma omp parallel for schedule(static) num_threads(team_size)
+  for (int band = 0; band < team_size; ++band)
+    for (int y = band_start(band); y < band_start(band + 1); ++y)
+      for (int x = 0; x < w; ++x) {
+        const int p = y * w + x;
+        if (!std::isfinite(d[p])) continue;
+        regions.make(p);
+        if (x > 0 && together(p, p - 1)) regions.join(p, p - 1);
+        if (y > band_start(band) && together(p, p - w)) regions.join(p, p - w);
+      }
+  for (int band = 1; band < team_size; ++band) {
+    const int y = band_start(band);
+    for (int x = 0; x < w; ++x) {
+      const int p = y * w + x;
+      if (std::isfinite(d[p]) && together(p, p - w)) regions.join(p, p - w);
     }
-    if (static_cast<int>(region.size()) > max_size) continue;
-    for (int p : region) disparity.data()[p] = kNaN;
-    removed += region.size();
   }
+  // Region sizes, counted at their roots (capped: only whether a region exceeds max_size
+  // matters); each pixel's root is kept as its parent, so the removal looks it up directly.
+  std::vector<int> size(static_cast<std::size_t>(w) * h, 0);
+  for (int p = 0; p < w * h; ++p)
+    if (std::isfinite(d[p])) {
+      int& n = size[regions.settle(p)];
+      n = std::min(n + 1, max_size + 1);
+    }
+  std::size_t removed = 0;
+#pragma omp parallel for schedule(static) reduction(+ : removed) num_threads(team_size)
+  for (int p = 0; p < w * h; ++p)
+    if (std::isfinite(d[p]) && size[regions.root_of_settled(p)] <= max_size) {
+      disparity.data()[p] = kNaN;
+      ++removed;
+    }
   return removed;
 }
 

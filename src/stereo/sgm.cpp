@@ -79,8 +79,7 @@ void post_process(Selection& maps, const ImageU8& right_valid, const SgmOptions&
     stats.left_right_rejected = left_right_check(checked, maps.right, o.left_right_tau, threads);
     if (two_maps) apply_rejections(checked, maps.left, threads);
   }
-  // The speckle filter's flood fill is the one step on a single thread.
-  stats.speckles_removed = remove_speckles(maps.left, o.speckle_size, o.speckle_range);
+  stats.speckles_removed = remove_speckles(maps.left, o.speckle_size, o.speckle_range, threads);
   stats.unmatched_rejected = reject_unmatched(maps.left, right_valid, threads);
   stats.rims_removed = reject_foreground_rims(maps.left, o.rim_jump, o.rim_reach, threads);
   clear_confidence(maps.left, maps.confidence, threads);

@@ -115,6 +115,69 @@ TEST(Speckles, SmallRegionsGoLargeOnesStay) {
   EXPECT_EQ(remove_speckles(d, 0, 1.0), 0u);  // off
 }
 
+// The regions by the definition: a flood fill from each finite pixel over 4-neighbours at most
+// `range` apart.
+ImageF speckles_by_flood_fill(ImageF d, int max_size, double range) {
+  const int w = d.width(), h = d.height();
+  std::vector<char> seen(d.size(), 0);
+  for (int start = 0; start < w * h; ++start) {
+    if (seen[start] || !std::isfinite(d.data()[start])) continue;
+    std::vector<int> region, stack{start};
+    seen[start] = 1;
+    while (!stack.empty()) {
+      const int p = stack.back();
+      stack.pop_back();
+      region.push_back(p);
+      const int x = p % w, y = p / w;
+      for (const int q : {x > 0 ? p - 1 : -1, x + 1 < w ? p + 1 : -1, y > 0 ? p - w : -1,
+                          y + 1 < h ? p + w : -1})
+        if (q >= 0 && !seen[q] && std::isfinite(d.data()[q]) &&
+            std::abs(d.data()[p] - d.data()[q]) <= range)
+          seen[q] = 1, stack.push_back(q);
+    }
+    if (static_cast<int>(region.size()) <= max_size)
+      for (const int p : region) d.data()[p] = NAN;
+  }
+  return d;
+}
+
+// Random maps with holes, plateaus and ramps that cross the bands of rows each thread joins:
+// the same pixels go as with the flood fill, on any thread count.
+TEST(Speckles, SameRegionsAsAFloodFillOnAnyThreadCount) {
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> level(0, 5);
+  std::uniform_real_distribution<float> chance(0.0f, 1.0f);
+  int removed_somewhere = 0;
+  for (const int height : {1, 15, 40, 97})
+    for (const float holes : {0.0f, 0.3f, 0.6f}) {
+      ImageF d(53, height);
+      for (int y = 0; y < height; ++y)
+        for (int x = 0; x < 53; ++x) {
+          const float c = chance(rng);
+          d(x, y) = c < holes ? (c < holes / 6 ? std::numeric_limits<float>::infinity() : NAN)
+                              : static_cast<float>(level(rng)) + 0.01f * ((x + y) % 3);
+        }
+      for (const int max_size : {1, 6, 40}) {
+        const ImageF expected = speckles_by_flood_fill(d, max_size, 1.0);
+        for (const int threads : {1, 2, 3, 4, 7}) {
+          ImageF got = d;
+          const std::size_t removed = remove_speckles(got, max_size, 1.0, threads);
+          std::size_t differing = 0, expected_removed = 0;
+          for (std::size_t i = 0; i < d.size(); ++i) {
+            const bool gone = !std::isfinite(expected.data()[i]) && std::isfinite(d.data()[i]);
+            expected_removed += gone;
+            differing += std::isfinite(got.data()[i]) != std::isfinite(expected.data()[i]);
+          }
+          EXPECT_EQ(differing, 0u) << "height " << height << ", holes " << holes << ", size "
+                                   << max_size << ", threads " << threads;
+          EXPECT_EQ(removed, expected_removed);
+          removed_somewhere += removed > 0;
+        }
+      }
+    }
+  EXPECT_GT(removed_somewhere, 100);  // the maps do have speckles
+}
+
 TEST(Unmatched, MatchesIntoNoDataAreRejected) {
   ImageF d(8, 1, 1, 2.0f);
   ImageU8 right_valid(8, 1, 1, 1);

@@ -21,7 +21,8 @@ std::size_t left_right_check(ImageF& left, const ImageF& right, double tau, int 
 // Removes 4-connected regions of at most `max_size` pixels, where neighbours belong together
 // when their disparities differ by at most `max_difference` px (OpenCV's speckle filter, s2p's
 // remove_small_cc). max_size 0 does nothing.
-std::size_t remove_speckles(ImageF& disparity, int max_size, double max_difference);
+std::size_t remove_speckles(ImageF& disparity, int max_size, double max_difference,
+                            int threads = 1);
 
 // Rejects pixels whose match round(u − d) is outside the right image or lands on a right
 // pixel without data (`right_valid` 0): no such match can be true.
