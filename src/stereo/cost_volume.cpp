@@ -7,6 +7,10 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/core/simd.hpp"
 
+#ifdef DIASTEREO_SIMD_DISPATCH
+#include <immintrin.h>
+#endif
+
 namespace diastereo::stereo {
 
 int padded_span(int window_width) {
@@ -91,11 +95,70 @@ void reverse_row(const CensusImage& right, int y, ReversedRow<Word>& row) {
   }
 }
 
+#ifdef DIASTEREO_SIMD_DISPATCH
+#define DIASTEREO_VPOPCNT_TARGET target("avx512f,avx512bw,avx512vl,avx512vpopcntdq")
+
+// 64 / sizeof(Word) candidates from k on, with AVX-512's vector bit count; `lanes` masks the
+// loads and the store at the end of the row.
+template <class Word>
+__attribute__((DIASTEREO_VPOPCNT_TARGET)) inline void vpopcnt_block(
+    __m512i left, __m128i invalid, const Word* code, const std::uint8_t* valid,
+    std::uint8_t* cost, int k, __mmask16 lanes) {
+  const __m128i ok = _mm_maskz_loadu_epi8(lanes, valid + k);
+  const __mmask16 usable = _mm_test_epi8_mask(ok, ok);
+  // The narrowing conversion keeps `invalid` where the right pixel has no data.
+  __m128i distance;
+  if constexpr (sizeof(Word) == 4) {
+    const __m512i x = _mm512_xor_si512(_mm512_maskz_loadu_epi32(lanes, code + k), left);
+    distance = _mm512_mask_cvtepi32_epi8(invalid, usable, _mm512_popcnt_epi32(x));
+  } else {
+    const auto eight = static_cast<__mmask8>(lanes);
+    const __m512i x = _mm512_xor_si512(_mm512_maskz_loadu_epi64(eight, code + k), left);
+    distance = _mm512_mask_cvtepi64_epi8(invalid, static_cast<__mmask8>(usable),
+                                         _mm512_popcnt_epi64(x));
+  }
+  _mm_mask_storeu_epi8(cost + k, lanes, distance);
+}
+
+// The costs of one pixel with the vector bit count (VPOPCNTD/Q, Ice Lake and Zen 4 onwards):
+// one instruction for bit_count's dozen. A function of its own: GCC does not inline it into a
+// caller without that target, so it is called once per pixel.
+template <class Word>
+__attribute__((DIASTEREO_VPOPCNT_TARGET, noinline)) void costs_with_vpopcnt(
+    Word left_code, const Word* code, const std::uint8_t* valid, int count,
+    std::uint8_t max_cost, std::uint8_t* cost) {
+  constexpr int kLanes = 64 / sizeof(Word);
+  const __m512i left = sizeof(Word) == 4 ? _mm512_set1_epi32(static_cast<int>(left_code))
+                                         : _mm512_set1_epi64(static_cast<long long>(left_code));
+  const __m128i invalid = _mm_set1_epi8(static_cast<char>(max_cost));
+  constexpr auto all = static_cast<__mmask16>((1u << kLanes) - 1);
+  int k = 0;
+  for (; k + kLanes <= count; k += kLanes)
+    vpopcnt_block<Word>(left, invalid, code, valid, cost, k, all);
+  if (k < count)
+    vpopcnt_block<Word>(left, invalid, code, valid, cost, k,
+                        static_cast<__mmask16>((1u << (count - k)) - 1));
+}
+
+bool has_vector_bit_count() {
+  static const bool has = [] {
+    __builtin_cpu_init();
+    return __builtin_cpu_supports("avx512vpopcntdq") && __builtin_cpu_supports("avx512vl");
+  }();
+  return has && simd_level() == SimdLevel::Avx512;
+}
+#endif
+
 template <class Word>
 void costs_of_pixel(Word left_code, const ReversedRow<Word>& row, int first, int count,
-                    std::uint8_t max_cost, std::uint8_t* cost) {
+                    std::uint8_t max_cost, std::uint8_t* cost, bool vector_bit_count) {
   const Word* code = row.code.data() + first;
   const std::uint8_t* valid = row.valid.data() + first;
+#ifdef DIASTEREO_SIMD_DISPATCH
+  if (vector_bit_count) return costs_with_vpopcnt<Word>(left_code, code, valid, count, max_cost, cost);
+#else
+  (void)vector_bit_count;
+#endif
   for (int k = 0; k < count; ++k) {
     const auto distance = static_cast<std::uint8_t>(bit_count<Word>(left_code ^ code[k]));
     cost[k] = valid[k] ? distance : max_cost;
@@ -104,7 +167,8 @@ void costs_of_pixel(Word left_code, const ReversedRow<Word>& row, int first, int
 
 template <class Word>
 void cost_row(const CensusImage& left, const CensusImage& right, const DisparityWindows& windows,
-              std::uint8_t max_cost, int y, ReversedRow<Word>& row, std::uint8_t* out) {
+              std::uint8_t max_cost, int y, ReversedRow<Word>& row, std::uint8_t* out,
+              bool vector_bit_count) {
   const int w = windows.width, span = windows.span;
   reverse_row(right, y, row);
   for (int x = 0; x < w; ++x, out += span) {
@@ -126,7 +190,7 @@ void cost_row(const CensusImage& left, const CensusImage& right, const Disparity
     std::fill(out + last_k + 1, out + span, max_cost);
     const int first_reversed = w - 1 - (x - lo - first_k);
     costs_of_pixel<Word>(static_cast<Word>(left.codes(x, y)), row, first_reversed,
-                         last_k - first_k + 1, max_cost, out + first_k);
+                         last_k - first_k + 1, max_cost, out + first_k, vector_bit_count);
   }
 }
 
@@ -135,6 +199,11 @@ void fill_costs(const CensusImage& left, const CensusImage& right, const Dispari
                 CostVolume& volume, int threads) {
   const int w = windows.width, h = windows.height;
   const auto max_cost = static_cast<std::uint8_t>(volume.max_cost);
+#ifdef DIASTEREO_SIMD_DISPATCH
+  const bool vector_bit_count = has_vector_bit_count();
+#else
+  const bool vector_bit_count = false;
+#endif
 #pragma omp parallel num_threads(threads)
   {
     ReversedRow<Word> row{std::vector<Word>(w), std::vector<std::uint8_t>(w)};
@@ -142,7 +211,8 @@ void fill_costs(const CensusImage& left, const CensusImage& right, const Dispari
     for (int y = 0; y < h; ++y)
       with_simd([&] {
         cost_row<Word>(left, right, windows, max_cost, y, row,
-                       volume.cost.data() + static_cast<std::size_t>(y) * w * windows.span);
+                       volume.cost.data() + static_cast<std::size_t>(y) * w * windows.span,
+                       vector_bit_count);
       });
   }
 }

@@ -12,6 +12,8 @@
 #include <random>
 
 #include "diastereo/stereo/aggregation.hpp"
+#include "diastereo/stereo/census.hpp"
+#include "diastereo/stereo/cost_volume.hpp"
 #include "diastereo/stereo/sgm.hpp"
 #include "synthetic_pair.hpp"
 
@@ -82,6 +84,40 @@ TEST_F(SimdLevels, EveryLevelWritesTheBaselineBytes) {
     }
   }
   EXPECT_GE(compared, 7);
+}
+
+// The cost volume of every level (AVX-512's with the vector bit count where the CPU has it) is
+// the baseline's, byte for byte: 24-, 34- and 62-bit census codes (32- and 64-bit words), widths
+// whose rows end inside a register, uniform and per-pixel windows, holes on both sides.
+TEST_F(SimdLevels, CostVolumesAreTheBaselinesOnEveryCensusWindow) {
+  if (detected_simd_level() == SimdLevel::Baseline)
+    GTEST_SKIP() << "this CPU has no AVX2: only the baseline copy can run here";
+  const Pair noisy = noisy_pair();
+  ImageF lo(203, 91, 1, 0.0f), hi(203, 91, 1, 0.0f);
+  for (int y = 0; y < 91; ++y)
+    for (int x = 0; x < 203; ++x) lo(x, y) = float(x % 7 - 3), hi(x, y) = float(9 + (x + y) % 23);
+  const DisparityWindows bounded = windows_from_bounds(lo, hi, 0, 24);
+  const DisparityWindows uniform = uniform_windows(203, 91, -5, 37);
+  int compared = 0;
+  for (const CensusWindow census : {CensusWindow{5, 5}, CensusWindow{7, 5}, CensusWindow{9, 7}})
+    for (const DisparityWindows* w : {&uniform, &bounded}) {
+      set_simd_level_override(SimdLevel::Baseline);
+      const CensusImage bl = census_transform(noisy.left, census);
+      const CensusImage br = census_transform(noisy.right, census);
+      const CostVolume base = census_cost_volume(bl, br, census_bits(census), *w, {2, nullptr});
+      for (const SimdLevel level : {SimdLevel::Avx2, SimdLevel::Avx512}) {
+        if (level > detected_simd_level()) continue;
+        set_simd_level_override(level);
+        const CensusImage l = census_transform(noisy.left, census);
+        const CensusImage r = census_transform(noisy.right, census);
+        const CostVolume other = census_cost_volume(l, r, census_bits(census), *w, {2, nullptr});
+        ASSERT_EQ(base.cost.size(), other.cost.size());
+        EXPECT_EQ(0, std::memcmp(base.cost.data(), other.cost.data(), base.cost.size()))
+            << to_string(level) << ", census " << census.width << "x" << census.height;
+        ++compared;
+      }
+    }
+  EXPECT_GE(compared, 6);
 }
 
 // A random cost volume: every candidate an independent cost in [0, max cost], so that every
