@@ -142,7 +142,7 @@ struct Method {
   int paths = 8;
   bool opencv = false;
   bool mgm = false;
-  int cv_mode = 0;          // OpenCV's StereoSGBM mode
+  int cv_mode = 0;           // OpenCV's StereoSGBM mode
   bool whole_width = false;  // OpenCV on the pair padded so that it matches every column
 };
 
@@ -246,8 +246,8 @@ long status_kb(const char* field) {
 }
 
 double child_peak_mb(const fs::path& self, const fs::path& pair_dir, const Method& m, int threads) {
-  const std::string command = quoted(self) + " --child " + quoted(pair_dir) + " " + m.name + " " +
-                              std::to_string(threads);
+  const std::string command =
+      quoted(self) + " --child " + quoted(pair_dir) + " " + m.name + " " + std::to_string(threads);
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return NAN;
   double kb = NAN;
@@ -427,9 +427,9 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
   // 3WAY is OpenCV's fastest 8-direction-class mode (it scans 3 directions per row, then
   // combines); the bar for our 8 paths.
   const std::pair<const char*, const char*> compared[] = {
-      {"ours-sgm8", "opencv-HH"},         {"ours-sgm8", "opencv-HH-whole"},
-      {"ours-sgm8", "opencv-3WAY"},       {"ours-sgm8", "opencv-3WAY-whole"},
-      {"ours-sgm5", "opencv-SGBM"},       {"ours-sgm5", "opencv-SGBM-whole"}};
+      {"ours-sgm8", "opencv-HH"},   {"ours-sgm8", "opencv-HH-whole"},
+      {"ours-sgm8", "opencv-3WAY"}, {"ours-sgm8", "opencv-3WAY-whole"},
+      {"ours-sgm5", "opencv-SGBM"}, {"ours-sgm5", "opencv-SGBM-whole"}};
   for (const auto& [ours, theirs] : compared)
     for (const Row& a : rows)
       for (const Row& b : rows) {

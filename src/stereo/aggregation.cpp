@@ -687,13 +687,13 @@ class GroupRunner {
   std::vector<std::uint8_t> along_line_only_;      // per pass: no neighbour on another line
   std::vector<std::vector<std::int16_t>> minima_;  // per pass: one per vector_index
   std::vector<T> line_total_;                      // Σ of the group's passes, length × span
-  T* line_base_ = nullptr;         // the current line's total at position 0 (begin_line)
-  std::ptrdiff_t line_step_ = 0;   // … and from one position to the next
-  bool direct_ = false;            // the total goes straight into the waiting sums
+  T* line_base_ = nullptr;              // the current line's total at position 0 (begin_line)
+  std::ptrdiff_t line_step_ = 0;        // … and from one position to the next
+  bool direct_ = false;                 // the total goes straight into the waiting sums
   std::unique_lock<std::mutex> claim_;  // the current row's lock, held while direct_
-  std::vector<std::int16_t> row_;  // a finished row handed to the consumer, x × span
+  std::vector<std::int16_t> row_;       // a finished row handed to the consumer, x × span
   Scratch scratch_;
-  std::vector<std::size_t> forward_;  // indices of the passes that scan forward
+  std::vector<std::size_t> forward_;           // indices of the passes that scan forward
   FusedCursor cursors_[kMaxFusedPasses] = {};  // the fused passes' on the current line
   bool fusable_ = false;
   int lowest_along_ = 0, highest_along_ = 0;

@@ -101,9 +101,11 @@ void reverse_row(const CensusImage& right, int y, ReversedRow<Word>& row) {
 // 64 / sizeof(Word) candidates from k on, with AVX-512's vector bit count; `lanes` masks the
 // loads and the store at the end of the row.
 template <class Word>
-__attribute__((DIASTEREO_VPOPCNT_TARGET)) inline void vpopcnt_block(
-    __m512i left, __m128i invalid, const Word* code, const std::uint8_t* valid,
-    std::uint8_t* cost, int k, __mmask16 lanes) {
+__attribute__((DIASTEREO_VPOPCNT_TARGET)) inline void vpopcnt_block(__m512i left, __m128i invalid,
+                                                                    const Word* code,
+                                                                    const std::uint8_t* valid,
+                                                                    std::uint8_t* cost, int k,
+                                                                    __mmask16 lanes) {
   const __m128i ok = _mm_maskz_loadu_epi8(lanes, valid + k);
   const __mmask16 usable = _mm_test_epi8_mask(ok, ok);
   // The narrowing conversion keeps `invalid` where the right pixel has no data.
@@ -114,8 +116,8 @@ __attribute__((DIASTEREO_VPOPCNT_TARGET)) inline void vpopcnt_block(
   } else {
     const auto eight = static_cast<__mmask8>(lanes);
     const __m512i x = _mm512_xor_si512(_mm512_maskz_loadu_epi64(eight, code + k), left);
-    distance = _mm512_mask_cvtepi64_epi8(invalid, static_cast<__mmask8>(usable),
-                                         _mm512_popcnt_epi64(x));
+    distance =
+        _mm512_mask_cvtepi64_epi8(invalid, static_cast<__mmask8>(usable), _mm512_popcnt_epi64(x));
   }
   _mm_mask_storeu_epi8(cost + k, lanes, distance);
 }
@@ -125,8 +127,8 @@ __attribute__((DIASTEREO_VPOPCNT_TARGET)) inline void vpopcnt_block(
 // caller without that target, so it is called once per pixel.
 template <class Word>
 __attribute__((DIASTEREO_VPOPCNT_TARGET, noinline)) void costs_with_vpopcnt(
-    Word left_code, const Word* code, const std::uint8_t* valid, int count,
-    std::uint8_t max_cost, std::uint8_t* cost) {
+    Word left_code, const Word* code, const std::uint8_t* valid, int count, std::uint8_t max_cost,
+    std::uint8_t* cost) {
   constexpr int kLanes = 64 / sizeof(Word);
   const __m512i left = sizeof(Word) == 4 ? _mm512_set1_epi32(static_cast<int>(left_code))
                                          : _mm512_set1_epi64(static_cast<long long>(left_code));
@@ -155,7 +157,8 @@ void costs_of_pixel(Word left_code, const ReversedRow<Word>& row, int first, int
   const Word* code = row.code.data() + first;
   const std::uint8_t* valid = row.valid.data() + first;
 #ifdef DIASTEREO_SIMD_DISPATCH
-  if (vector_bit_count) return costs_with_vpopcnt<Word>(left_code, code, valid, count, max_cost, cost);
+  if (vector_bit_count)
+    return costs_with_vpopcnt<Word>(left_code, code, valid, count, max_cost, cost);
 #else
   (void)vector_bit_count;
 #endif

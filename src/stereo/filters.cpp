@@ -192,8 +192,7 @@ class Regions {
 
 }  // namespace
 
-std::size_t remove_speckles(ImageF& disparity, int max_size, double max_difference,
-                            int threads) {
+std::size_t remove_speckles(ImageF& disparity, int max_size, double max_difference, int threads) {
   if (max_size <= 0) return 0;
   const int w = disparity.width(), h = disparity.height();
   const float* d = disparity.data();
@@ -202,7 +201,9 @@ std::size_t remove_speckles(ImageF& disparity, int max_size, double max_differen
   };
   Regions regions(static_cast<std::size_t>(w) * h);
   const int team_size = std::min(team(threads), std::max(1, h / 16));
-  const auto band_start = [&](int band) { return static_cast<int>(std::int64_t(h) * band / team_size); };
+  const auto band_start = [&](int band) {
+    return static_cast<int>(std::int64_t(h) * band / team_size);
+  };
   // Each band joins only its own pixels: the threads never touch the same entries.
 #pragma omp parallel for schedule(static) num_threads(team_size)
   for (int band = 0; band < team_size; ++band)
@@ -323,8 +324,8 @@ std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach, in
 #pragma omp for schedule(static)
     for (int b = 0; b < bands; ++b)
       for (bool backwards : {false, true})
-        mark_rims_on_columns(disparity, 64 * b, std::min(w, 64 * (b + 1)), backwards, jump,
-                             reach, marks);
+        mark_rims_on_columns(disparity, 64 * b, std::min(w, 64 * (b + 1)), backwards, jump, reach,
+                             marks);
   }
   // Applied after all four scans, so that a removed rim does not expose the next pixel.
   std::size_t rejected = 0;

@@ -142,8 +142,9 @@ __attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const st
 
 // The first of `count` 16-bit scores equal to `value` (count when none), 32 a register: the
 // selection's winner once its minimum is known.
-__attribute__((target("avx512f,avx512bw"))) inline int first_score_of_avx512(
-    const std::int16_t* v, int count, std::int16_t value) {
+__attribute__((target("avx512f,avx512bw"))) inline int first_score_of_avx512(const std::int16_t* v,
+                                                                             int count,
+                                                                             std::int16_t value) {
   const __m512i target = _mm512_set1_epi16(value);
   int found = count;
   int b = count / 32 * 32;

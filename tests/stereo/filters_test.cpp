@@ -129,8 +129,8 @@ ImageF speckles_by_flood_fill(ImageF d, int max_size, double range) {
       stack.pop_back();
       region.push_back(p);
       const int x = p % w, y = p / w;
-      for (const int q : {x > 0 ? p - 1 : -1, x + 1 < w ? p + 1 : -1, y > 0 ? p - w : -1,
-                          y + 1 < h ? p + w : -1})
+      for (const int q :
+           {x > 0 ? p - 1 : -1, x + 1 < w ? p + 1 : -1, y > 0 ? p - w : -1, y + 1 < h ? p + w : -1})
         if (q >= 0 && !seen[q] && std::isfinite(d.data()[q]) &&
             std::abs(d.data()[p] - d.data()[q]) <= range)
           seen[q] = 1, stack.push_back(q);

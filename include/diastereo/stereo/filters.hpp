@@ -33,7 +33,6 @@ std::size_t reject_unmatched(ImageF& disparity, const ImageU8& right_valid, int 
 // Census windows and the aggregation carry a roof's disparity over the first pixels past its
 // edge (fattening), and those pixels pass the left-right check; the background side of the same
 // edge is right (docs/design/dense-accuracy.md, "Foreground rims"). jump <= 0 does nothing.
-std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach,
-                                   int threads = 1);
+std::size_t reject_foreground_rims(ImageF& disparity, double jump, int reach, int threads = 1);
 
 }  // namespace diastereo::stereo
