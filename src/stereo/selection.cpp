@@ -93,7 +93,7 @@ Winner left_winner(const std::int16_t* scores, int slots, bool runner_up, bool w
   Winner w;
   w.best = lowest(scores, 0, slots);
 #ifdef DIASTEREO_WIDE_KERNELS
-  w.slot = wide ? kernels::first_score_of_avx512(scores, slots, w.best)
+  w.slot = wide ? kernels::first_equal_avx512<std::int16_t>(scores, slots, w.best)
                 : first_of(scores, slots, w.best);
 #else
   (void)wide;

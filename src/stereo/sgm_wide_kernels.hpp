@@ -99,29 +99,51 @@ inline int sgm_fused_wide(const std::uint8_t* const* q, const std::int16_t* q_mi
   return n;
 }
 
-// The first slot of v[0 … span) holding `value`, as kernels::first_slot_of, 64 or 32 slots a
-// compare. Generic vectors have no movemask, so these two are written with the intrinsics of
-// their own instruction set: GCC inlines them into the AVX-512 (AVX2) copy of the call tree and
-// leaves a call, never taken, in the others.
-// The searches below look at every block, from the last to the first, and keep the earliest
-// hit with a conditional move: where the minimum lies is random, so a loop that stops at the
-// first hit mispredicts its exit once a vector (a tenth of the aggregation's time).
+// The first slot of v[0 … count) holding `value` (count when none), as kernels::first_slot_of,
+// 64 bytes a compare: the pass argmins (bytes) and the selection's winner (16-bit scores).
+// Generic vectors have no movemask, so these are written with the intrinsics of their own
+// instruction set: GCC inlines them into the AVX-512 (AVX2) copy of the call tree and leaves a
+// call, never taken, in the others. They look at every block, from the last to the first, and
+// keep the earliest hit with a conditional move: where the minimum lies is random, so a loop
+// that stops at the first hit mispredicts its exit once a vector.
+// The lanes of the block at b equal to `value`, among its first `lanes` (the others are not
+// read).
+template <class Element>
+__attribute__((target("avx512f,avx512bw"))) inline std::uint64_t equal_lanes_avx512(
+    const Element* v, int b, Element value, std::uint64_t lanes) {
+  if constexpr (sizeof(Element) == 1) {
+    const __m512i target = _mm512_set1_epi8(static_cast<char>(value));
+    return _mm512_mask_cmpeq_epi8_mask(lanes, _mm512_maskz_loadu_epi8(lanes, v + b), target);
+  } else {
+    const __m512i target = _mm512_set1_epi16(static_cast<short>(value));
+    const auto m = static_cast<__mmask32>(lanes);
+    return _mm512_mask_cmpeq_epi16_mask(m, _mm512_maskz_loadu_epi16(m, v + b), target);
+  }
+}
+
+template <class Element>
+__attribute__((target("avx512f,avx512bw"))) inline int first_equal_avx512(const Element* v,
+                                                                          int count,
+                                                                          Element value) {
+  static_assert(sizeof(Element) == 1 || sizeof(Element) == 2);
+  constexpr int kLanes = 64 / sizeof(Element);
+  int found = count;
+  int b = count / kLanes * kLanes;
+  if (b < count) {
+    const std::uint64_t hit = equal_lanes_avx512(v, b, value, ~0ull >> (64 - (count - b)));
+    found = hit ? b + __builtin_ctzll(hit) : found;
+  }
+  for (b -= kLanes; b >= 0; b -= kLanes) {
+    const std::uint64_t hit = equal_lanes_avx512(v, b, value, ~0ull >> (64 - kLanes));
+    found = hit ? b + __builtin_ctzll(hit) : found;
+  }
+  return found;
+}
+
 __attribute__((target("avx512f,avx512bw"))) inline std::uint16_t first_slot_of_avx512(
     const std::uint8_t* v, std::int16_t value, int span) {
-  const __m512i target = _mm512_set1_epi8(static_cast<char>(value));
-  int found = span;
-  int b = span / 64 * 64;
-  if (b < span) {  // the masked-out bytes are not read
-    const __mmask64 tail = ~0ull >> (64 - (span - b));
-    const std::uint64_t hit =
-        _mm512_mask_cmpeq_epi8_mask(tail, _mm512_maskz_loadu_epi8(tail, v + b), target);
-    found = hit ? b + __builtin_ctzll(hit) : found;
-  }
-  for (b -= 64; b >= 0; b -= 64) {
-    const std::uint64_t hit = _mm512_cmpeq_epi8_mask(_mm512_loadu_si512(v + b), target);
-    found = hit ? b + __builtin_ctzll(hit) : found;
-  }
-  return static_cast<std::uint16_t>(found);
+  return static_cast<std::uint16_t>(
+      first_equal_avx512<std::uint8_t>(v, span, static_cast<std::uint8_t>(value)));
 }
 
 __attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const std::uint8_t* v,
@@ -138,27 +160,6 @@ __attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const st
     found = hit ? b + __builtin_ctz(hit) : found;
   }
   return static_cast<std::uint16_t>(found);
-}
-
-// The first of `count` 16-bit scores equal to `value` (count when none), 32 a register: the
-// selection's winner once its minimum is known.
-__attribute__((target("avx512f,avx512bw"))) inline int first_score_of_avx512(const std::int16_t* v,
-                                                                             int count,
-                                                                             std::int16_t value) {
-  const __m512i target = _mm512_set1_epi16(value);
-  int found = count;
-  int b = count / 32 * 32;
-  if (b < count) {  // the masked-out scores are not read
-    const __mmask32 tail = ~0u >> (32 - (count - b));
-    const std::uint32_t hit =
-        _mm512_mask_cmpeq_epi16_mask(tail, _mm512_maskz_loadu_epi16(tail, v + b), target);
-    found = hit ? b + __builtin_ctz(hit) : found;
-  }
-  for (b -= 32; b >= 0; b -= 32) {
-    const std::uint32_t hit = _mm512_cmpeq_epi16_mask(_mm512_loadu_si512(v + b), target);
-    found = hit ? b + __builtin_ctz(hit) : found;
-  }
-  return found;
 }
 
 // offer_to_right (sgm_kernels.hpp) 32 slots a register: slots k0 … k0 + 31 go to the right
