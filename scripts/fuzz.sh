@@ -48,8 +48,10 @@ for exe in "$build"/fuzz/*_fuzz; do
     result="FAILED (see $log)"; status=1
   fi
   # Not into $runs: that is the --runs bound of the next target.
-  executed=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
-  rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' || echo 0)
+  # The last report: a crash prints the statistics twice (at the crash and at the exit).
+  executed=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -n 1)
+  rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$log" | grep -o '[0-9]*$' | tail -n 1)
+  executed=${executed:-0} rate=${rate:-0}
   elapsed=$((rate > 0 ? executed / rate : 0))
   printf '| %s | %s | %s | %s | %s |\n' "$name" "$elapsed" "$executed" "$rate" "$result"
 done

@@ -5,9 +5,9 @@ namespace diastereo::stereo {
 void read_sgm_keys(io::JsonSection& s, SgmOptions& o) {
   s.get("paths", o.paths);
   s.get("mgm", o.mgm);
-  std::optional<std::array<double, 2>> census;
-  s.numbers("census", census);
-  if (census) o.census = {int((*census)[0]), int((*census)[1])};
+  std::optional<std::array<int, 2>> census;
+  s.integers("census", census);
+  if (census) o.census = {(*census)[0], (*census)[1]};
   s.get("p1", o.p1);
   s.get("p2", o.p2);
   s.get("mgm_neighbours", o.mgm_neighbours);

@@ -11,10 +11,11 @@ void read_triangulation_keys(io::JsonSection& s, TriangulationOptions& o,
   std::optional<std::array<double, 2>> filter_3d;
   s.numbers("filter_3d", filter_3d);
   if (filter_3d) {
+    const std::optional<int> count = io::exact_int((*filter_3d)[1]);
+    s.require(count && *count >= 1 && (*filter_3d)[0] > 0, "filter_3d",
+              "[radius in metres, minimum count: an integer >= 1]");
     filter.radius_m = (*filter_3d)[0];
-    filter.min_count = int((*filter_3d)[1]);
-    s.require(filter.radius_m > 0 && filter.min_count >= 1, "filter_3d",
-              "[radius in metres, minimum count >= 1]");
+    filter.min_count = *count;
   }
 }
 

@@ -131,6 +131,22 @@ TEST(PipelineConfig, StagesCheckTheirOwnKeysAtLoad) {
             std::string::npos);
   EXPECT_NE(error_at("matcher", {{"census", {4, 5}}}).find("/matcher must be SGM options"),
             std::string::npos);
+  // Numbers beyond an int are refused, not cast (undefined for 1e18) or wrapped into a valid
+  // looking value (2^32 + 8 paths would wrap to 8): found by the config fuzzer.
+  EXPECT_NE(error_at("matcher", {{"census", {5, 1111111111111111115ll}}})
+                .find("/matcher/census must be a list of 2 integers"),
+            std::string::npos);
+  EXPECT_NE(error_at("matcher", {{"census", {5.5, 5}}}).find("/matcher/census must be"),
+            std::string::npos);
+  EXPECT_NE(
+      error_at("matcher", {{"paths", 4294967304ll}}).find("/matcher/paths must be an integer"),
+      std::string::npos);
+  EXPECT_NE(error_at("tiles", {{"size", -4294966784ll}}).find("/tiles/size must be an integer"),
+            std::string::npos);
+  EXPECT_NE(error_at("triangulation", {{"filter_3d", {5, 1e18}}}).find("/triangulation/filter_3d"),
+            std::string::npos);
+  EXPECT_NE(error_at("triangulation", {{"filter_3d", {5, 2.5}}}).find("/triangulation/filter_3d"),
+            std::string::npos);
   // The stage's values land in its own struct, which the unit's job copies.
   const Config c =
       parse({{"images", {"a.tif", "b.tif"}},

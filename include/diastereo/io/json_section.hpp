@@ -5,7 +5,10 @@
 // ...), so that the pipeline config owns none of their options; see docs/config.md.
 
 #include <array>
+#include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
@@ -32,6 +35,9 @@ class JsonSection {
   // A list of exactly N numbers.
   template <std::size_t N>
   void numbers(const char* key, std::optional<std::array<double, N>>& out);
+  // A list of exactly N whole numbers that fit an int (a cast of 1e18 to int is undefined).
+  template <std::size_t N>
+  void integers(const char* key, std::optional<std::array<int, N>>& out);
   const nlohmann::json& at(const char* key);
   // The sub-object at `key` (an empty one when absent or null).
   JsonSection child(const char* key);
@@ -65,6 +71,15 @@ void JsonSection::get(const char* key, T& value) {
     if (!v.is_boolean()) fail(key, "true or false");
   } else if constexpr (std::is_integral_v<T>) {
     if (!v.is_number_integer()) fail(key, "an integer");
+    // nlohmann's get<int> would wrap a value beyond T's range into a wrong, valid-looking one.
+    const bool fits =
+        v.is_number_unsigned()
+            ? v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<T>::max())
+            : v.get<std::int64_t>() >= std::int64_t(std::numeric_limits<T>::min()) &&
+                  v.get<std::int64_t>() <= std::int64_t(std::numeric_limits<T>::max());
+    if (!fits)
+      fail(key, "an integer from " + std::to_string(std::numeric_limits<T>::min()) + " to " +
+                    std::to_string(std::numeric_limits<T>::max()));
   } else if constexpr (std::is_floating_point_v<T>) {
     if (!v.is_number()) fail(key, "a number");
   } else if constexpr (std::is_same_v<T, std::string>) {
@@ -87,6 +102,28 @@ void JsonSection::numbers(const char* key, std::optional<std::array<double, N>>&
   for (std::size_t i = 0; i < N; ++i) {
     if (!v[i].is_number()) fail(key, expected);
     a[i] = v[i].get<double>();
+  }
+  out = a;
+}
+
+// v as an int when it is a whole number within int's range.
+inline std::optional<int> exact_int(double v) {
+  if (!(v >= std::numeric_limits<int>::min() && v <= std::numeric_limits<int>::max()) ||
+      v != std::floor(v))
+    return std::nullopt;
+  return static_cast<int>(v);
+}
+
+template <std::size_t N>
+void JsonSection::integers(const char* key, std::optional<std::array<int, N>>& out) {
+  std::optional<std::array<double, N>> values;
+  numbers(key, values);
+  if (!values) return;
+  std::array<int, N> a{};
+  for (std::size_t i = 0; i < N; ++i) {
+    const std::optional<int> v = exact_int((*values)[i]);
+    if (!v) fail(key, "a list of " + std::to_string(N) + " integers");
+    a[i] = *v;
   }
   out = a;
 }
