@@ -587,8 +587,7 @@ class GroupRunner {
   // Adds the line's total into S: the first group to finish the line writes it. The last one,
   // given a consumer, hands the line over instead.
   void commit_line(int line) {
-    const Pixel first = pixel_at(0, line);
-    const std::size_t lock = plan_.order.row_major ? first.y : first.x;
+    const std::size_t lock = lock_of(line);
     if (direct_) {  // written in place; this group is not the last (locks_.groups ≥ 2)
       ++locks_.added[lock];
       claim_.unlock();
@@ -605,7 +604,7 @@ class GroupRunner {
       }
     }
     // No other group touches this row of S any more: it is read without the lock.
-    hand_over_row(line, first.y, stored);
+    hand_over_row(line, pixel_at(0, line).y, stored);
   }
 
   void add_line_into_sums(int line, bool stored) {

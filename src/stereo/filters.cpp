@@ -1,7 +1,5 @@
 #include "diastereo/stereo/filters.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -10,6 +8,7 @@
 #include <limits>
 #include <vector>
 
+#include "diastereo/core/execution.hpp"
 #include "diastereo/core/simd.hpp"
 
 namespace diastereo::stereo {
@@ -108,9 +107,9 @@ void median_row(const ImageF& in, int y, ImageF& out) {
     if (std::isfinite(in(x, y))) out(x, y) = median_of_finite(in, x, y);
 }
 
-// The threads a filter runs on: 0 means all.
+// The threads a filter runs on, as everywhere: 0 means all (Execution::resolved_threads).
 int team(int threads) {
-  return threads > 0 ? threads : omp_get_max_threads();
+  return Execution{threads, nullptr}.resolved_threads();
 }
 
 }  // namespace
