@@ -18,7 +18,7 @@ struct Options {
   std::string subpixel = stereo::to_string(job.options.subpixel);
   std::string subpixel_from = stereo::subpixel_source_name(job.options.subpixel_from_costs);
   std::string overcount_fix = "auto";
-  bool no_left_right = false, no_median = false;
+  bool no_left_right = false, no_median = false, no_confidence = false;
 };
 
 int run(Options& opt, const cli::Context& ctx) {
@@ -28,6 +28,7 @@ int run(Options& opt, const cli::Context& ctx) {
   job.options.subpixel_from_costs = stereo::parse_subpixel_from_costs(opt.subpixel_from);
   job.options.left_right = !opt.no_left_right;
   job.options.median = !opt.no_median;
+  job.options.confidence = !opt.no_confidence;
   if (opt.overcount_fix != "auto") job.options.overcount_fix = opt.overcount_fix == "on";
   if (opt.range.size() == 2) job.range = std::array<int, 2>{opt.range[0], opt.range[1]};
   const auto progress = ctx.progress("sgm-match");
@@ -53,7 +54,8 @@ int main(int argc, char** argv) {
        "The search range is rect.json's [d_min, d_max] unless --range or per-pixel bounds "
        "rasters are given. Writes the disparity (float32, NaN invalid; left (u, v) matches right "
        "(u - d, v)), a confidence raster (uint8: how many passes agree with the chosen "
-       "disparity, 255 = none) and the sidecar X.json. The memory is computed before the "
+       "disparity, 255 = none; --no-confidence skips it) and the sidecar X.json. The memory is "
+       "computed before the "
        "images are read and refused above --memory-limit-mb.",
        "sgm-match rect/rect.json -o rect/disp.tif\n"
        "  sgm-match rect.json -o disp.tif --mgm --census 7 5 --memory-limit-mb 2000"});
@@ -64,7 +66,12 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingFile);
   app.add_option("-o,--out", opt.job.output, "Output disparity GeoTIFF")->required();
-  app.add_option("--confidence", opt.job.confidence, "Confidence raster (default: X.conf.tif)");
+  CLI::Option* confidence =
+      app.add_option("--confidence", opt.job.confidence, "Confidence raster (default: X.conf.tif)");
+  app.add_flag("--no-confidence", opt.no_confidence,
+               "Write no confidence raster: the disparity alone, 15-20% faster (the passes' own "
+               "minima are not searched)")
+      ->excludes(confidence);
   app.add_option("--census", opt.census, "Census window W H (odd; up to 9 7)")
       ->expected(2)
       ->capture_default_str();

@@ -144,6 +144,7 @@ struct Method {
   bool mgm = false;
   int cv_mode = 0;           // OpenCV's StereoSGBM mode
   bool whole_width = false;  // OpenCV on the pair padded so that it matches every column
+  bool confidence = false;   // ours: the confidence raster too (OpenCV computes none)
 };
 
 // Every method the bench knows. The "-whole" OpenCV runs get both images padded on the left by
@@ -154,6 +155,7 @@ struct Method {
 std::vector<Method> all_methods() {
   using cv::StereoSGBM;
   return {{"ours-sgm8", 8, false},
+          {"ours-sgm8-conf", 8, false, false, 0, false, true},
           {"opencv-HH", 8, true, false, StereoSGBM::MODE_HH},
           {"opencv-HH-whole", 8, true, false, StereoSGBM::MODE_HH, true},
           {"opencv-3WAY", 8, true, false, StereoSGBM::MODE_SGBM_3WAY},
@@ -175,6 +177,9 @@ stereo::SgmOptions our_options(const Method& m) {
   o.paths = m.paths;
   o.mgm = m.mgm;
   o.memory_limit_mb = 1 << 20;
+  // The disparity map, what OpenCV computes and the pipeline asks for; "-conf" adds the
+  // confidence raster that sgm-match writes by default.
+  o.confidence = m.confidence;
   return o;
 }
 
@@ -426,10 +431,14 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
       "|---|---|---|---|---|---|---|\n");
   // 3WAY is OpenCV's fastest 8-direction-class mode (it scans 3 directions per row, then
   // combines); the bar for our 8 paths.
-  const std::pair<const char*, const char*> compared[] = {
-      {"ours-sgm8", "opencv-HH"},   {"ours-sgm8", "opencv-HH-whole"},
-      {"ours-sgm8", "opencv-3WAY"}, {"ours-sgm8", "opencv-3WAY-whole"},
-      {"ours-sgm5", "opencv-SGBM"}, {"ours-sgm5", "opencv-SGBM-whole"}};
+  const std::pair<const char*, const char*> compared[] = {{"ours-sgm8", "opencv-HH"},
+                                                          {"ours-sgm8", "opencv-HH-whole"},
+                                                          {"ours-sgm8", "opencv-3WAY"},
+                                                          {"ours-sgm8", "opencv-3WAY-whole"},
+                                                          {"ours-sgm8-conf", "opencv-HH-whole"},
+                                                          {"ours-sgm8-conf", "opencv-3WAY-whole"},
+                                                          {"ours-sgm5", "opencv-SGBM"},
+                                                          {"ours-sgm5", "opencv-SGBM-whole"}};
   for (const auto& [ours, theirs] : compared)
     for (const Row& a : rows)
       for (const Row& b : rows) {

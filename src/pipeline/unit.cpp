@@ -87,6 +87,7 @@ void match_unit(const Plan& plan, const UnitPaths& p, const io::Provenance& prov
   job.rectification = p.rect;
   job.output = p.disparity;
   job.options = m.sgm;
+  job.options.confidence = false;  // no later stage reads it, and it is a sixth of the matching
   stereo::run_sgm_match(job, provenance, execution);
 }
 

@@ -289,6 +289,7 @@ class GroupRunner {
         out_(out),
         locks_(locks),
         progress_(progress),
+        argmins_(options.pass_argmins),
         p1_(static_cast<std::int16_t>(options.p1)),
         p2_(static_cast<std::int16_t>(options.p2)),
         span_(costs.span),
@@ -398,7 +399,7 @@ class GroupRunner {
       lowest = first ? mgm_finish_any<true>(used, cost, scratch_.acc.data(), span_, out, total)
                      : mgm_finish_any<false>(used, cost, scratch_.acc.data(), span_, out, total);
     minimum(p, line, position) = lowest;
-    return kernels::first_slot_of(out, lowest, span_);
+    return argmins_ ? kernels::first_slot_of(out, lowest, span_) : 0;
   }
 
   // The passes that scan forward along the line, and whether they can run fused: all plain
@@ -469,8 +470,9 @@ class GroupRunner {
       FusedCursor& c = cursors_[i];
       c.buffer = buffers_[p].data() + kGuard;
       c.minima = minima_[p].data();
-      c.best = out_.pass_best.data() +
-               static_cast<std::size_t>(plan_.passes[p].index) * costs_.width * costs_.height;
+      c.best = argmins_ ? out_.pass_best.data() + static_cast<std::size_t>(plan_.passes[p].index) *
+                                                      costs_.width * costs_.height
+                        : nullptr;
       c.ring = along_line_only_[p] != 0;
       c.along = n.along;
       // Lines before the first are never read (fused_at): the index is then unused.
@@ -512,7 +514,7 @@ class GroupRunner {
     for (int i = 0; i < r; ++i) {
       const FusedCursor& c = cursors_[i];
       c.minima[c.out_index(position)] = lowest[i];
-      c.best[px.index] = first_slot_of(out[i], lowest[i]);
+      if (argmins_) c.best[px.index] = first_slot_of(out[i], lowest[i]);
     }
   }
 
@@ -527,6 +529,7 @@ class GroupRunner {
   }
 
   void store_best(const PassPlan& pass, const Pixel& px, std::uint16_t slot) {
+    if (!argmins_) return;
     out_.pass_best[static_cast<std::size_t>(pass.index) * costs_.width * costs_.height + px.index] =
         slot;
   }
@@ -680,6 +683,7 @@ class GroupRunner {
   AggregatedVolume& out_;
   LineLocks& locks_;
   ProgressCounter& progress_;
+  const bool argmins_;  // AggregationOptions::pass_argmins
   const std::int16_t p1_, p2_;
   const int span_, stride_, lines_, length_;
   std::vector<std::vector<L>> buffers_;            // per pass: vector_index × stride
@@ -846,8 +850,9 @@ AggregatedVolume aggregate(const CostVolume& costs, const DisparityWindows& wind
   // Not cleared: the first sweep writes every sum, each pass every argmin.
   VolumeBuffer<std::uint8_t> narrow_sums(narrow ? costs.cost.size() : 0);
   if (wait_bytes == 2) out.sum = VolumeBuffer<std::int16_t>(costs.cost.size());
-  out.pass_best = VolumeBuffer<std::uint16_t>(static_cast<std::size_t>(out.passes) * costs.width *
-                                              costs.height);
+  if (options.pass_argmins)
+    out.pass_best = VolumeBuffer<std::uint16_t>(static_cast<std::size_t>(out.passes) * costs.width *
+                                                costs.height);
 
   std::size_t total_lines = 0;
   for (const SweepPlan& g : groups) total_lines += g.order.row_major ? costs.height : costs.width;

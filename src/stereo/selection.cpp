@@ -185,16 +185,18 @@ void select_left_row(const AggregatedVolume& v, const CostVolume& c, const std::
                      const DisparityWindows& win, const ImageU8& left_valid,
                      const SelectionOptions& o, int y, Selection& out, std::size_t& not_unique) {
   const bool two_maps = !out.left_for_check.empty();
+  const bool confidence = !out.confidence.empty();
   const bool wide = simd_level() == SimdLevel::Avx512;
   for (int x = 0; x < win.width; ++x, scores += win.span) {
     out.left(x, y) = kNaN;
     if (two_maps) out.left_for_check(x, y) = kNaN;
-    out.confidence(x, y) = kNoConfidence;
+    if (confidence) out.confidence(x, y) = kNoConfidence;
     if (!left_valid(x, y)) continue;
     const std::size_t i = win.index(x, y);
     const int slots = win.hi[i] - win.lo[i] + 1;
     const Winner w = left_winner(scores, slots, o.uniqueness < 1.0, wide);
-    out.confidence(x, y) = static_cast<std::uint8_t>(agreeing_passes(v, x, y, w.slot));
+    if (confidence)
+      out.confidence(x, y) = static_cast<std::uint8_t>(agreeing_passes(v, x, y, w.slot));
     if (!unique_enough(w, o.uniqueness)) {
       ++not_unique;
       continue;
@@ -284,7 +286,8 @@ RowSelection::RowSelection(const CostVolume& costs, const DisparityWindows& wind
   if (w > std::numeric_limits<std::int16_t>::max())
     throw_input_error("rectified pair is ", w,
                       " px wide; the matcher takes up to 32767: ", "match it in tiles");
-  out_ = Selection{ImageF(w, h), ImageF(w, h), ImageF(), ImageU8(w, h), 0};
+  out_ = Selection{ImageF(w, h), ImageF(w, h), ImageF(), ImageU8(), 0};
+  if (options.confidence) out_.confidence = ImageU8(w, h);
   if (options.subpixel != Subpixel::None && options.subpixel_on_costs)
     out_.left_for_check = ImageF(w, h);
 }

@@ -82,7 +82,7 @@ void post_process(Selection& maps, const ImageU8& right_valid, const SgmOptions&
   stats.speckles_removed = remove_speckles(maps.left, o.speckle_size, o.speckle_range, threads);
   stats.unmatched_rejected = reject_unmatched(maps.left, right_valid, threads);
   stats.rims_removed = reject_foreground_rims(maps.left, o.rim_jump, o.rim_reach, threads);
-  clear_confidence(maps.left, maps.confidence, threads);
+  if (!maps.confidence.empty()) clear_confidence(maps.left, maps.confidence, threads);
 }
 
 }  // namespace
@@ -129,6 +129,7 @@ AggregationOptions aggregation_options(const SgmOptions& o) {
   a.mgm_neighbours = o.mgm ? o.mgm_neighbours : 1;
   a.p1 = static_cast<int>(std::lround(o.p1 * scale));
   a.p2 = static_cast<int>(std::lround(o.p2 * scale));
+  a.pass_argmins = o.confidence;
   return a;
 }
 
@@ -139,7 +140,7 @@ MemoryEstimate estimate_memory(int width, int height, int span, const SgmOptions
   m.aggregate = static_cast<std::uint64_t>(
                     waiting_sum_bytes(aggregation_options(o), census_bits(o.census), threads)) *
                 pixels * span;
-  m.pass_minima = 2 * pixels * o.paths;
+  m.pass_minima = o.confidence ? 2 * pixels * o.paths : 0;
   // The aggregation's line buffers and the selection's per-thread rows of scores and right-view
   // winners: the selection runs inside the aggregation.
   const std::uint64_t selection_rows =
@@ -211,6 +212,7 @@ SgmResult match_sgm(const ImageF& left, const ImageF& right, const DisparityWind
   select.subpixel_on_costs = options.subpixel_from_costs;
   select.uniqueness = options.uniqueness;
   select.overcount_fix = uses_overcount_fix(options);
+  select.confidence = options.confidence;
   // The selection takes each row of S as the aggregation finishes it (aggregation.hpp), so
   // the "aggregation" time includes the selection of most rows.
   RowSelection selector(*costs, windows, cl.valid, cr.valid, select, threads);

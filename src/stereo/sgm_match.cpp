@@ -63,6 +63,7 @@ nlohmann::json params_json(const SgmOptions& o, int threads) {
           {"rim_reach_px", o.rim_reach},
           {"overcount_fix", uses_overcount_fix(o)},
           {"memory_limit_mb", o.memory_limit_mb},
+          {"confidence", o.confidence},
           {"threads", threads}};
 }
 
@@ -83,6 +84,7 @@ void write_outputs(const SgmMatchJob& job, const fs::path& confidence, const Sgm
   disparity_options.use(job.raster_format);
   disparity_options.band_descriptions = {"disparity (right pixel = (u - d, v))"};
   io::write_raster(job.output, result.disparity, disparity_options);
+  if (!job.options.confidence) return;
   io::WriteOptions confidence_options;
   confidence_options.use(job.raster_format);
   confidence_options.nodata = 255;
@@ -96,9 +98,15 @@ nlohmann::json run_sgm_match(const SgmMatchJob& job, const io::Provenance& prove
                              const Execution& execution) {
   const auto start = std::chrono::steady_clock::now();
   check_options(job.options);
+  if (!job.options.confidence && !job.confidence.empty())
+    throw_usage_error("a confidence raster was asked for (", job.confidence.string(),
+                      ") with the confidence turned off");
+  const fs::path confidence = !job.options.confidence  ? fs::path()
+                              : job.confidence.empty() ? confidence_path_for(job.output)
+                                                       : job.confidence;
   const rectify::RectifiedPair pair = rectify::read_rectification(job.rectification);
   io::refuse_output_over_inputs(
-      {job.output, job.confidence},
+      {job.output, confidence},
       {job.rectification, pair.left_image, pair.right_image, job.bounds_min, job.bounds_max});
   const rectify::Rectification& r = pair.rectification;
   const DisparityWindows windows = make_windows(job, r);
@@ -112,8 +120,6 @@ nlohmann::json run_sgm_match(const SgmMatchJob& job, const io::Provenance& prove
       read_single_band(pair.right_image, r.width, r.height, "rectified right image");
   const SgmResult result = match_sgm(left, right, windows, job.options, execution);
 
-  const fs::path confidence =
-      job.confidence.empty() ? confidence_path_for(job.output) : job.confidence;
   const fs::path sidecar_path = io::sidecar_path_for(job.output);
   if (!job.output.parent_path().empty()) fs::create_directories(job.output.parent_path());
   write_outputs(job, confidence, result);
@@ -136,12 +142,15 @@ nlohmann::json run_sgm_match(const SgmMatchJob& job, const io::Provenance& prove
   doc["disparity_range"] = {windows.d_min, windows.d_max};
   doc["per_pixel_bounds"] = !windows.uniform;
   doc["slots_per_pixel"] = windows.span;
-  doc["confidence"] = {{"file", io::path_for_sidecar(sidecar_path, fs::absolute(confidence))},
-                       {"meaning",
-                        "number of aggregation passes whose own minimum is the "
-                        "chosen integer disparity"},
-                       {"max", job.options.paths},
-                       {"nodata", 255}};
+  if (job.options.confidence)
+    doc["confidence"] = {{"file", io::path_for_sidecar(sidecar_path, fs::absolute(confidence))},
+                         {"meaning",
+                          "number of aggregation passes whose own minimum is the "
+                          "chosen integer disparity"},
+                         {"max", job.options.paths},
+                         {"nodata", 255}};
+  else
+    doc["confidence"] = nullptr;  // not computed (SgmOptions::confidence)
   doc["valid_fraction"] = s.pixels ? static_cast<double>(s.valid) / s.pixels : 0.0;
   doc["valid_fraction_of_left_data"] =
       s.left_valid ? static_cast<double>(s.valid) / s.left_valid : 0.0;

@@ -185,6 +185,24 @@ TEST_F(SgmMatch, WritesConfidenceAndSidecar) {
   EXPECT_TRUE(info.bands[0].nodata && std::isnan(*info.bands[0].nodata));
 }
 
+TEST_F(SgmMatch, NoConfidenceWritesTheSameDisparityAlone) {
+  const ImageF with = match("with_conf", "--threads 2");
+  const ImageF without = match("without_conf", "--threads 2 --no-confidence");
+  ASSERT_EQ(with.size(), without.size());
+  EXPECT_EQ(0, std::memcmp(with.data(), without.data(), with.size() * sizeof(float)));
+  EXPECT_TRUE(fs::exists(output("with_conf.conf")));
+  EXPECT_FALSE(fs::exists(output("without_conf.conf")));
+  const nlohmann::json doc = io::read_sidecar(scratch_->path() / "without_conf.json", "disparity");
+  EXPECT_TRUE(doc["confidence"].is_null());
+  EXPECT_EQ(doc["params"]["confidence"], false);
+  // A confidence file asked for with the confidence off is a contradiction, not a silent no-op.
+  const CommandResult r = run_tool(
+      "sgm-match", shell_quoted(*rect_) + " -o " + shell_quoted(output("both")) +
+                       " --no-confidence --confidence " + shell_quoted(output("both_conf")));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_FALSE(fs::exists(output("both")));
+}
+
 TEST_F(SgmMatch, RefusesAboveTheMemoryLimitWithExitFour) {
   const CommandResult r =
       run_tool("sgm-match", shell_quoted(*rect_) + " -o " + shell_quoted(output("big")) +

@@ -171,6 +171,46 @@ TEST(Sgm, BitIdenticalWhateverTheThreadCount) {
   }
 }
 
+// Without the confidence the passes' argmins are not searched: the disparity must not change
+// by a bit, on every path set, MGM, per-pixel windows and both thread counts, and the memory
+// estimate drops by the 2 bytes per pixel and pass.
+TEST(Sgm, TheDisparityIsTheSameWithoutTheConfidence) {
+  const Pair p = test::occlusion_pair(160, 96, 60, 110, 20, 70, 4, 16);
+  ImageF bounds_min(160, 96, 1, 2.0f), bounds_max(160, 96, 1, 20.0f);
+  for (int y = 0; y < 96; ++y)
+    for (int x = 0; x < 40; ++x) bounds_min(x, y) = 6, bounds_max(x, y) = 12;
+  const DisparityWindows uniform = uniform_windows(160, 96, 0, 24);
+  const DisparityWindows bounded = windows_from_bounds(bounds_min, bounds_max, 0, 24);
+  for (const DisparityWindows* windows : {&uniform, &bounded})
+    for (const int paths : {4, 5, 8, 16})
+      for (const bool mgm : {false, true}) {
+        if (mgm && (paths == 5 || paths == 16)) continue;
+        for (const int threads : {1, 2}) {
+          SgmOptions o;
+          o.paths = paths;
+          o.mgm = mgm;
+          const SgmResult with = match_sgm(p.left, p.right, *windows, o, {threads, nullptr});
+          o.confidence = false;
+          const SgmResult without = match_sgm(p.left, p.right, *windows, o, {threads, nullptr});
+          const std::string what = std::to_string(paths) + (mgm ? " mgm" : "") + ", " +
+                                   std::to_string(threads) + " threads" +
+                                   (windows == &bounded ? ", bounds" : "");
+          ASSERT_EQ(with.disparity.size(), without.disparity.size()) << what;
+          EXPECT_EQ(0, std::memcmp(with.disparity.data(), without.disparity.data(),
+                                   with.disparity.size() * sizeof(float)))
+              << what;
+          EXPECT_EQ(with.stats.left_right_rejected, without.stats.left_right_rejected) << what;
+          EXPECT_EQ(with.confidence.size(), with.disparity.size()) << what;
+          EXPECT_TRUE(without.confidence.empty()) << what;
+        }
+      }
+  SgmOptions o;
+  const MemoryEstimate with = estimate_memory(160, 96, 25, o, 2);
+  o.confidence = false;
+  const MemoryEstimate without = estimate_memory(160, 96, 25, o, 2);
+  EXPECT_EQ(with.total() - without.total(), 2u * 160 * 96 * 8);
+}
+
 TEST(Sgm, PerPixelBoundsSearchOnlyTheirWindow) {
   // Bounds 3 px around the truth: 8 slots per pixel instead of 32, and the same answer.
   const Pair p = test::slanted_pair(128, 64, 4, 0.1);  // d = 4 … 16.7

@@ -34,6 +34,11 @@ struct AggregationOptions {
   // the lanes per register and half the memory traffic, the same sums bit for bit. false keeps 16
   // bits (the tests compare both).
   bool byte_storage = true;
+  // Each pass's own argmin per pixel (AggregatedVolume::pass_best), from which the selection
+  // counts the passes that agree with its choice (the confidence raster). It is a search over
+  // the slots per pass and pixel, 15–18 % of the aggregation's time (docs/sgm-match.md,
+  // "Speed"); false leaves pass_best empty.
+  bool pass_argmins = true;
 };
 
 // Error(Usage) for an unsupported path count or neighbour count, P1 < 0, P2 < P1, or a P2 so
@@ -50,7 +55,8 @@ std::size_t aggregation_scratch_bytes(int width, int height, int span,
 struct AggregatedVolume {
   int width = 0, height = 0, span = 0, passes = 0;
   VolumeBuffer<std::int16_t> sum;         // S(p, k) = Σ_r L_r(p, k), (y·width + x)·span + k
-  VolumeBuffer<std::uint16_t> pass_best;  // argmin_k L_r(p, k), (r·height + y)·width + x
+  VolumeBuffer<std::uint16_t> pass_best;  // argmin_k L_r(p, k), (r·height + y)·width + x;
+                                          // empty without AggregationOptions::pass_argmins
 
   const std::int16_t* at(int x, int y) const {
     return sum.data() + (static_cast<std::size_t>(y) * width + x) * span;

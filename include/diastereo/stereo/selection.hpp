@@ -39,6 +39,9 @@ struct SelectionOptions {
   // Subtract (passes − 1) · C from S before choosing: C is counted once per pass otherwise
   // (Drory et al. 2014; s2p's TSGM_FIX_OVERCOUNT).
   bool overcount_fix = true;
+  // Count the passes that agree with each choice (Selection::confidence); needs the passes'
+  // argmins (AggregationOptions::pass_argmins). false leaves the confidence empty.
+  bool confidence = true;
 };
 
 struct Selection {
@@ -46,7 +49,8 @@ struct Selection {
   // With the fit on the costs: the left map refined on S like the right one, which the
   // left-right check compares (both views refined alike); empty otherwise.
   ImageF left_for_check;
-  ImageU8 confidence;          // passes whose own minimum is the chosen slot; 255 = no data
+  ImageU8 confidence;          // passes whose own minimum is the chosen slot; 255 = no data; empty
+                               // without SelectionOptions::confidence
   std::size_t not_unique = 0;  // left pixels the uniqueness test rejected
 };
 

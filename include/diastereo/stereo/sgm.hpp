@@ -51,6 +51,10 @@ struct SgmOptions {
   // docs/sgm-match.md).
   std::optional<bool> overcount_fix;
   std::int64_t memory_limit_mb = 4096;
+  // Compute the confidence raster (SgmResult::confidence). It needs every pass's own argmin at
+  // every pixel, a search over the slots that is 15–18 % of the aggregation's time and 2 bytes
+  // per pixel and pass; the pipeline, which reads no confidence, turns it off.
+  bool confidence = true;
 };
 
 // Error(Usage) for any option out of range.
@@ -69,7 +73,7 @@ AggregationOptions aggregation_options(const SgmOptions& options);
 struct MemoryEstimate {
   std::uint64_t cost_volume = 0;  // 1 byte per pixel and slot
   std::uint64_t aggregate = 0;    // 1 or 2 bytes per pixel and slot (waiting_sum_bytes)
-  std::uint64_t pass_minima = 0;  // 2 bytes per pixel and pass
+  std::uint64_t pass_minima = 0;  // 2 bytes per pixel and pass, with the confidence
   std::uint64_t line_buffers = 0;
   std::uint64_t images = 0;  // inputs, census codes, windows, output maps
   std::uint64_t total() const {
@@ -94,7 +98,8 @@ struct SgmStats {
 
 struct SgmResult {
   ImageF disparity;    // our sign, NaN invalid
-  ImageU8 confidence;  // agreeing passes (0 … paths), 255 where the disparity is NaN
+  ImageU8 confidence;  // agreeing passes (0 … paths), 255 where the disparity is NaN; empty
+                       // without SgmOptions::confidence
   SgmStats stats;
 };
 
