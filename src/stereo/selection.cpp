@@ -91,14 +91,18 @@ struct Winner {
 
 Winner left_winner(const std::int16_t* scores, int slots, bool runner_up, bool wide) {
   Winner w;
-  w.best = lowest(scores, 0, slots);
 #ifdef DIASTEREO_WIDE_KERNELS
-  w.slot = wide ? kernels::first_equal_avx512<std::int16_t>(scores, slots, w.best)
-                : first_of(scores, slots, w.best);
+  if (wide) {
+    w.best = kernels::lowest_outside_avx512(scores, slots, -2, kNone);
+    w.slot = kernels::first_equal_avx512<std::int16_t>(scores, slots, w.best);
+    if (runner_up) w.runner_up = kernels::lowest_outside_avx512(scores, slots, w.slot, kNone);
+    return w;
+  }
 #else
   (void)wide;
-  w.slot = first_of(scores, slots, w.best);
 #endif
+  w.best = lowest(scores, 0, slots);
+  w.slot = first_of(scores, slots, w.best);
   if (runner_up)
     w.runner_up = std::min(lowest(scores, 0, std::max(0, w.slot - 1)),
                            lowest(scores, std::min(slots, w.slot + 2), slots));
@@ -298,8 +302,8 @@ void RowSelection::select_row(const AggregatedRow& row) {
   Scratch& s = scratch_.at(static_cast<std::size_t>(row.thread));
   const int w = windows_.width;
   // Offers reach right pixels xl − lo − k: up to d_max + span before the image and −d_min
-  // after it.
-  const int pad = windows_.span + std::max(std::abs(windows_.d_min), std::abs(windows_.d_max)) + 8;
+  // after it; the wide kernel's aligned blocks up to 31 more either side.
+  const int pad = windows_.span + std::max(std::abs(windows_.d_min), std::abs(windows_.d_max)) + 40;
   const int weight = options_.overcount_fix ? row.volume->passes - 1 : 0;
   if (s.best.empty()) s.best.resize(w + 2 * pad), s.from.resize(w + 2 * pad);
   if (weight != 0 && s.scores.empty()) s.scores.resize(static_cast<std::size_t>(w) * windows_.span);

@@ -110,6 +110,10 @@ inline void sgm_fused(const std::uint8_t* const* q, const std::int16_t* q_min,
 #else
   (void)wide;
 #endif
+  if (start == span) {  // every slot done wide: the 16-byte kernel's set-up would be a tenth of
+    for (int r = 0; r < R; ++r) lowest[r] = wide_low[r];  // the pixel's time, for nothing
+    return;
+  }
 #if defined(__SSE2__)
   const __m128i zero = _mm_setzero_si128();
   const __m128i near_penalty = _mm_set1_epi8(static_cast<char>(std::min<int>(p1, 255)));

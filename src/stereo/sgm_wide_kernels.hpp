@@ -8,6 +8,7 @@
 // the values the SSE2 kernel computes (its saturating add is written as a min and an add that
 // cannot wrap), so every width writes the same bytes (tests/stereo/simd_test.cpp).
 
+#include <algorithm>
 #include <cstdint>
 #include <cstring>
 #include <type_traits>
@@ -140,6 +141,37 @@ __attribute__((target("avx512f,avx512bw"))) inline int first_equal_avx512(const 
   return found;
 }
 
+// The lowest of the 16-bit scores v[0 … count) outside slots centre − 1 … centre + 1
+// (centre = −2: all of them), 32 a register with the tail masked; kNone-like `none` when none.
+// The selection's best and runner-up (the two ranges around the winner, each with a scalar
+// tail, were a tenth of the selection).
+__attribute__((target("avx512f,avx512bw"))) inline std::int16_t lowest_outside_avx512(
+    const std::int16_t* v, int count, int centre, std::int16_t none) {
+  const __m512i fill = _mm512_set1_epi16(none);
+  __m512i low = fill;
+  // The block's lanes that hold neither the centre's three slots nor slots past count.
+  const auto kept = [&](int b) {
+    const int rest = count - b;
+    std::uint64_t lanes = rest >= 32 ? 0xffffffffull : (1ull << rest) - 1;
+    const int from = centre - 1 - b;  // the excluded slots' first lane; may be outside
+    if (from > -3 && from < 32) {
+      const std::uint64_t three = from >= 0 ? 7ull << from : 7ull >> -from;
+      lanes &= ~three;
+    }
+    return static_cast<__mmask32>(lanes);
+  };
+  for (int b = 0; b < count; b += 32)
+    low = _mm512_mask_min_epi16(low, kept(b), low, _mm512_maskz_loadu_epi16(kept(b), v + b));
+  // Masked extractions: GCC 12 warns about the plain ones' undefined source operand.
+  __m256i m = _mm256_min_epi16(_mm512_maskz_extracti64x4_epi64(0xff, low, 0),
+                               _mm512_maskz_extracti64x4_epi64(0xff, low, 1));
+  __m128i q = _mm_min_epi16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1));
+  q = _mm_min_epi16(q, _mm_srli_si128(q, 8));
+  q = _mm_min_epi16(q, _mm_srli_si128(q, 4));
+  q = _mm_min_epi16(q, _mm_srli_si128(q, 2));
+  return static_cast<std::int16_t>(_mm_cvtsi128_si32(q));
+}
+
 __attribute__((target("avx512f,avx512bw"))) inline std::uint16_t first_slot_of_avx512(
     const std::uint8_t* v, std::int16_t value, int span) {
   return static_cast<std::uint16_t>(
@@ -162,10 +194,14 @@ __attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const st
   return static_cast<std::uint16_t>(found);
 }
 
-// offer_to_right (sgm_kernels.hpp) 32 slots a register: slots k0 … k0 + 31 go to the right
-// pixels base − k0 − 31 … base − k0, reversed. Returns how many slots it offered (a multiple of
-// 32); the 8-slot kernel offers the rest. Each slot of one left pixel goes to its own right
-// pixel, so the blocks' order does not matter, and ties keep the earlier left pixel as there.
+// offer_to_right (sgm_kernels.hpp) 32 right pixels a register, in blocks aligned in memory:
+// right pixel x + j of a block takes slot base − x − j. The blocks of consecutive left pixels
+// are then the same 64 bytes, whose stores the next pixel's loads take straight from the
+// store buffer; blocks that followed the slots (one element further each pixel) overlapped the
+// previous pixel's stores by halves, and every load waited for them to reach the cache (a
+// quarter of the selection). The lanes beyond the slots are masked. Each slot of one left
+// pixel goes to its own right pixel, so ties keep the earlier left pixel, as there. Offers all
+// `span` slots; `best` and `from` need 31 entries of slack on either side of the offers.
 __attribute__((target("avx512f,avx512bw"))) inline int offer_to_right_avx512(const std::int16_t* s,
                                                                              int span, int base,
                                                                              std::int16_t xl,
@@ -176,17 +212,31 @@ __attribute__((target("avx512f,avx512bw"))) inline int offer_to_right_avx512(con
       15, 14, 13, 12, 11, 10, 9,  8,  7,  6,  5,  4,  3,  2,  1,  0};
   const __m512i reverse = _mm512_load_si512(kReversed);
   const __m512i who = _mm512_set1_epi16(xl);
-  int k0 = 0;
-  for (; k0 + 32 <= span; k0 += 32) {
-    const __m512i v = _mm512_permutexvar_epi16(reverse, _mm512_loadu_si512(s + k0));
-    std::int16_t* b = best + (base - k0 - 31);
-    std::int16_t* f = from + (base - k0 - 31);
-    const __m512i current = _mm512_loadu_si512(b);
-    const __mmask32 better = _mm512_cmplt_epi16_mask(v, current);
-    _mm512_storeu_si512(b, _mm512_min_epi16(v, current));
-    _mm512_storeu_si512(f, _mm512_mask_mov_epi16(_mm512_loadu_si512(f), better, who));
+  // Lanes lo … hi of a 32-lane mask.
+  const auto lanes = [](int lo, int hi) {
+    return static_cast<__mmask32>((std::uint64_t{2} << hi) - (std::uint64_t{1} << lo));
+  };
+  const int misalignment =
+      static_cast<int>((reinterpret_cast<std::uintptr_t>(best) / sizeof(std::int16_t)) % 32);
+  const int first = base - span + 1;  // the right pixel of the last slot
+  for (int x = first - ((first + misalignment) % 32 + 32) % 32; x <= base; x += 32) {
+    const int top = base - x;  // lane 0's slot; lane j's is top − j
+    // Loaded lane i is slot top − 31 + i, which the reversal puts in lane 31 − i.
+    const auto slots = reinterpret_cast<const std::int16_t*>(
+        reinterpret_cast<std::uintptr_t>(s) + (static_cast<std::intptr_t>(top) - 31) * 2);
+    const bool whole = top >= 31 && top < span;  // every lane has a slot: no masks to build
+    const int j_lo = whole ? 0 : std::max(0, top - span + 1), j_hi = whole ? 31 : std::min(31, top);
+    const __m512i loaded = whole ? _mm512_loadu_si512(slots)
+                                 : _mm512_maskz_loadu_epi16(lanes(31 - j_hi, 31 - j_lo), slots);
+    const __m512i v = _mm512_permutexvar_epi16(reverse, loaded);
+    std::int16_t* b = best + x;
+    const __m512i current = _mm512_load_si512(b);
+    const __mmask32 better = whole ? _mm512_cmplt_epi16_mask(v, current)
+                                   : _mm512_mask_cmplt_epi16_mask(lanes(j_lo, j_hi), v, current);
+    _mm512_store_si512(b, _mm512_mask_mov_epi16(current, better, v));
+    _mm512_mask_storeu_epi16(from + x, better, who);
   }
-  return k0;
+  return span;
 }
 #endif
 
