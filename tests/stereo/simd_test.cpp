@@ -14,6 +14,7 @@
 #include "diastereo/stereo/aggregation.hpp"
 #include "diastereo/stereo/census.hpp"
 #include "diastereo/stereo/cost_volume.hpp"
+#include "diastereo/stereo/selection.hpp"
 #include "diastereo/stereo/sgm.hpp"
 #include "synthetic_pair.hpp"
 
@@ -178,6 +179,73 @@ TEST_F(SimdLevels, WideKernelsWriteTheBaselineSumsOnEverySpan) {
     }
   }
   EXPECT_GE(compared, 240);
+}
+
+// The selection's wide kernels (the lowest score and the runner-up in masked blocks, the right
+// view's offers in blocks aligned in memory, whole or masked) against the baseline, on the
+// rows of real sums of random volumes: spans below, at and across the 32-lane blocks, uniform
+// and per-pixel windows, pixels without data on both sides, with and without the uniqueness
+// test and the fit on the costs. Left, right and check maps, confidence and the count of
+// ambiguous pixels, bit for bit.
+TEST_F(SimdLevels, SelectionIsTheBaselinesOnEverySpan) {
+  if (detected_simd_level() == SimdLevel::Baseline)
+    GTEST_SKIP() << "this CPU has no AVX2: only the baseline copy can run here";
+  const int w = 71, h = 9, bits = 24;
+  ImageU8 left_valid(w, h, 1, 1), right_valid(w, h, 1, 1);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      left_valid(x, y) = (x * 7 + y * 3) % 11 != 0, right_valid(x, y) = (x * 5 + y) % 13 != 0;
+  int compared = 0;
+  for (const int window : {8, 17, 31, 32, 33, 45, 64, 72, 100, 201}) {
+    const DisparityWindows uniform = uniform_windows(w, h, -3, window - 4);
+    ImageF lo(w, h, 1, 0.0f), hi(w, h, 1, 0.0f);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x)
+        lo(x, y) = float(x % 5 - y % 3),
+              hi(x, y) = std::max(lo(x, y), float(window - 1 - (x + 2 * y) % 7));
+    const DisparityWindows bounded = windows_from_bounds(lo, hi, 0, window - 1);
+    for (const DisparityWindows* windows : {&uniform, &bounded}) {
+      const CostVolume costs = random_volume(w, h, windows->span, bits, 23u + window);
+      set_simd_level_override(SimdLevel::Baseline);
+      const AggregatedVolume volume = aggregate_costs(costs, *windows, AggregationOptions{});
+      const auto select = [&](const SelectionOptions& o) {
+        RowSelection selection(costs, *windows, left_valid, right_valid, o, 1);
+        std::vector<std::int16_t> row(static_cast<std::size_t>(w) * windows->span);
+        for (int y = 0; y < h; ++y) {
+          std::copy_n(volume.at(0, y), row.size(), row.begin());  // select_row writes to it
+          selection.select_row({y, row.data(), &volume, 0});
+        }
+        return selection.take();
+      };
+      for (const double uniqueness : {1.0, 0.95})
+        for (const bool on_costs : {false, true}) {
+          SelectionOptions o;
+          o.uniqueness = uniqueness, o.subpixel_on_costs = on_costs, o.overcount_fix = false;
+          set_simd_level_override(SimdLevel::Baseline);
+          const Selection base = select(o);
+          for (const SimdLevel level : {SimdLevel::Avx2, SimdLevel::Avx512}) {
+            if (level > detected_simd_level()) continue;
+            set_simd_level_override(level);
+            const Selection other = select(o);
+            SCOPED_TRACE(testing::Message()
+                         << to_string(level) << ", span " << windows->span << ", uniqueness "
+                         << uniqueness << (on_costs ? ", fit on the costs" : "")
+                         << (windows == &bounded ? ", per-pixel windows" : ""));
+            const auto same = [](const ImageF& a, const ImageF& b) {
+              return a.size() == b.size() &&
+                     std::memcmp(a.data(), b.data(), a.size() * sizeof(float)) == 0;
+            };
+            EXPECT_TRUE(same(base.left, other.left));
+            EXPECT_TRUE(same(base.right, other.right));
+            EXPECT_TRUE(same(base.left_for_check, other.left_for_check));
+            EXPECT_EQ(base.confidence.values(), other.confidence.values());
+            EXPECT_EQ(base.not_unique, other.not_unique);
+            ++compared;
+          }
+        }
+    }
+  }
+  EXPECT_GE(compared, 80);
 }
 
 TEST(Simd, NamesAndCaps) {
