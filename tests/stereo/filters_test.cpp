@@ -178,6 +178,47 @@ TEST(Speckles, SameRegionsAsAFloodFillOnAnyThreadCount) {
   EXPECT_GT(removed_somewhere, 100);  // the maps do have speckles
 }
 
+// Both filters round u − d to a right column as std::lround does (halves away from zero): on
+// exact halves either side of zero, their neighbours one float away, whole numbers and far
+// values, the column they read is std::lround's. Odd columns have no data, so every choice
+// between two neighbouring columns shows in the verdict.
+TEST(LeftRight, RoundsToTheColumnLroundGives) {
+  const int w = 16;
+  std::vector<float> cases;
+  for (int k = -3; k < w + 3; ++k)
+    for (const float f : {0.0f, 0.5f, -0.5f, 0.25f, 0.75f}) {
+      const float d = static_cast<float>(k) + f;
+      cases.insert(cases.end(), {d, std::nextafter(d, 1e9f), std::nextafter(d, -1e9f)});
+    }
+  cases.insert(cases.end(), {3e9f, -3e9f, 1e30f, -1e30f});
+  const int h = static_cast<int>(cases.size());
+  ImageF left(w, h), right(w, h);
+  ImageU8 right_valid(w, h, 1, 0);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      left(x, y) = cases[static_cast<std::size_t>(y)] + static_cast<float>(x % 3) - 1;
+      right(x, y) = x % 2 == 0 ? 0.0f : NAN;
+      right_valid(x, y) = x % 2 == 0;
+    }
+  ImageF unmatched = left;
+  const auto kept = [&](int u, float d) {
+    const long xr = std::lround(static_cast<float>(u) - d);
+    return xr >= 0 && xr < w && xr % 2 == 0;
+  };
+  std::size_t expected = 0;
+  for (int y = 0; y < h; ++y)
+    for (int u = 0; u < w; ++u) expected += !kept(u, left(u, y));
+  const ImageF before = left;
+  EXPECT_EQ(left_right_check(left, right, 1e12), expected);
+  EXPECT_EQ(reject_unmatched(unmatched, right_valid), expected);
+  for (int y = 0; y < h; ++y)
+    for (int u = 0; u < w; ++u) {
+      const bool keep = kept(u, before(u, y));
+      EXPECT_EQ(std::isfinite(left(u, y)), keep) << "u " << u << ", d " << before(u, y);
+      EXPECT_EQ(std::isfinite(unmatched(u, y)), keep) << "u " << u << ", d " << before(u, y);
+    }
+}
+
 TEST(Unmatched, MatchesIntoNoDataAreRejected) {
   ImageF d(8, 1, 1, 2.0f);
   ImageU8 right_valid(8, 1, 1, 1);
