@@ -93,9 +93,9 @@ Winner left_winner(const std::int16_t* scores, int slots, bool runner_up, bool w
   Winner w;
 #ifdef DIASTEREO_WIDE_KERNELS
   if (wide) {
-    w.best = kernels::lowest_outside_avx512(scores, slots, -2, kNone);
-    w.slot = kernels::first_equal_avx512<std::int16_t>(scores, slots, w.best);
-    if (runner_up) w.runner_up = kernels::lowest_outside_avx512(scores, slots, w.slot, kNone);
+    const kernels::ScoreWinner found = kernels::winner_avx512(scores, slots, kNone);
+    w.best = found.best, w.slot = found.slot;
+    if (runner_up) w.runner_up = found.runner_up;
     return w;
   }
 #else

@@ -141,35 +141,63 @@ __attribute__((target("avx512f,avx512bw"))) inline int first_equal_avx512(const 
   return found;
 }
 
-// The lowest of the 16-bit scores v[0 … count) outside slots centre − 1 … centre + 1
-// (centre = −2: all of them), 32 a register with the tail masked; kNone-like `none` when none.
-// The selection's best and runner-up (the two ranges around the winner, each with a scalar
-// tail, were a tenth of the selection).
-__attribute__((target("avx512f,avx512bw"))) inline std::int16_t lowest_outside_avx512(
-    const std::int16_t* v, int count, int centre, std::int16_t none) {
-  const __m512i fill = _mm512_set1_epi16(none);
-  __m512i low = fill;
-  // The block's lanes that hold neither the centre's three slots nor slots past count.
-  const auto kept = [&](int b) {
-    const int rest = count - b;
-    std::uint64_t lanes = rest >= 32 ? 0xffffffffull : (1ull << rest) - 1;
-    const int from = centre - 1 - b;  // the excluded slots' first lane; may be outside
-    if (from > -3 && from < 32) {
-      const std::uint64_t three = from >= 0 ? 7ull << from : 7ull >> -from;
-      lanes &= ~three;
-    }
-    return static_cast<__mmask32>(lanes);
-  };
-  for (int b = 0; b < count; b += 32)
-    low = _mm512_mask_min_epi16(low, kept(b), low, _mm512_maskz_loadu_epi16(kept(b), v + b));
+// The smallest of the 32 non-negative 16-bit lanes (SSE4.1's PHMINPOSUW on the last eight).
+__attribute__((target("avx512f,avx512bw"))) inline std::int16_t lowest_lane_avx512(__m512i v) {
   // Masked extractions: GCC 12 warns about the plain ones' undefined source operand.
-  __m256i m = _mm256_min_epi16(_mm512_maskz_extracti64x4_epi64(0xff, low, 0),
-                               _mm512_maskz_extracti64x4_epi64(0xff, low, 1));
-  __m128i q = _mm_min_epi16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1));
-  q = _mm_min_epi16(q, _mm_srli_si128(q, 8));
-  q = _mm_min_epi16(q, _mm_srli_si128(q, 4));
-  q = _mm_min_epi16(q, _mm_srli_si128(q, 2));
-  return static_cast<std::int16_t>(_mm_cvtsi128_si32(q));
+  const __m256i half = _mm256_min_epu16(_mm512_maskz_extracti64x4_epi64(0xff, v, 0),
+                                        _mm512_maskz_extracti64x4_epi64(0xff, v, 1));
+  const __m128i quarter =
+      _mm_min_epu16(_mm256_castsi256_si128(half), _mm256_extracti128_si256(half, 1));
+  return static_cast<std::int16_t>(_mm_cvtsi128_si32(_mm_minpos_epu16(quarter)) & 0xffff);
+}
+
+// One block of winner_avx512 (a function: lambdas do not inherit the target).
+__attribute__((target("avx512f,avx512bw"))) inline void winner_step(__m512i x, int b,
+                                                                    __m512i& first, __m512i& second,
+                                                                    __m512i& at) {
+  const __mmask32 lower = _mm512_cmplt_epi16_mask(x, first);
+  second = _mm512_mask_mov_epi16(_mm512_min_epi16(second, x), lower, first);
+  first = _mm512_mask_mov_epi16(first, lower, x);
+  at = _mm512_mask_mov_epi16(at, lower, _mm512_set1_epi16(static_cast<std::int16_t>(b)));
+}
+
+struct ScoreWinner {
+  std::int16_t best;       // the lowest score
+  int slot;                // its first slot
+  std::int16_t runner_up;  // the lowest outside slots slot − 1 … slot + 1 (`none`: no slot)
+};
+
+// The selection's winner among the non-negative 16-bit scores v[0 … count), in one pass, 32
+// slots a register. Every lane keeps its lowest score, the block where it first occurs and its
+// second lowest (the lowest of the lane's other slots). The three excluded slots lie in three
+// different lanes, so a lane's best outside them is its lowest unless its first lowest is the
+// excluded slot, and then its second. Three passes (the lowest, its slot, the runner-up with two
+// ranges around the winner) were a third of the selection.
+__attribute__((target("avx512f,avx512bw"))) inline ScoreWinner winner_avx512(const std::int16_t* v,
+                                                                             int count,
+                                                                             std::int16_t none) {
+  alignas(64) static constexpr std::int16_t kLane[32] = {0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  10,
+                                                         11, 12, 13, 14, 15, 16, 17, 18, 19, 20, 21,
+                                                         22, 23, 24, 25, 26, 27, 28, 29, 30, 31};
+  const __m512i fill = _mm512_set1_epi16(none);
+  __m512i first = fill, second = fill, at = _mm512_setzero_si512();
+  int b = 0;
+  for (; b + 32 <= count; b += 32) winner_step(_mm512_loadu_si512(v + b), b, first, second, at);
+  if (b < count) {
+    const auto tail = static_cast<__mmask32>((std::uint64_t{1} << (count - b)) - 1);
+    winner_step(_mm512_mask_loadu_epi16(fill, tail, v + b), b, first, second, at);
+  }
+  ScoreWinner w;
+  w.best = lowest_lane_avx512(first);
+  const __m512i slots = _mm512_add_epi16(at, _mm512_load_si512(kLane));  // the lanes' first lows
+  w.slot = lowest_lane_avx512(_mm512_mask_mov_epi16(
+      fill, _mm512_cmpeq_epi16_mask(first, _mm512_set1_epi16(w.best)), slots));
+  // Lanes whose first lowest is one of the excluded slots: slot − 1 ≤ s ≤ slot + 1.
+  const __mmask32 excluded = _mm512_cmple_epu16_mask(
+      _mm512_sub_epi16(slots, _mm512_set1_epi16(static_cast<std::int16_t>(w.slot - 1))),
+      _mm512_set1_epi16(2));
+  w.runner_up = lowest_lane_avx512(_mm512_mask_mov_epi16(first, excluded, second));
+  return w;
 }
 
 __attribute__((target("avx512f,avx512bw"))) inline std::uint16_t first_slot_of_avx512(
