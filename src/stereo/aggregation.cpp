@@ -39,6 +39,11 @@ int wide_register_bytes(SimdLevel level) {
 constexpr int kPrefetchAhead = 4;
 // The commits add or copy a vector in a few ns: they ask further ahead.
 constexpr int kCommitAhead = 16;
+// … and when a line's totals go straight into the waiting sums (begin_line), their lines are
+// fetched for writing this many pixels ahead: otherwise every store of a pixel's totals waits
+// for its lines to come from memory (aggregation −11 % on two threads, −6 % on one; 6 to 16
+// ahead measure alike).
+constexpr int kDirectAhead = 8;
 
 void prefetch(const void* p, std::size_t bytes, bool for_writing) {
   const char* c = static_cast<const char*>(p);
@@ -555,6 +560,8 @@ class GroupRunner {
         const Pixel ahead = pixel_at(position + kPrefetchAhead, line);
         prefetch(costs_.at(ahead.x, ahead.y), span_, false);
       }
+      if (direct_ && position + kDirectAhead < length_)
+        prefetch(total_at(position + kDirectAhead), span_, true);
       if (fused_at(position, line))
         update_fused(position, line, px, accumulate);
       else
