@@ -133,6 +133,17 @@ CostVolume random_volume(int width, int height, int span, int max_cost, unsigned
   return v;
 }
 
+// Per-pixel windows within [0, window − 1] whose starts and ends move from pixel to pixel, so
+// that neighbours' vectors are re-aligned and the spans differ.
+DisparityWindows staggered_windows(int w, int h, int window) {
+  ImageF lo(w, h, 1, 0.0f), hi(w, h, 1, 0.0f);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x)
+      lo(x, y) = float(x % 5 - y % 3),
+            hi(x, y) = std::max(lo(x, y), float(window - 1 - (x + 2 * y) % 7));
+  return windows_from_bounds(lo, hi, 0, window - 1);
+}
+
 // The wide kernels run 64 or 32 slots a register and hand the rest to the 16- and 8-slot ones:
 // spans below, at and between those widths, uniform and per-pixel windows, byte and 16-bit line
 // totals (P2 = 32: a group of four passes sums to at most 224; P2 = 60: to 336), SGM 4, 5 and 8
@@ -144,12 +155,7 @@ TEST_F(SimdLevels, WideKernelsWriteTheBaselineSumsOnEverySpan) {
   int compared = 0;
   for (const int window : {8, 17, 32, 45, 64, 72, 100, 136, 192, 201}) {
     const DisparityWindows uniform = uniform_windows(w, h, -3, window - 4);
-    ImageF lo(w, h, 1, 0.0f), hi(w, h, 1, 0.0f);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x)
-        lo(x, y) = float(x % 5 - y % 3),
-              hi(x, y) = std::max(lo(x, y), float(window - 1 - (x + 2 * y) % 7));
-    const DisparityWindows bounded = windows_from_bounds(lo, hi, 0, window - 1);
+    const DisparityWindows bounded = staggered_windows(w, h, window);
     for (const DisparityWindows* windows : {&uniform, &bounded}) {
       const CostVolume costs = random_volume(w, h, windows->span, bits, 11u + window);
       for (const int paths : {4, 5, 8})
@@ -198,12 +204,7 @@ TEST_F(SimdLevels, SelectionIsTheBaselinesOnEverySpan) {
   int compared = 0;
   for (const int window : {8, 17, 31, 32, 33, 45, 64, 72, 100, 201}) {
     const DisparityWindows uniform = uniform_windows(w, h, -3, window - 4);
-    ImageF lo(w, h, 1, 0.0f), hi(w, h, 1, 0.0f);
-    for (int y = 0; y < h; ++y)
-      for (int x = 0; x < w; ++x)
-        lo(x, y) = float(x % 5 - y % 3),
-              hi(x, y) = std::max(lo(x, y), float(window - 1 - (x + 2 * y) % 7));
-    const DisparityWindows bounded = windows_from_bounds(lo, hi, 0, window - 1);
+    const DisparityWindows bounded = staggered_windows(w, h, window);
     for (const DisparityWindows* windows : {&uniform, &bounded}) {
       const CostVolume costs = random_volume(w, h, windows->span, bits, 23u + window);
       set_simd_level_override(SimdLevel::Baseline);
