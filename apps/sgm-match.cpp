@@ -55,8 +55,7 @@ int main(int argc, char** argv) {
        "rasters are given. Writes the disparity (float32, NaN invalid; left (u, v) matches right "
        "(u - d, v)), a confidence raster (uint8: how many passes agree with the chosen "
        "disparity, 255 = none; --no-confidence skips it) and the sidecar X.json. The memory is "
-       "computed before the "
-       "images are read and refused above --memory-limit-mb.",
+       "computed before the images are read and refused above --memory-limit-mb.",
        "sgm-match rect/rect.json -o rect/disp.tif\n"
        "  sgm-match rect.json -o disp.tif --mgm --census 7 5 --memory-limit-mb 2000"});
   Options opt;
