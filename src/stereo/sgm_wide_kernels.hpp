@@ -100,45 +100,35 @@ inline int sgm_fused_wide(const std::uint8_t* const* q, const std::int16_t* q_mi
   return n;
 }
 
-// The first slot of v[0 … count) holding `value` (count when none), as kernels::first_slot_of,
-// 64 bytes a compare: the pass argmins (bytes) and the selection's winner (16-bit scores).
-// Generic vectors have no movemask, so these are written with the intrinsics of their own
-// instruction set: GCC inlines them into the AVX-512 (AVX2) copy of the call tree and leaves a
-// call, never taken, in the others. They look at every block, from the last to the first, and
-// keep the earliest hit with a conditional move: where the minimum lies is random, so a loop
-// that stops at the first hit mispredicts its exit once a vector.
-// The lanes of the block at b equal to `value`, among its first `lanes` (the others are not
+// The first slot of v[0 … span) holding `value` (span when none), as kernels::first_slot_of,
+// 64 bytes a compare: the pass argmins of the confidence. Generic vectors have no movemask, so
+// these are written with the intrinsics of their own instruction set: GCC inlines them into the
+// AVX-512 (AVX2) copy of the call tree and leaves a call, never taken, in the others. They look
+// at every block, from the last to the first, and keep the earliest hit with a conditional
+// move: where the minimum lies is random, so a loop that stops at the first hit mispredicts its
+// exit once a vector.
+// The bytes of the block at b equal to `value`, among its first `lanes` (the others are not
 // read).
-template <class Element>
-__attribute__((target("avx512f,avx512bw"))) inline std::uint64_t equal_lanes_avx512(
-    const Element* v, int b, Element value, std::uint64_t lanes) {
-  if constexpr (sizeof(Element) == 1) {
-    const __m512i target = _mm512_set1_epi8(static_cast<char>(value));
-    return _mm512_mask_cmpeq_epi8_mask(lanes, _mm512_maskz_loadu_epi8(lanes, v + b), target);
-  } else {
-    const __m512i target = _mm512_set1_epi16(static_cast<short>(value));
-    const auto m = static_cast<__mmask32>(lanes);
-    return _mm512_mask_cmpeq_epi16_mask(m, _mm512_maskz_loadu_epi16(m, v + b), target);
-  }
+__attribute__((target("avx512f,avx512bw"))) inline std::uint64_t equal_bytes_avx512(
+    const std::uint8_t* v, int b, std::uint8_t value, std::uint64_t lanes) {
+  const __m512i target = _mm512_set1_epi8(static_cast<char>(value));
+  return _mm512_mask_cmpeq_epi8_mask(lanes, _mm512_maskz_loadu_epi8(lanes, v + b), target);
 }
 
-template <class Element>
-__attribute__((target("avx512f,avx512bw"))) inline int first_equal_avx512(const Element* v,
-                                                                          int count,
-                                                                          Element value) {
-  static_assert(sizeof(Element) == 1 || sizeof(Element) == 2);
-  constexpr int kLanes = 64 / sizeof(Element);
-  int found = count;
-  int b = count / kLanes * kLanes;
-  if (b < count) {
-    const std::uint64_t hit = equal_lanes_avx512(v, b, value, ~0ull >> (64 - (count - b)));
+__attribute__((target("avx512f,avx512bw"))) inline std::uint16_t first_slot_of_avx512(
+    const std::uint8_t* v, std::int16_t value, int span) {
+  const auto byte = static_cast<std::uint8_t>(value);
+  int found = span;
+  int b = span / 64 * 64;
+  if (b < span) {
+    const std::uint64_t hit = equal_bytes_avx512(v, b, byte, ~0ull >> (64 - (span - b)));
     found = hit ? b + __builtin_ctzll(hit) : found;
   }
-  for (b -= kLanes; b >= 0; b -= kLanes) {
-    const std::uint64_t hit = equal_lanes_avx512(v, b, value, ~0ull >> (64 - kLanes));
+  for (b -= 64; b >= 0; b -= 64) {
+    const std::uint64_t hit = equal_bytes_avx512(v, b, byte, ~0ull);
     found = hit ? b + __builtin_ctzll(hit) : found;
   }
-  return found;
+  return static_cast<std::uint16_t>(found);
 }
 
 // The smallest of the 32 non-negative 16-bit lanes (SSE4.1's PHMINPOSUW on the last eight).
@@ -198,12 +188,6 @@ __attribute__((target("avx512f,avx512bw"))) inline ScoreWinner winner_avx512(con
       _mm512_set1_epi16(2));
   w.runner_up = lowest_lane_avx512(_mm512_mask_mov_epi16(first, excluded, second));
   return w;
-}
-
-__attribute__((target("avx512f,avx512bw"))) inline std::uint16_t first_slot_of_avx512(
-    const std::uint8_t* v, std::int16_t value, int span) {
-  return static_cast<std::uint16_t>(
-      first_equal_avx512<std::uint8_t>(v, span, static_cast<std::uint8_t>(value)));
 }
 
 __attribute__((target("avx2"))) inline std::uint16_t first_slot_of_avx2(const std::uint8_t* v,
