@@ -19,8 +19,9 @@ namespace {
 template <class L>
 constexpr L kUnreachable = std::is_same_v<L, std::uint8_t> ? L(255) : L(kernels::kUnreachable);
 constexpr int kMaxFusedPasses = 6;  // a sweep holds at most six SGM passes (16 paths)
-constexpr int kGuard = 8;  // sentinel slots on each side of a buffered L vector (d − 1, d + 1)
-constexpr int kRing = 2;   // buffered lines per pass: the current one and the one before
+constexpr int kGuard = 8;  // sentinel slots on each side of a re-aligned L vector (d − 1, d + 1)
+constexpr int kLineBytes = 64;  // a cache line: where each buffered L vector's slot 0 starts
+constexpr int kRing = 2;        // buffered lines per pass: the current one and the one before
 
 // The register width of the byte kernel at an instruction-set level (0: the SSE2 kernel only).
 int wide_register_bytes(SimdLevel level) {
@@ -53,6 +54,18 @@ void prefetch(const void* p, std::size_t bytes, bool for_writing) {
     else
       __builtin_prefetch(c + o, 0);
   }
+}
+
+// Slot 0 of every buffered L vector starts a cache line, with a line of guards before it (the
+// end of the previous vector's stride) and at least a line after its last slot: the kernels'
+// loads of Lq(d) and stores of L are then aligned, where vectors starting 8 bytes into a line
+// split every one of them across two (aggregation −7 % on two threads, −10 % on one).
+constexpr int lead_guards(std::size_t element_bytes) {
+  return kLineBytes / static_cast<int>(element_bytes);
+}
+int buffered_stride(int span, std::size_t element_bytes) {
+  const int lead = lead_guards(element_bytes);
+  return lead + (span + lead - 1) / lead * lead;
 }
 
 struct Offset {
@@ -298,7 +311,7 @@ class GroupRunner {
         p1_(static_cast<std::int16_t>(options.p1)),
         p2_(static_cast<std::int16_t>(options.p2)),
         span_(costs.span),
-        stride_(costs.span + 2 * kGuard),
+        stride_(buffered_stride(costs.span, sizeof(L))),
         lines_(plan.order.row_major ? costs.height : costs.width),
         length_(plan.order.row_major ? costs.width : costs.height),
         buffers_(plan.passes.size()),
@@ -310,10 +323,16 @@ class GroupRunner {
       const bool along_only = plan.passes[p].along_line_only();
       along_line_only_.push_back(along_only);
       const std::size_t vectors = along_only ? kRing : static_cast<std::size_t>(kRing) * length_;
-      buffers_[p].assign(vectors * stride_, kUnreachable<L>);  // guards stay kUnreachable
+      // Two leads of guards more than the vectors take: one to align the first slot 0, one
+      // after the last vector. The kernels write slots only: the guards stay kUnreachable.
+      buffers_[p].assign(vectors * stride_ + 2 * kLead, kUnreachable<L>);
+      const auto address = reinterpret_cast<std::uintptr_t>(buffers_[p].data());
+      origin_.push_back(kLead + (kLineBytes - address % kLineBytes) % kLineBytes / sizeof(L));
       minima_[p].assign(vectors, 0);
     }
   }
+
+  static constexpr int kLead = lead_guards(sizeof(L));
 
   void run() {
     for (int line = 0; line < lines_; ++line) {
@@ -352,7 +371,7 @@ class GroupRunner {
     return static_cast<std::size_t>(line % kRing) * length_ + position;
   }
   L* slots(std::size_t pass, int line, int position) {
-    return buffers_[pass].data() + vector_index(pass, line, position) * stride_ + kGuard;
+    return buffers_[pass].data() + origin_[pass] + vector_index(pass, line, position) * stride_;
   }
   std::int16_t& minimum(std::size_t pass, int line, int position) {
     return minima_[pass][vector_index(pass, line, position)];
@@ -473,7 +492,7 @@ class GroupRunner {
       const std::size_t p = forward_[i];
       const Neighbour& n = plan_.passes[p].neighbours[0];
       FusedCursor& c = cursors_[i];
-      c.buffer = buffers_[p].data() + kGuard;
+      c.buffer = buffers_[p].data() + origin_[p];
       c.minima = minima_[p].data();
       c.best = argmins_ ? out_.pass_best.data() + static_cast<std::size_t>(plan_.passes[p].index) *
                                                       costs_.width * costs_.height
@@ -694,6 +713,7 @@ class GroupRunner {
   const std::int16_t p1_, p2_;
   const int span_, stride_, lines_, length_;
   std::vector<std::vector<L>> buffers_;            // per pass: vector_index × stride
+  std::vector<std::size_t> origin_;                // per pass: slot 0 of vector 0, aligned
   std::vector<std::uint8_t> along_line_only_;      // per pass: no neighbour on another line
   std::vector<std::vector<std::int16_t>> minima_;  // per pass: one per vector_index
   std::vector<T> line_total_;                      // Σ of the group's passes, length × span
@@ -768,7 +788,9 @@ std::size_t aggregation_scratch_bytes(int width, int height, int span,
       if (group.order.row_major != rows) continue;
       const std::size_t length = rows ? width : height, lines = rows ? height : width;
       for (const PassPlan& pass : group.passes)
-        bytes += kRing * (pass.along_line_only() ? 1 : length) * (span + 2 * kGuard + 1) * 2;
+        bytes +=
+            kRing * (pass.along_line_only() ? 1 : length) * (buffered_stride(span, 2) + 1) * 2 +
+            4 * kLineBytes;
       bytes += length * span * 2 + (kMaxFusedPasses + 1) * (span + 2 * kGuard) * 2;
       if (rows) bytes += length * span * 2;  // the row it hands to a consumer
       bytes += lines * (sizeof(std::mutex) + 1);
