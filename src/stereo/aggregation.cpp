@@ -573,7 +573,20 @@ class GroupRunner {
     }
     if (forward_.empty()) return;
     if (fusable_) prepare_cursors(line);
-    for (int position = 0; position < length_; ++position) {
+    int begin = 0, end = 0;  // the positions the fused line loop takes (none: general path)
+    if (fusable_ && windows_.uniform && (line > 0 || !plan_.needs_previous_line)) {
+      begin = std::max(0, -lowest_along_);
+      end = std::max(begin, length_ - std::max(0, highest_along_));
+    }
+    run_positions(line, 0, begin, accumulate);
+    if (begin < end) fused_line(line, begin, end, accumulate);
+    run_positions(line, std::max(begin, end), length_, accumulate);
+  }
+
+  // Positions [begin, end) of a line one at a time: the fused kernel where it applies, else
+  // pass by pass.
+  void run_positions(int line, int begin, int end, bool accumulate) {
+    for (int position = begin; position < end; ++position) {
       const Pixel px = pixel_at(position, line);
       if (position + kPrefetchAhead < length_) {
         const Pixel ahead = pixel_at(position + kPrefetchAhead, line);
@@ -585,6 +598,69 @@ class GroupRunner {
         update_fused(position, line, px, accumulate);
       else
         update_one_by_one(position, line, px, accumulate);
+    }
+  }
+
+  void fused_line(int line, int begin, int end, bool accumulate) {
+    switch (forward_.size()) {
+      case 1: fused_line<1>(line, begin, end, accumulate); break;
+      case 2: fused_line<2>(line, begin, end, accumulate); break;
+      case 3: fused_line<3>(line, begin, end, accumulate); break;
+      case 4: fused_line<4>(line, begin, end, accumulate); break;
+      case 5: fused_line<5>(line, begin, end, accumulate); break;
+      default: fused_line<6>(line, begin, end, accumulate); break;
+    }
+  }
+
+  // update_fused over the interior positions [begin, end) of a line with the same window
+  // everywhere, its pointers stepped from one pixel to the next: the per-pixel lookups of
+  // the cursors, the pixel and its window were a fifth of the fused path's time. The same
+  // values as update_fused, position after position.
+  template <int R>
+  void fused_line(int line, int begin, int end, bool accumulate) {
+    L* q[R];  // not const: the ring passes' q and out trade places
+    L* out[R];
+    std::int16_t* q_min_at[R];
+    std::int16_t* min_at[R];
+    std::uint16_t* best_at[R];
+    for (int i = 0; i < R; ++i) {
+      const FusedCursor& c = cursors_[i];
+      const std::size_t qi = c.q_index(begin), oi = c.out_index(begin);
+      q[i] = c.buffer + qi * stride_, out[i] = c.buffer + oi * stride_;
+      q_min_at[i] = c.minima + qi, min_at[i] = c.minima + oi;
+    }
+    const Pixel first = pixel_at(begin, line);
+    // Along a line the pixel index moves by the same step everywhere (±1 on rows, ±width on
+    // columns).
+    const std::ptrdiff_t step = end - begin > 1
+                                    ? static_cast<std::ptrdiff_t>(pixel_at(begin + 1, line).index) -
+                                          static_cast<std::ptrdiff_t>(first.index)
+                                    : 0;
+    for (int i = 0; i < R; ++i) best_at[i] = argmins_ ? cursors_[i].best + first.index : nullptr;
+    const std::uint8_t* cost = costs_.at(first.x, first.y);
+    const std::ptrdiff_t cost_step = step * span_;
+    T* total = total_at(begin);
+    for (int position = begin; position < end; ++position) {
+      if (position + kPrefetchAhead < length_)
+        prefetch(cost + kPrefetchAhead * cost_step, span_, false);
+      if (direct_ && position + kDirectAhead < length_)
+        prefetch(total + kDirectAhead * line_step_, span_, true);
+      std::int16_t q_min[R], lowest[R];
+      for (int i = 0; i < R; ++i) q_min[i] = *q_min_at[i];
+      fused_kernel<R>(q, q_min, cost, out, lowest, total, accumulate);
+      for (int i = 0; i < R; ++i) {
+        *min_at[i] = lowest[i];
+        if (argmins_) best_at[i][0] = first_slot_of(out[i], lowest[i]), best_at[i] += step;
+        if (cursors_[i].ring) {  // the two vectors swap roles (vector_index)
+          std::swap(q[i], out[i]);
+          std::swap(q_min_at[i], min_at[i]);
+        } else {
+          q[i] += stride_, out[i] += stride_;
+          ++q_min_at[i], ++min_at[i];
+        }
+      }
+      cost += cost_step;
+      total += line_step_;
     }
   }
 
