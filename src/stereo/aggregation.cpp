@@ -97,6 +97,19 @@ struct PassPlan {
     return std::all_of(neighbours.begin(), neighbours.end(),
                        [](const Neighbour& n) { return n.across == 0; });
   }
+
+  // A single neighbour ahead on the previous line, (a, −1) with a ≥ 1: pixel x of a line
+  // replaces x of the line before, which only pixel x − a read, so one line suffices (SGM's
+  // (+1, −1) and knight passes; the working set then fits a 1 MB L2 better).
+  bool one_line() const {
+    return neighbours.size() == 1 && neighbours[0].across == -1 && neighbours[0].along >= 1;
+  }
+
+  // How many L vectors the pass keeps (vector_index).
+  std::size_t buffered_vectors(int length) const {
+    if (along_line_only()) return kRing;
+    return static_cast<std::size_t>(one_line() ? 1 : kRing) * length;
+  }
 };
 
 struct SweepPlan {
@@ -320,9 +333,9 @@ class GroupRunner {
         scratch_(span_, stride_) {
     plan_forward_passes();
     for (std::size_t p = 0; p < plan.passes.size(); ++p) {
-      const bool along_only = plan.passes[p].along_line_only();
-      along_line_only_.push_back(along_only);
-      const std::size_t vectors = along_only ? kRing : static_cast<std::size_t>(kRing) * length_;
+      along_line_only_.push_back(plan.passes[p].along_line_only());
+      one_line_.push_back(plan.passes[p].one_line());
+      const std::size_t vectors = plan.passes[p].buffered_vectors(length_);
       // Two leads of guards more than the vectors take: one to align the first slot 0, one
       // after the last vector. The kernels write slots only: the guards stay kUnreachable.
       buffers_[p].assign(vectors * stride_ + 2 * kLead, kUnreachable<L>);
@@ -364,10 +377,11 @@ class GroupRunner {
     return {x, y, windows_.index(x, y)};
   }
 
-  // Where L_r of (position, line) is kept: a ring of kRing lines, or of kRing pixels for a pass
-  // along the line only.
+  // Where L_r of (position, line) is kept: a ring of kRing lines, one line (PassPlan::one_line)
+  // or a ring of kRing pixels for a pass along the line only.
   std::size_t vector_index(std::size_t pass, int line, int position) const {
     if (along_line_only_[pass]) return static_cast<std::size_t>(position % kRing);
+    if (one_line_[pass]) return static_cast<std::size_t>(position);
     return static_cast<std::size_t>(line % kRing) * length_ + position;
   }
   L* slots(std::size_t pass, int line, int position) {
@@ -501,8 +515,9 @@ class GroupRunner {
       c.along = n.along;
       // Lines before the first are never read (fused_at): the index is then unused.
       const int q_line = std::max(0, line + n.across);
-      c.out_line = static_cast<std::size_t>(line % kRing) * length_;
-      c.q_line = static_cast<std::size_t>(q_line % kRing) * length_;
+      const bool one_line = one_line_[p] != 0;
+      c.out_line = one_line ? 0 : static_cast<std::size_t>(line % kRing) * length_;
+      c.q_line = one_line ? 0 : static_cast<std::size_t>(q_line % kRing) * length_;
     }
   }
 
@@ -791,6 +806,7 @@ class GroupRunner {
   std::vector<std::vector<L>> buffers_;            // per pass: vector_index × stride
   std::vector<std::size_t> origin_;                // per pass: slot 0 of vector 0, aligned
   std::vector<std::uint8_t> along_line_only_;      // per pass: no neighbour on another line
+  std::vector<std::uint8_t> one_line_;             // per pass: PassPlan::one_line
   std::vector<std::vector<std::int16_t>> minima_;  // per pass: one per vector_index
   std::vector<T> line_total_;                      // Σ of the group's passes, length × span
   T* line_base_ = nullptr;              // the current line's total at position 0 (begin_line)
@@ -865,7 +881,7 @@ std::size_t aggregation_scratch_bytes(int width, int height, int span,
       const std::size_t length = rows ? width : height, lines = rows ? height : width;
       for (const PassPlan& pass : group.passes)
         bytes +=
-            kRing * (pass.along_line_only() ? 1 : length) * (buffered_stride(span, 2) + 1) * 2 +
+            pass.buffered_vectors(static_cast<int>(length)) * (buffered_stride(span, 2) + 1) * 2 +
             4 * kLineBytes;
       bytes += length * span * 2 + (kMaxFusedPasses + 1) * (span + 2 * kGuard) * 2;
       if (rows) bytes += length * span * 2;  // the row it hands to a consumer
