@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <memory>
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
@@ -156,12 +157,15 @@ namespace {
 // The speckle filter's regions are the connected components of the graph whose edges join
 // 4-neighbours that are both finite and at most max_difference apart: a union-find over that
 // graph finds the same regions as a flood fill, whatever order it joins them in, so the bands
-// of rows can be joined on separate threads and then stitched along their first rows.
+// of rows can be joined on separate threads and then stitched along their first rows. Each
+// root counts its region's pixels as they join, so the sizes need no pass of their own (a
+// serial one was most of the filter's time on two threads). Entries exist for the pixels
+// made only: the arrays are not cleared.
 class Regions {
  public:
-  explicit Regions(std::size_t n) : parent_(n) {}
+  explicit Regions(std::size_t n) : parent_(new int[n]), size_(new int[n]) {}
 
-  void make(int p) { parent_[p] = p; }
+  void make(int p) { parent_[p] = p, size_[p] = 1; }
 
   int find(int p) {
     while (parent_[p] != p) {
@@ -171,22 +175,25 @@ class Regions {
     return p;
   }
 
-  // Makes p's root its parent and returns it.
-  int settle(int p) { return parent_[p] = find(p); }
-  int root_of_settled(int p) const { return parent_[p]; }
+  // find without the halving: it writes nothing, so that threads may share it once the
+  // regions are joined.
+  int root(int p) const {
+    while (parent_[p] != p) p = parent_[p];
+    return p;
+  }
+  int size_of_root(int r) const { return size_[r]; }
 
   void join(int a, int b) {
     a = find(a), b = find(b);
     if (a == b) return;
     // The smaller index becomes the root, so that every region's root is its first pixel.
-    if (a < b)
-      parent_[b] = a;
-    else
-      parent_[a] = b;
+    if (a > b) std::swap(a, b);
+    parent_[b] = a;
+    size_[a] += size_[b];
   }
 
  private:
-  std::vector<int> parent_;
+  std::unique_ptr<int[]> parent_, size_;
 };
 
 }  // namespace
@@ -221,18 +228,10 @@ std::size_t remove_speckles(ImageF& disparity, int max_size, double max_differen
       if (std::isfinite(d[p]) && together(p, p - w)) regions.join(p, p - w);
     }
   }
-  // Region sizes, counted at their roots (capped: only whether a region exceeds max_size
-  // matters); each pixel's root is kept as its parent, so the removal looks it up directly.
-  std::vector<int> size(static_cast<std::size_t>(w) * h, 0);
-  for (int p = 0; p < w * h; ++p)
-    if (std::isfinite(d[p])) {
-      int& n = size[regions.settle(p)];
-      n = std::min(n + 1, max_size + 1);
-    }
   std::size_t removed = 0;
 #pragma omp parallel for schedule(static) reduction(+ : removed) num_threads(team_size)
   for (int p = 0; p < w * h; ++p)
-    if (std::isfinite(d[p]) && size[regions.root_of_settled(p)] <= max_size) {
+    if (std::isfinite(d[p]) && regions.size_of_root(regions.root(p)) <= max_size) {
       disparity.data()[p] = kNaN;
       ++removed;
     }
