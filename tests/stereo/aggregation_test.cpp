@@ -1,14 +1,17 @@
 // aggregate_costs_by_row hands over, row by row, exactly the sums aggregate_costs keeps with
 // everything in 16 bits: for every plan (SGM 4/5/8/16, MGM), thread count (which decides the
 // pass groups, whether a row waits in bytes, in 16-bit sums or not at all), penalty (whether L
-// is stored in bytes) and L storage, every row once and bit for bit.
+// is stored in bytes) and L storage, every row once and bit for bit. And aggregate_costs itself
+// against SGM's recursion written out by its definition, for every SGM path set.
 
 #include "diastereo/stereo/aggregation.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cstring>
+#include <map>
 #include <random>
 #include <vector>
 
@@ -17,6 +20,10 @@
 
 namespace diastereo::stereo {
 namespace {
+
+struct Offset2 {
+  int dx, dy;  // from p to the neighbour q whose L feeds L(p)
+};
 
 struct Volume {
   CensusImage left, right;
@@ -109,6 +116,90 @@ TEST(AggregationByRow, EveryRowOnceAndBitForBitWhateverThePlanAndThreads) {
         EXPECT_EQ(compare_rows(v, o, threads), 61);
       }
   }
+}
+
+// S by the definition of SGM, one direction at a time over the whole image: for each pixel p
+// whose neighbour q = p + offset lies inside,
+//   L(p, d) = C(p, d) + min(L(q, d), L(q, d ± 1) + P1, min_k L(q, k) + P2) − min_k L(q, k),
+// and L(p, d) = C(p, d) where it lies outside; slots outside [0, span) do not exist. Pixels
+// are visited so that q comes before p. None of the aggregation's line buffers, pass groups,
+// rings or kernels: what they all must add up to.
+std::vector<int> sums_by_definition(const CostVolume& c, const std::vector<Offset2>& offsets,
+                                    int p1, int p2) {
+  const int w = c.width, h = c.height, span = c.span;
+  const auto at = [&](int x, int y) { return (static_cast<std::size_t>(y) * w + x) * span; };
+  std::vector<int> sum(c.cost.size(), 0), l(c.cost.size());
+  for (const Offset2& o : offsets) {
+    // Rows in the order that puts q's row first; within a row, x likewise when q is on it.
+    for (int j = 0; j < h; ++j) {
+      const int y = o.dy > 0 ? h - 1 - j : j;
+      for (int i = 0; i < w; ++i) {
+        const int x = o.dy == 0 && o.dx > 0 ? w - 1 - i : i;
+        const int qx = x + o.dx, qy = y + o.dy;
+        const std::uint8_t* cost = c.cost.data() + at(x, y);
+        int* lp = l.data() + at(x, y);
+        if (qx < 0 || qy < 0 || qx >= w || qy >= h) {
+          for (int d = 0; d < span; ++d) lp[d] = cost[d];
+        } else {
+          const int* lq = l.data() + at(qx, qy);
+          const int q_min = *std::min_element(lq, lq + span);
+          for (int d = 0; d < span; ++d) {
+            int best = std::min(lq[d], q_min + p2);
+            if (d > 0) best = std::min(best, lq[d - 1] + p1);
+            if (d + 1 < span) best = std::min(best, lq[d + 1] + p1);
+            lp[d] = cost[d] + best - q_min;
+          }
+        }
+      }
+    }
+    for (std::size_t k = 0; k < sum.size(); ++k) sum[k] += l[k];
+  }
+  return sum;
+}
+
+TEST(Aggregation, SgmSumsAreThoseOfTheRecursionByItsDefinition) {
+  // A range of 71 disparities: a span of 72, so that the 64- and 32-byte kernels run with a
+  // tail where the CPU has them.
+  test::Pair p = test::slanted_pair(97, 61, 6.3, 0.05, 5);
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0, 6);
+  for (ImageF* img : {&p.left, &p.right})
+    for (float& v : img->values()) v += noise(rng);
+  const CensusWindow window{5, 5};
+  const CensusImage left = census_transform(p.left, window),
+                    right = census_transform(p.right, window);
+  const DisparityWindows windows = uniform_windows(97, 61, -20, 50);
+  const CostVolume costs = census_cost_volume(left, right, census_bits(window), windows);
+  ASSERT_EQ(costs.span, 72);
+  const std::vector<Offset2> down = {{-1, 0}, {-1, -1}, {0, -1}, {1, -1}};
+  const std::vector<Offset2> up = {{1, 0}, {1, 1}, {0, 1}, {-1, 1}};
+  const std::vector<Offset2> knights = {{-2, -1}, {2, -1}, {2, 1},  {-2, 1},
+                                        {-1, -2}, {-1, 2}, {1, -2}, {1, 2}};
+  std::map<int, std::vector<Offset2>> directions;
+  directions[4] = {{-1, 0}, {0, -1}, {1, 0}, {0, 1}};
+  directions[5] = {{-1, 0}, {-1, -1}, {0, -1}, {1, -1}, {1, 0}};
+  directions[8] = down;
+  directions[8].insert(directions[8].end(), up.begin(), up.end());
+  directions[16] = directions[8];
+  directions[16].insert(directions[16].end(), knights.begin(), knights.end());
+  for (const auto& [paths, offsets] : directions)
+    for (const int p2 : {32, 110}) {
+      const std::vector<int> expected = sums_by_definition(costs, offsets, 8, p2);
+      for (const bool bytes : {true, false})
+        for (const int threads : {1, 2, 3}) {
+          SCOPED_TRACE(testing::Message() << paths << " paths, P2 " << p2 << ", threads " << threads
+                                          << (bytes ? ", L in bytes" : ""));
+          AggregationOptions o;
+          o.paths = paths, o.p1 = 8, o.p2 = p2, o.byte_storage = bytes;
+          const AggregatedVolume s = aggregate_costs(costs, windows, o, {threads, nullptr});
+          ASSERT_EQ(s.sum.size(), expected.size());
+          std::size_t differing = 0, first = expected.size();
+          for (std::size_t k = 0; k < expected.size(); ++k)
+            if (s.sum[k] != expected[k]) ++differing, first = std::min(first, k);
+          EXPECT_EQ(differing, 0u)
+              << "first at pixel " << first / costs.span << ", slot " << first % costs.span;
+        }
+    }
 }
 
 TEST(AggregationByRow, RowsWaitInTheNarrowestTypeTheirSumsFit) {
