@@ -590,7 +590,7 @@ class GroupRunner {
     if (fusable_) prepare_cursors(line);
     int begin = 0, end = 0;  // the positions the fused line loop takes (none: general path)
     if (fusable_ && windows_.uniform && (line > 0 || !plan_.needs_previous_line)) {
-      begin = std::max(0, -lowest_along_);
+      begin = std::min(length_, std::max(0, -lowest_along_));  // a line shorter than the reach
       end = std::max(begin, length_ - std::max(0, highest_along_));
     }
     run_positions(line, 0, begin, accumulate);

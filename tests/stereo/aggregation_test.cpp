@@ -13,6 +13,7 @@
 #include <cstring>
 #include <map>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "diastereo/stereo/census.hpp"
@@ -200,6 +201,34 @@ TEST(Aggregation, SgmSumsAreThoseOfTheRecursionByItsDefinition) {
               << "first at pixel " << first / costs.span << ", slot " << first % costs.span;
         }
     }
+}
+
+// Lines shorter than the passes' reach (the knight moves look two pixels back): one and two
+// pixels wide or high.
+TEST(Aggregation, LinesShorterThanThePassesReachFollowTheDefinitionToo) {
+  const std::vector<Offset2> sixteen = {{-1, 0},  {-1, -1}, {0, -1},  {1, -1}, {1, 0}, {1, 1},
+                                        {0, 1},   {-1, 1},  {-2, -1}, {2, -1}, {2, 1}, {-2, 1},
+                                        {-1, -2}, {-1, 2},  {1, -2},  {1, 2}};
+  for (const auto& [w, h] : {std::pair{1, 9}, std::pair{9, 1}, std::pair{2, 5}, std::pair{5, 2}}) {
+    ImageF left(w, h), right(w, h);
+    std::mt19937 rng(w * 10 + h);
+    std::uniform_real_distribution<float> value(0, 255);
+    for (ImageF* img : {&left, &right})
+      for (float& v : img->values()) v = value(rng);
+    const CensusWindow window{3, 3};
+    const CensusImage cl = census_transform(left, window), cr = census_transform(right, window);
+    const DisparityWindows windows = uniform_windows(w, h, 0, 7);
+    const CostVolume costs = census_cost_volume(cl, cr, census_bits(window), windows);
+    const std::vector<int> expected = sums_by_definition(costs, sixteen, 8, 32);
+    for (const int threads : {1, 2}) {
+      SCOPED_TRACE(testing::Message() << w << " x " << h << ", threads " << threads);
+      AggregationOptions o;
+      o.paths = 16, o.p1 = 8, o.p2 = 32;
+      const AggregatedVolume s = aggregate_costs(costs, windows, o, {threads, nullptr});
+      ASSERT_EQ(s.sum.size(), expected.size());
+      for (std::size_t k = 0; k < expected.size(); ++k) EXPECT_EQ(s.sum[k], expected[k]) << k;
+    }
+  }
 }
 
 TEST(AggregationByRow, RowsWaitInTheNarrowestTypeTheirSumsFit) {
