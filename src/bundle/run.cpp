@@ -16,6 +16,7 @@
 #include "diastereo/match/matcher.hpp"
 #include "diastereo/rpc/json.hpp"
 #include "diastereo/rpc/read.hpp"
+#include "diastereo/rpc/summary.hpp"
 
 namespace diastereo::bundle {
 namespace {
@@ -155,6 +156,8 @@ json job_inputs_json(const BundleJob& job) {
 
 json job_params_json(const BundleJob& job) {
   return {{"roi", job.roi ? window_json(*job.roi) : json(nullptr)},
+          {"dem", job.dem.empty() ? json(nullptr) : json(fs::absolute(job.dem.file).string())},
+          {"dem_vertical", job.dem.vertical},
           {"altitude_range", job.altitude_range ? json(*job.altitude_range) : json(nullptr)},
           {"max_keypoints", job.max_keypoints},
           {"ratio", job.ratio},
@@ -219,7 +222,15 @@ BundleResult run_bundle_adjust(const BundleJob& job, const io::Provenance& prove
   if (job.refine) tracks = refine_tracks(tracks, images, 0.5 * (h[0] + h[1]));
   std::vector<rpc::RpcModel> rpcs;
   for (const Loaded& image : images) rpcs.push_back(image.rpc);
-  const Solution solution = solve_shifts(rpcs, tracks, 0, 0.5 * (h[0] + h[1]), job.solve);
+  std::optional<io::ReferenceDem> dem;
+  GroundHeight ground;
+  if (!job.dem.empty()) {
+    const Window& w = images[0].window;
+    dem.emplace(rpc::dem_under(job.dem, images[0].rpc,
+                               Box{double(w.x), double(w.y), double(w.width), double(w.height)}));
+    ground = [&dem](double lon, double lat) { return dem->height(lon, lat); };
+  }
+  const Solution solution = solve_shifts(rpcs, tracks, 0.5 * (h[0] + h[1]), job.solve, ground);
 
   fs::create_directories(job.output_dir);
   BundleResult result;
@@ -251,6 +262,15 @@ BundleResult run_bundle_adjust(const BundleJob& job, const io::Provenance& prove
   result.report["tracks"] = {{"linked", solution.tracks},
                              {"inliers", solution.inlier_tracks},
                              {"three_images_or_more", solution.multi_image_tracks}};
+  result.report["dem"] = nullptr;
+  if (solution.dem)
+    result.report["dem"] = {{"file", fs::absolute(job.dem.file).string()},
+                            {"vertical", dem->vertical()},
+                            {"tracks", solution.dem->tracks},
+                            {"offset_before_m", solution.dem->before_m},
+                            {"offset_after_m", solution.dem->after_m},
+                            {"mad_m", solution.dem->mad_m}};
+  result.report["gauge"] = solution.dem ? "dem" : "least correction";
   result.report["rms_before_px"] = solution.rms_before_px;
   result.report["rms_after_px"] = solution.rms_after_px;
   result.report["timings_s"] = {

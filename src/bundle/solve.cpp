@@ -16,9 +16,12 @@ using Vec3 = Eigen::Vector3d;
 using Mat23 = Eigen::Matrix<double, 2, 3>;
 
 constexpr double kMetresPerDegree = 111319.49;  // on the equator; scaled by cos(lat) in lon
-constexpr double kFixedWeight = 1e12;           // the reference image's shift stays 0
-constexpr double kGaugeWeight = 1e6;            // the first pair's heights stay
-constexpr double kShiftPrior = 1e-6;            // keeps an unobserved shift at 0
+// While solving, the gauge is held by pinning image 0's shift (kFixedWeight) and one component
+// of another image's (kGaugeWeight) at their targets; the targets are then moved to the gauge
+// of least correction (choose_gauge) and the solve polished there.
+constexpr double kFixedWeight = 1e12;
+constexpr double kGaugeWeight = 1e6;
+constexpr double kShiftPrior = 1e-6;  // keeps an unobserved shift at 0
 
 struct Ground {
   double lon = 0, lat = 0, h = 0;
@@ -89,6 +92,8 @@ struct State {
   std::vector<Vec2> shifts;
   std::vector<Ground> points;
   std::vector<char> active;
+  Vec2 pinned = Vec2::Zero();  // image 0's shift while solving
+  double gauge_pinned = 0;     // gauge · shift of the gauge image
 };
 
 // One Gauss-Newton step over every active track; returns the largest shift update.
@@ -100,11 +105,12 @@ double step(const std::vector<rpc::RpcModel>& rpcs, const std::vector<Track>& tr
   for (int k = 0; k < n; ++k) {
     const double w = k == reference ? kFixedWeight : kShiftPrior;
     S.block<2, 2>(2 * k, 2 * k) += w * Eigen::Matrix2d::Identity();
-    rhs.segment<2>(2 * k) -= w * s.shifts[k];
+    rhs.segment<2>(2 * k) -= w * (k == reference ? Vec2(s.shifts[k] - s.pinned) : s.shifts[k]);
   }
   if (gauge_image >= 0) {
     S.block<2, 2>(2 * gauge_image, 2 * gauge_image) += kGaugeWeight * gauge * gauge.transpose();
-    rhs.segment<2>(2 * gauge_image) -= kGaugeWeight * gauge * gauge.dot(s.shifts[gauge_image]);
+    rhs.segment<2>(2 * gauge_image) -=
+        kGaugeWeight * gauge * (gauge.dot(s.shifts[gauge_image]) - s.gauge_pinned);
   }
   struct Block {
     Eigen::Matrix3d V_inv;
@@ -209,14 +215,79 @@ void residual_rms(const std::vector<rpc::RpcModel>& rpcs, const std::vector<Trac
   overall = total_count ? std::sqrt(total / total_count) : 0;
 }
 
+// How image k moves per metre of ground translation (east, north, up) at g: 2 × 3, px/m.
+Mat23 image_motion(const rpc::RpcModel& model, const Ground& g) {
+  Vec2 r;
+  Mat23 J;
+  if (!observe(model, g, Vec2::Zero(), {0, 0}, r, J)) return Mat23::Zero();
+  return J;
+}
+
+// The active tracks' centre: median longitude, latitude and height of their points.
+Ground centre_of(const State& s) {
+  std::vector<double> lon, lat, h;
+  for (std::size_t p = 0; p < s.points.size(); ++p)
+    if (s.active[p])
+      lon.push_back(s.points[p].lon), lat.push_back(s.points[p].lat), h.push_back(s.points[p].h);
+  return {median(lon), median(lat), median(h)};
+}
+
+// height − DEM at every active track the DEM covers.
+std::vector<double> dem_differences(const State& s, const GroundHeight& dem) {
+  std::vector<double> d;
+  for (std::size_t p = 0; p < s.points.size(); ++p) {
+    if (!s.active[p]) continue;
+    if (const auto h = dem(s.points[p].lon, s.points[p].lat)) d.push_back(s.points[p].h - *h);
+  }
+  return d;
+}
+
+// The ground translation δ (east, north, up in metres) of the gauge: a translation moves every
+// point by δ and leaves every observation as it was when image k's shift becomes t_k − J_k δ.
+// δ minimises Σ_k sqrt(|t_k − J_k δ|² + ε²) (iteratively reweighted least squares from the
+// least-squares start), with δ_up fixed at `up` when given (the DEM's).
+Vec3 choose_gauge(const std::vector<Vec2>& shifts, const std::vector<Mat23>& motion,
+                  std::optional<double> up, double epsilon) {
+  const std::size_t n = shifts.size();
+  std::vector<double> weight(n, 1.0);
+  Vec3 delta = Vec3::Zero();
+  for (int it = 0; it < 200; ++it) {
+    Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+    Vec3 b = Vec3::Zero();
+    for (std::size_t k = 0; k < n; ++k) {
+      A += weight[k] * motion[k].transpose() * motion[k];
+      b += weight[k] * motion[k].transpose() * shifts[k];
+    }
+    Vec3 next;
+    if (up) {  // δ_up known: solve for (east, north) only
+      const Eigen::Matrix2d A2 = A.topLeftCorner<2, 2>();
+      const Vec2 b2 = b.head<2>() - A.topRightCorner<2, 1>() * *up;
+      const Vec2 en = A2.ldlt().solve(b2);
+      next = Vec3(en.x(), en.y(), *up);
+    } else {
+      next = A.ldlt().solve(b);
+    }
+    const double change = (next - delta).norm();
+    delta = next;
+    for (std::size_t k = 0; k < n; ++k)
+      weight[k] = 1 / std::sqrt((shifts[k] - motion[k] * delta).squaredNorm() + epsilon * epsilon);
+    if (it > 0 && change < 1e-9) break;
+  }
+  return std::isfinite(delta.norm()) ? delta : Vec3::Zero();
+}
+
+void solve_rounds(const std::vector<rpc::RpcModel>& rpcs, const std::vector<Track>& tracks,
+                  int gauge_image, const Vec2& gauge, int iterations, State& s) {
+  for (int it = 0; it < iterations; ++it)
+    if (step(rpcs, tracks, 0, gauge_image, gauge, s) < 1e-5) break;
+}
+
 }  // namespace
 
 Solution solve_shifts(const std::vector<rpc::RpcModel>& rpcs, const std::vector<Track>& tracks,
-                      int reference, double altitude, const SolveOptions& options) {
+                      double altitude, const SolveOptions& options, const GroundHeight& dem) {
   const int n = static_cast<int>(rpcs.size());
   if (n < 2) throw_usage_error("bundle adjustment needs two images or more, got ", n);
-  if (reference < 0 || reference >= n)
-    throw_usage_error("reference image ", reference, " is not one of the ", n, " images");
   State s;
   s.shifts.assign(n, Vec2::Zero());
   s.points.resize(tracks.size());
@@ -225,21 +296,23 @@ Solution solve_shifts(const std::vector<rpc::RpcModel>& rpcs, const std::vector<
     s.active[p] =
         tracks[p].size() >= 2 && intersect(rpcs, s.shifts, tracks[p], altitude, s.points[p]);
 
-  // The gauge: the first other image whose parallax with the reference is measurable.
+  // The solve's own gauge: image 0 pinned, and the component of the first other image with a
+  // measurable parallax along it; choose_gauge moves both pins afterwards.
   int gauge_image = -1;
   Vec2 gauge = Vec2::Zero();
   std::size_t first_active = 0;
   while (first_active < tracks.size() && !s.active[first_active]) ++first_active;
   if (first_active < tracks.size())
-    for (int k = 0; k < n && gauge_image < 0; ++k) {
-      if (k == reference) continue;
-      gauge = parallax_direction(rpcs[reference], rpcs[k], s.points[first_active]);
+    for (int k = 1; k < n && gauge_image < 0; ++k) {
+      gauge = parallax_direction(rpcs[0], rpcs[k], s.points[first_active]);
       if (gauge.norm() > 0) gauge_image = k;
     }
+  // The heights against the DEM with the input RPCs: every track intersected with no shift.
+  std::vector<double> dem_before;
+  if (dem) dem_before = dem_differences(s, dem);
 
   for (int round = 0; round < options.rounds; ++round) {
-    for (int it = 0; it < options.iterations; ++it)
-      if (step(rpcs, tracks, reference, gauge_image, gauge, s) < 1e-5) break;
+    solve_rounds(rpcs, tracks, gauge_image, gauge, options.iterations, s);
     const std::vector<double> worst = worst_residuals(rpcs, tracks, s);
     std::vector<double> finite;
     for (double w : worst)
@@ -257,14 +330,53 @@ Solution solve_shifts(const std::vector<rpc::RpcModel>& rpcs, const std::vector<
     throw_input_error("bundle adjustment: ", out.inlier_tracks, " consistent tie point tracks of ",
                       tracks.size(), ", fewer than the ", options.min_tracks,
                       " needed; the images may not overlap, or differ too much to match");
+
+  // The gauge: the ground translation that anchors the heights to the DEM (its median) and
+  // otherwise corrects the images least, then the solve polished with the pins moved there.
+  const Ground centre = centre_of(s);
+  std::vector<Mat23> motion;
+  for (const rpc::RpcModel& m : rpcs) motion.push_back(image_motion(m, centre));
+  Vec3 delta = choose_gauge(s.shifts, motion, std::nullopt, options.gauge_epsilon_px);
+  // With a DEM, δ_up makes the median height − DEM zero where the points will be once moved
+  // by δ's horizontal part; the two are settled together in a few rounds (slopes couple them).
+  for (int round = 0; dem && round < 4; ++round) {
+    std::vector<double> d;
+    for (std::size_t p = 0; p < tracks.size(); ++p) {
+      if (!s.active[p]) continue;
+      Ground g = s.points[p];
+      move(g, Vec3(delta.x(), delta.y(), 0));
+      if (const auto h = dem(g.lon, g.lat)) d.push_back(g.h - *h);
+    }
+    if (d.empty()) break;
+    delta = choose_gauge(s.shifts, motion, -median(d), options.gauge_epsilon_px);
+  }
+  for (int k = 0; k < n; ++k) s.shifts[k] -= motion[k] * delta;
+  for (std::size_t p = 0; p < tracks.size(); ++p)
+    if (s.active[p]) move(s.points[p], delta);
+  s.pinned = s.shifts[0];
+  if (gauge_image >= 0) s.gauge_pinned = gauge.dot(s.shifts[gauge_image]);
+  solve_rounds(rpcs, tracks, gauge_image, gauge, options.iterations, s);
+
+  if (dem) {
+    DemAnchor a;
+    a.before_m = dem_before.empty() ? 0.0 : median(dem_before);
+    std::vector<double> after = dem_differences(s, dem);
+    a.tracks = after.size();
+    if (!after.empty()) {
+      a.after_m = median(after);
+      for (double& v : after) v = std::abs(v - a.after_m);
+      a.mad_m = 1.4826 * median(after);
+    }
+    out.dem = a;
+  }
   std::vector<double> before, after;
   residual_rms(rpcs, tracks, s.active, std::vector<Vec2>(n, Vec2::Zero()), altitude, before,
                out.rms_before_px);
   residual_rms(rpcs, tracks, s.active, s.shifts, altitude, after, out.rms_after_px);
   out.shifts.resize(n);
   for (int k = 0; k < n; ++k) {
-    out.shifts[k].dx_px = k == reference ? 0.0 : s.shifts[k].x();
-    out.shifts[k].dy_px = k == reference ? 0.0 : s.shifts[k].y();
+    out.shifts[k].dx_px = s.shifts[k].x();
+    out.shifts[k].dy_px = s.shifts[k].y();
     out.shifts[k].rms_before_px = before[k];
     out.shifts[k].rms_after_px = after[k];
   }

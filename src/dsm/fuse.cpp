@@ -1,5 +1,6 @@
 #include "diastereo/dsm/fuse.hpp"
 
+#include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -59,20 +60,52 @@ std::vector<Agreement> all_agreements(const std::vector<ImageF>& dsms) {
   return out;
 }
 
-std::vector<PairOffset> register_to_first(const std::vector<ImageF>& dsms,
-                                          const FusionOptions& options) {
-  std::vector<PairOffset> offsets(dsms.size());
+// Each pair's level relative to pair 0: least squares over the median differences of every two
+// pairs with enough common cells (l_h − l_g = median(dsm_h − dsm_g)), so that no pair is the
+// reference the others are measured against and the result does not depend on the pairs' order.
+// A pair with no such neighbour keeps offset 0, unregistered.
+std::vector<PairOffset> register_levels(const std::vector<ImageF>& dsms,
+                                        const FusionOptions& options) {
+  const std::size_t n = dsms.size();
+  std::vector<PairOffset> offsets(n);
   offsets[0].common_cells = std::count_if(dsms[0].values().begin(), dsms[0].values().end(),
                                           [](float v) { return std::isfinite(v); });
-  for (std::size_t g = 1; g < dsms.size(); ++g) {
-    std::vector<double> d = differences(dsms[0], dsms[g]);
-    const std::size_t stride = std::max<std::size_t>(1, dsms[0].size() / kAgreementSamples);
-    offsets[g].common_cells = d.size() * stride;  // the sampled count, scaled back
-    if (!options.register_heights || offsets[g].common_cells < options.min_common_cells) continue;
-    offsets[g].offset_m = median_of(d);
+  const std::size_t stride = std::max<std::size_t>(1, dsms[0].size() / kAgreementSamples);
+  Eigen::MatrixXd A = Eigen::MatrixXd::Identity(n, n) * 1e-9;
+  Eigen::VectorXd b = Eigen::VectorXd::Zero(n);
+  A(0, 0) += 1e9;  // pair 0's level is the origin the offsets are reported from
+  std::vector<int> edges(n, 0);
+  for (std::size_t g = 0; g < n; ++g)
+    for (std::size_t h = g + 1; h < n; ++h) {
+      std::vector<double> d = differences(dsms[g], dsms[h]);
+      if (g == 0) offsets[h].common_cells = d.size() * stride;  // the sampled count, scaled back
+      if (!options.register_heights || d.size() * stride < options.min_common_cells) continue;
+      const double m = median_of(d);
+      A(g, g) += 1, A(h, h) += 1, A(g, h) -= 1, A(h, g) -= 1;
+      b(h) += m, b(g) -= m;
+      ++edges[g], ++edges[h];
+    }
+  const Eigen::VectorXd level = A.ldlt().solve(b);
+  for (std::size_t g = 1; g < n; ++g) {
+    if (!edges[g]) continue;
+    offsets[g].offset_m = level(g) - level(0);
     offsets[g].registered = true;
   }
   return offsets;
+}
+
+// The level the fused DSM keeps, relative to pair 0's, over pair 0 and the registered pairs.
+double chosen_level(const std::vector<PairOffset>& offsets, Level level) {
+  if (level == Level::First) return 0;
+  std::vector<double> levels = {0.0};
+  for (std::size_t g = 1; g < offsets.size(); ++g)
+    if (offsets[g].registered) levels.push_back(offsets[g].offset_m);
+  if (level == Level::Mean) {
+    double sum = 0;
+    for (double l : levels) sum += l;
+    return sum / levels.size();
+  }
+  return median_of(levels);
 }
 
 // The fused height of one cell from its pairs' (registered) heights; NaN where the method
@@ -106,13 +139,20 @@ const char* to_string(Fusion fusion) {
 }
 
 Level parse_level(const std::string& name) {
+  if (name == "consensus") return Level::Consensus;
   if (name == "first") return Level::First;
   if (name == "mean") return Level::Mean;
-  throw_usage_error("unknown registration level \"", name, "\"; expected first or mean");
+  throw_usage_error("unknown registration level \"", name,
+                    "\"; expected consensus, first or mean");
 }
 
 const char* to_string(Level level) {
-  return level == Level::Mean ? "mean" : "first";
+  switch (level) {
+    case Level::First: return "first";
+    case Level::Mean: return "mean";
+    case Level::Consensus: break;
+  }
+  return "consensus";
 }
 
 void check_options(const FusionOptions& options) {
@@ -147,12 +187,8 @@ FusedDsm fuse_pairs(std::vector<ImageF> dsms, const FusionOptions& options) {
     throw_usage_error("fuse_pairs: fusion none puts every cloud in one grid; nothing to fuse");
   FusedDsm out;
   out.before = all_agreements(dsms);
-  out.offsets = register_to_first(dsms, options);
-  double sum = 0;
-  int registered = 1;  // pair 0, offset 0
-  for (const PairOffset& o : out.offsets)
-    if (o.registered) sum += o.offset_m, ++registered;
-  out.offset_added_m = options.level == Level::Mean ? sum / registered : 0.0;
+  out.offsets = register_levels(dsms, options);
+  out.offset_added_m = chosen_level(out.offsets, options.level);
   for (std::size_t g = 0; g < dsms.size(); ++g)
     if (out.offsets[g].offset_m != 0)
       for (float& v : dsms[g].values()) v = static_cast<float>(v - out.offsets[g].offset_m);

@@ -126,15 +126,28 @@ void check_memory(const RasterizeJob& job, const Grid& grid,
                          "; raise it, use a coarser --resolution or split the area with --bounds");
 }
 
-GroupResult rasterize_group(const RasterizeJob& job, const std::vector<const CloudSource*>& group,
-                            const Grid& grid, const OutputCrs& crs, std::vector<SourceStats>& stats,
+// One pass: its sources with the height offset of the group each belongs to.
+struct Pass {
+  std::vector<const CloudSource*> sources;
+  std::vector<double> offsets_m;
+};
+
+GroupResult rasterize_group(const RasterizeJob& job, const Pass& group, const Grid& grid,
+                            const OutputCrs& crs, std::vector<SourceStats>& stats,
                             std::size_t first_stat, ProgressCounter& progress) {
   Accumulator accumulator(grid, job.accumulate);
-  for (std::size_t k = 0; k < group.size(); ++k) {
+  for (std::size_t k = 0; k < group.sources.size(); ++k) {
     SourceStats& s = stats[first_stat + k];
-    stream_points(*group[k], crs.epsg, crs.crs, job.chunk_points,
-                  [&](const std::vector<double>& xyz) {
-                    const std::size_t n = xyz.size() / 3;
+    const double offset = group.offsets_m[k];
+    stream_points(*group.sources[k], crs.epsg, crs.crs, job.chunk_points,
+                  [&](const std::vector<double>& read) {
+                    const std::size_t n = read.size() / 3;
+                    std::vector<double> shifted;
+                    if (offset != 0) {
+                      shifted = read;
+                      for (std::size_t i = 0; i < n; ++i) shifted[3 * i + 2] -= offset;
+                    }
+                    const std::vector<double>& xyz = offset != 0 ? shifted : read;
                     s.points += n;
                     for (std::size_t i = 0; i < n; ++i)
                       if (!std::isfinite(xyz[3 * i]) || !std::isfinite(xyz[3 * i + 1]) ||
@@ -154,18 +167,20 @@ GroupResult rasterize_all(const RasterizeJob& job,
                           const std::vector<std::vector<CloudSource>>& groups, const Grid& grid,
                           const OutputCrs& crs, std::vector<SourceStats>& stats,
                           ProgressCounter& progress) {
-  std::vector<std::vector<const CloudSource*>> passes(
-      job.fusion.method == Fusion::None ? 1 : groups.size());
+  std::vector<Pass> passes(job.fusion.method == Fusion::None ? 1 : groups.size());
   for (std::size_t g = 0; g < groups.size(); ++g)
-    for (const CloudSource& source : groups[g])
-      passes[job.fusion.method == Fusion::None ? 0 : g].push_back(&source);
+    for (const CloudSource& source : groups[g]) {
+      Pass& pass = passes[job.fusion.method == Fusion::None ? 0 : g];
+      pass.sources.push_back(&source);
+      pass.offsets_m.push_back(g < job.group_offsets_m.size() ? job.group_offsets_m[g] : 0.0);
+    }
   std::vector<ImageF> dsms;
   GroupResult total;
   total.counts = Image<std::uint32_t>(grid.width, grid.height, 1, 0);
   std::size_t first_stat = 0;
   for (const auto& pass : passes) {
     GroupResult one = rasterize_group(job, pass, grid, crs, stats, first_stat, progress);
-    first_stat += pass.size();
+    first_stat += pass.sources.size();
     for (std::size_t i = 0; i < one.counts.size(); ++i)
       total.counts.values()[i] += one.counts.values()[i];
     dsms.push_back(std::move(one.dsm));
@@ -236,6 +251,7 @@ json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
       {"fusion_threshold_m", job.fusion.close_m},
       {"register_heights", job.fusion.register_heights},
       {"register_level", to_string(job.fusion.level)},
+      {"group_offsets_m", job.group_offsets_m},
       {"fill_holes", job.fill_holes},
       {"crs", job.crs_epsg > 0 ? json(job.crs_epsg) : json(nullptr)},
       {"t_srs", job.t_srs_epsg > 0 ? json(job.t_srs_epsg) : json(nullptr)},

@@ -1,5 +1,7 @@
 #include "diastereo/pipeline/config.hpp"
 
+#include <cmath>
+
 #include "diastereo/core/error.hpp"
 #include "diastereo/dsm/options_json.hpp"
 #include "diastereo/io/file.hpp"
@@ -103,6 +105,28 @@ void parse_dsm(Section s, Config::Dsm& d, const fs::path& base) {
   s.check_no_unknown_keys();
 }
 
+void parse_dem(Section& top, Config& c, const fs::path& base) {
+  top.path("dem", c.dem.file, base);
+  if (top.has("dem_vertical") && !top.at("dem_vertical").is_null())
+    top.get("dem_vertical", c.dem.vertical);
+  // A grid file named relative to the config, like every other path; names stay names.
+  if (!c.dem.vertical.empty() && c.dem.vertical != "ellipsoid" && c.dem.vertical != "egm96" &&
+      c.dem.vertical != "egm2008" && fs::path(c.dem.vertical).is_relative())
+    c.dem.vertical = (base / c.dem.vertical).lexically_normal().string();
+  io::check_dem_vertical(c.dem.vertical, c.source + ": /dem_vertical");
+  top.get("dem_anchoring", c.dem_anchoring);
+  top.get("dem_sigma_m", c.dem_sigma_m);
+  top.require(c.dem_sigma_m > 0 && std::isfinite(c.dem_sigma_m), "dem_sigma_m", "positive (m)");
+  if (top.has("dem_tolerance_m") && !top.at("dem_tolerance_m").is_null()) {
+    double t = 0;
+    top.get("dem_tolerance_m", t);
+    top.require(t > 0 && std::isfinite(t), "dem_tolerance_m", "positive (m)");
+    c.dem_tolerance_m = t;
+  }
+  if (c.dem.empty() && (!c.dem.vertical.empty() || c.dem_tolerance_m))
+    top.fail("dem", "a DEM file when dem_vertical or dem_tolerance_m is given");
+}
+
 // A stage's own section: every key it does not read is unknown.
 template <class Read>
 void parse_section(Section s, Read read) {
@@ -130,8 +154,12 @@ Config parse_config(const json& doc, const fs::path& base_dir, const std::string
   // surface later as an out-of-memory refusal of the matcher.
   if (c.altitude_range && ((*c.altitude_range)[0] < -1000 || (*c.altitude_range)[1] > 10000))
     top.fail("altitude_range", "within [-1000, 10000] m above the ellipsoid");
-  top.path("dem", c.dem, base);
-  top.get("bundle_adjust", c.bundle_adjust);
+  parse_dem(top, c, base);
+  if (top.has("bundle_adjust") && !top.at("bundle_adjust").is_null()) {
+    bool on = false;
+    top.get("bundle_adjust", on);
+    c.bundle_adjust = on;
+  }
   parse_section(top.child("rectification"),
                 [&](Section& s) { rectify::read_rectify_keys(s, c.rectification, base); });
   parse_matcher(top.child("matcher"), c.matcher, base);
@@ -145,6 +173,7 @@ Config parse_config(const json& doc, const fs::path& base_dir, const std::string
   top.get("threads", c.threads);
   top.get("parallel_units", c.parallel_units);
   if (c.parallel_units < 1) top.fail("parallel_units", ">= 1");
+  top.get("bundle_adjusted", c.bundle_adjusted);
   top.has("schema");  // the resolved config carries these two; they are accepted back
   top.has("comment");
   top.check_no_unknown_keys();
@@ -194,8 +223,13 @@ json to_json(const Config& c) {
           {"pairs", pairs},
           {"synchronic_days", c.synchronic_days},
           {"altitude_range", c.altitude_range ? json(*c.altitude_range) : json(nullptr)},
-          {"dem", io::optional_path_json(c.dem)},
-          {"bundle_adjust", c.bundle_adjust},
+          {"dem", io::optional_path_json(c.dem.file)},
+          {"dem_vertical", c.dem.vertical.empty() ? json(nullptr) : json(c.dem.vertical)},
+          {"dem_anchoring", c.dem_anchoring},
+          {"dem_sigma_m", c.dem_sigma_m},
+          {"dem_tolerance_m", c.dem.empty() ? json(nullptr) : json(c.dem_tolerance())},
+          {"bundle_adjust", c.bundle_adjust_on()},
+          {"bundle_adjusted", c.bundle_adjusted},
           {"rectification", rectification},
           {"matcher", matcher},
           {"tiles", {{"size", c.tiles.size}, {"margin", c.tiles.margin}}},

@@ -137,6 +137,9 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
                         ": /output: cannot create the folder ", config.output.string(), " (",
                         error ? error.message() : std::string("a file is in the way"),
                         "); give a folder this user can write");
+  // A DEM that cannot serve stops the run before any work (exit 3), not inside a unit.
+  if (const std::string w = check_dem_covers(config); !w.empty())
+    std::cerr << "warning: " << w << '\n';
   const Clock::time_point bundle_start = Clock::now();
   json bundle_report = nullptr;
   const Plan plan = make_plan(with_bundle_adjustment(
@@ -147,6 +150,10 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
   json resolved = to_json(plan.config);
   io::write_sidecar(config.output / "config.resolved.json", resolved);
 
+  if (const std::string w = unchecked_heights_warning(plan.config); !w.empty())
+    std::cerr << "warning: " << w << '\n';
+  if (const std::string w = io::dem_datum_warning(plan.config.dem); !w.empty())
+    std::cerr << "warning: " << w << '\n';
   RunReport report;
   const Clock::time_point survey_start = Clock::now();
   const bool resurvey = options.force || (options.from && *options.from == Stage::Rectify);
@@ -169,6 +176,7 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
   for (const UnitReport& u : report.units) units.push_back(unit_json(u));
   doc["bundle_adjustment"] = bundle_summary(bundle_report);
   doc["surveys"] = surveys;
+  doc["absolute_height"] = absolute_height(plan, surveys);
   doc["units"] = units;
   doc["tiles"] = range_summary(report.units);
   doc["failed"] = report.failed();

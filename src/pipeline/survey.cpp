@@ -1,8 +1,10 @@
 #include "diastereo/pipeline/survey.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <iostream>
 
+#include "diastereo/core/error.hpp"
 #include "diastereo/match/matcher.hpp"
 
 namespace diastereo::pipeline {
@@ -49,9 +51,25 @@ std::string survey_fingerprint(const Plan& plan, int left, int right) {
                         {"rectification", c["rectification"]},
                         {"altitude_range", c["altitude_range"]},
                         {"dem", c["dem"]},
+                        {"dem_vertical", c["dem_vertical"]},
                         {"tile_size", plan.config.tiles.size},
                         {"region", {box.x, box.y, box.width, box.height}}};
   return stable_hash(subject.dump());
+}
+
+std::string dem_disagreement(const Config& c, const rectify::PairSurvey& survey, int left,
+                             int right) {
+  if (!survey.dem_check || survey.dem_check->count == 0) return "";
+  const rectify::DemCheck& d = *survey.dem_check;
+  // A pair the merge anchors by its own offset is off by nothing once there.
+  const bool offset_at_merge = c.dem_anchoring && !c.bundle_adjusted;
+  const double residual = offset_at_merge ? 0.0 : d.median_m;
+  if (std::abs(residual) <= c.dem_tolerance()) return "";
+  return cat("pair ", left, "-", right, ": its heights lie ", d.median_m,
+             " m from the DEM (median over ", d.count, " survey matches, MAD ", d.mad_m,
+             " m), beyond dem_tolerance_m = ", c.dem_tolerance(), " m",
+             c.dem_anchoring ? " after the anchoring" : " (dem_anchoring is off)",
+             ": its RPCs' pointing is off, or the DEM's datum is not dem_vertical's");
 }
 
 rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
@@ -73,6 +91,7 @@ rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
                            rectify::make_rectified_matcher(job, stats), execution);
   survey.matcher = job.matcher;
   survey.match_stats = match::to_json(stats);
+  rectify::check_survey_against_dem(job, pair, survey);
   fs::create_directories(path.parent_path());
   rectify::write_survey(path, survey, fingerprint, provenance);
   return survey;
@@ -93,6 +112,7 @@ json survey_plan(const Plan& plan, bool recompute, const io::Provenance& provena
                    {"altitude_range", s.altitude_range},
                    {"range_source", s.range_source},
                    {"warning", s.warning.empty() ? json(nullptr) : json(s.warning)},
+                   {"dem_check", s.dem_check ? rectify::to_json(*s.dem_check) : json(nullptr)},
                    {"seconds", s.seconds}});
   }
   return out;

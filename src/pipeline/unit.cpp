@@ -225,6 +225,14 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
   };
   try {
     const rectify::PairSurvey survey = pair_survey(plan, u.left, u.right, provenance, execution);
+    if (const std::string off = dem_disagreement(plan.config, survey, u.left, u.right);
+        !off.empty()) {
+      report.status = "failed";
+      report.error = off;
+      report.exit_code = 5;
+      write_record(plan, u, p, report, provenance);
+      return report;
+    }
     stages(rectify::TileRange::Local, survey);
     TileCheck check = check_tile(p.dir, u.tile, survey.altitude_range);
     report.checks["first"] = check.to_json();

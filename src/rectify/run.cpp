@@ -7,6 +7,7 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/match/matcher.hpp"
 #include "diastereo/rectify/dem_range.hpp"
+#include "diastereo/rpc/summary.hpp"
 #include "diastereo/rectify/warp.hpp"
 #include "diastereo/rpc/read.hpp"
 #include "internal.hpp"
@@ -100,7 +101,8 @@ nlohmann::json params_json(const RectifyJob& job, const RectifyOptions& o) {
           {"model", job.model.string()},
           {"warp", job.warp},
           {"row_band_px", job.row_band_px},
-          {"dem", job.dem.string()},
+          {"dem", job.dem.file.string()},
+          {"dem_vertical", job.dem.vertical},
           {"survey_context_px", job.survey_context_px},
           {"tile_range", job.tile_range == TileRange::Local ? "local" : "pair"}};
 }
@@ -134,6 +136,12 @@ void resolve_dem_range(RectifyJob& job, const PairInputs& pair) {
   const Rectification probe = rpc_rectification(pair, job.options);
   std::tie(job.options.h_min, job.options.h_max) =
       dem_altitude_range(job.dem, pair.left_rpc, probe.roi);
+}
+
+void check_survey_against_dem(const RectifyJob& job, const PairInputs& pair, PairSurvey& survey) {
+  if (job.dem.empty()) return;
+  const io::ReferenceDem dem = rpc::dem_under(job.dem, pair.left_rpc, survey.region);
+  survey.dem_check = check_against_dem(survey.matches, pair.left_rpc, dem);
 }
 
 CanvasWarp make_canvas_warp(const RectifyJob& job) {
@@ -189,6 +197,7 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
                          make_rectified_matcher(job, stats), execution);
     survey.matcher = job.matcher;
     survey.match_stats = match::to_json(stats);
+    check_survey_against_dem(job, pair, survey);
     write_survey(job.out_dir / "survey.json", survey, "", provenance);
   }
   if (!options.roi)  // what the right image sees at the height of most of the scene

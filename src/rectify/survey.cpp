@@ -228,6 +228,7 @@ json to_json(const PairSurvey& s) {
             {"H_right", s.canvas_right.row_major()},
             {"size", {s.canvas_width, s.canvas_height}},
             {"flipped", s.canvas_flipped}}},
+          {"dem_check", s.dem_check ? to_json(*s.dem_check) : json(nullptr)},
           {"matches_columns", {"left_x", "left_y", "right_x", "right_y", "h", "residual_px"}},
           {"matches", matches}};
 }
@@ -255,6 +256,8 @@ PairSurvey survey_from_json(const json& doc, const std::filesystem::path& file) 
   s.canvas_right = Homography::from_row_major(hr);
   s.canvas_width = size[0], s.canvas_height = size[1];
   s.canvas_flipped = io::sidecar_field<bool>(doc, "/canvas/flipped", file);
+  if (doc.contains("dem_check") && !doc["dem_check"].is_null())
+    s.dem_check = dem_check_from_json(doc["dem_check"], file);
   const auto rows = io::sidecar_field<std::vector<std::array<double, 6>>>(doc, "/matches", file);
   for (const auto& m : rows) {
     for (double v : m)

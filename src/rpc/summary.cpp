@@ -1,5 +1,6 @@
 #include "diastereo/rpc/summary.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -111,6 +112,30 @@ nlohmann::json localization_json(const RpcModel& m, double x, double y, double h
           {"converged", g.converged},
           {"iterations", g.iterations},
           {"residual_px", g.residual_px}};
+}
+
+io::GeoBox ground_box(const RpcModel& model, const Box& region) {
+  io::GeoBox box{1e300, 1e300, -1e300, -1e300};
+  constexpr int kSteps = 4;
+  for (double h : {model.min_altitude(), model.max_altitude()})
+    for (int i = 0; i <= kSteps; ++i)
+      for (int j = 0; j <= kSteps; ++j) {
+        const Point2 p{region.x + region.width * i / kSteps, region.y + region.height * j / kSteps};
+        const Localization g = localize(model, p, h);
+        if (!g.converged || !std::isfinite(g.lon) || !std::isfinite(g.lat)) continue;
+        box.lon_min = std::min(box.lon_min, g.lon), box.lon_max = std::max(box.lon_max, g.lon);
+        box.lat_min = std::min(box.lat_min, g.lat), box.lat_max = std::max(box.lat_max, g.lat);
+      }
+  if (box.lon_max < box.lon_min)
+    throw_input_error("the RPC cannot localize the region: no ground box for the DEM");
+  return box;
+}
+
+io::ReferenceDem dem_under(const io::DemSource& dem, const RpcModel& model, const Box& region) {
+  io::GeoBox box = ground_box(model, region);
+  const double dx = 0.05 * (box.lon_max - box.lon_min), dy = 0.05 * (box.lat_max - box.lat_min);
+  box = {box.lon_min - dx, box.lat_min - dy, box.lon_max + dx, box.lat_max + dy};
+  return io::ReferenceDem(dem, box);
 }
 
 }  // namespace diastereo::rpc

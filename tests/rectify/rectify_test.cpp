@@ -189,7 +189,7 @@ TEST(DemRange, CoversTheSceneHeightsWithTheMargin) {
   const auto [lo, hi] = std::minmax_element(gt.values().begin(), gt.values().end());
   const Rectification r = rpc_rectification(p.inputs, {});
   const auto [dem_lo, dem_hi] =
-      dem_altitude_range(dir / "gt_dsm.tif", p.inputs.left_rpc, r.roi, 20.0);
+      dem_altitude_range(io::DemSource{dir / "gt_dsm.tif", ""}, p.inputs.left_rpc, r.roi, 20.0);
   // The ROI's ground covers the whole tile here, so the DEM's extremes are the tile's.
   EXPECT_NEAR(dem_lo, *lo - 20.0, 1e-3);
   EXPECT_NEAR(dem_hi, *hi + 20.0, 1e-3);
@@ -200,7 +200,7 @@ TEST(DemRange, DemWithoutGeoreferencingIsRefused) {
   const SyntheticPair p = make_pair(dir.path(), synth::preset_spec("synchronic"));
   io::write_raster(dir / "plain.tif", ImageF(10, 10, 1, 5.0f));
   const Error e = test::error_from([&] {
-    dem_altitude_range(dir / "plain.tif", p.inputs.left_rpc, {0, 0, 100, 100});
+    dem_altitude_range(io::DemSource{dir / "plain.tif", ""}, p.inputs.left_rpc, {0, 0, 100, 100});
   });
   EXPECT_NE(std::string(e.what()).find("georeferencing"), std::string::npos) << e.what();
 }

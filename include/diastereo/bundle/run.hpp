@@ -11,6 +11,7 @@
 
 #include "diastereo/bundle/bundle.hpp"
 #include "diastereo/core/execution.hpp"
+#include "diastereo/io/dem.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/match/features.hpp"
 
@@ -24,8 +25,10 @@ struct BundleImage {
 };
 
 struct BundleJob {
-  std::vector<BundleImage> images;  // images[0] is the reference, held fixed
+  std::vector<BundleImage> images;  // images[0] is the reference: the ROI is in its pixels
   std::optional<Window> roi;        // reference-image pixels (default: the whole image)
+  // A reference DEM: the tie points' median height is anchored to it (bundle.hpp, the gauge).
+  io::DemSource dem;
   // Heights of the scene (default: the reference RPC's validity range): where the other
   // images' windows are looked for and where the epipolar pre-filter is fitted.
   std::optional<std::array<double, 2>> altitude_range;

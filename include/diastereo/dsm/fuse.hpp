@@ -17,27 +17,29 @@ namespace diastereo::dsm {
 enum class Fusion { None, Median, AverageIfClose };
 Fusion parse_fusion(const std::string& name);  // Error(Usage) naming the choices otherwise
 const char* to_string(Fusion fusion);
-// The level of the fused DSM: pair 0's (First: adding pairs never moves it, as bundle-adjust
-// keeps the first pair's heights) or the pairs' mean (Mean: s2p adds the mean offset back).
-enum class Level { First, Mean };
-Level parse_level(const std::string& name);  // "first" or "mean"; Error(Usage) otherwise
+// The level of the fused DSM (docs/design/multi-pair-fusion.md §2): the median of the pairs'
+// levels (Consensus, the default: no pair is privileged, listing the images in another order
+// does not move it, and one odd pair of three or more cannot drag it), pair 0's (First) or the
+// pairs' mean (Mean: s2p adds the mean offset back).
+enum class Level { Consensus, First, Mean };
+Level parse_level(const std::string& name);  // "consensus", "first" or "mean"; Error(Usage)
 const char* to_string(Level level);
 
 struct FusionOptions {
   Fusion method = Fusion::None;
   double close_m = 3.0;  // average_if_close: the largest max − min kept (s2p's fusion_thresh)
-  // Before fusing, remove each pair's vertical offset to pair 0 (the median of their per-cell
-  // differences over the common cells), so that a relative pointing error of one pair shifts
-  // nothing but itself.
+  // Before fusing, remove each pair's vertical offset (the pairs' levels, fitted by least
+  // squares to the medians of every two pairs' per-cell differences over their common cells),
+  // so that a relative pointing error of one pair shifts nothing but itself.
   bool register_heights = true;
-  Level level = Level::First;
+  Level level = Level::Consensus;
   // Fewer common cells than this and a pair keeps offset 0 (reported as not registered).
   std::size_t min_common_cells = 100;
 };
 void check_options(const FusionOptions& options);  // Error(Usage)
 
 struct PairOffset {
-  double offset_m = 0;  // removed from the pair's heights before fusion
+  double offset_m = 0;  // the pair's level minus pair 0's: removed from its heights
   std::size_t common_cells = 0;
   bool registered = false;  // false for pair 0 (the reference) and pairs with too few cells
 };
@@ -58,7 +60,7 @@ struct FusedDsm {
   Image<std::uint16_t> pairs;  // per cell: how many pairs have a height there
   ImageF spread;               // per cell: max − min of the registered heights (NaN below 2)
   std::vector<PairOffset> offsets;
-  double offset_added_m = 0;             // the mean offset, put back after fusion
+  double offset_added_m = 0;  // the chosen level minus pair 0's, put back after fusion
   std::vector<Agreement> before, after;  // every pair of pairs, before and after registration
 };
 

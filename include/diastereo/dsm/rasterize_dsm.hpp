@@ -26,6 +26,9 @@ struct RasterizeJob {
   // median or average_if_close each group gives its own DSM on the common grid; they are
   // registered in height to group 0 and fused per cell (fuse.hpp).
   std::vector<std::vector<std::filesystem::path>> groups;
+  // Subtracted from every height of group g before anything else (the pipeline's per-pair
+  // anchoring to a reference DEM); empty: nothing.
+  std::vector<double> group_offsets_m;
   std::filesystem::path output;     // dsm.tif; its sidecar is dsm.json
   std::filesystem::path count;      // optional uint32 raster: points per cell
   std::filesystem::path quicklook;  // optional PNG

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "diastereo/dsm/rasterize_dsm.hpp"
+#include "diastereo/io/dem.hpp"
 #include "diastereo/rectify/run.hpp"
 #include "diastereo/stereo/monster_infer.hpp"
 #include "diastereo/stereo/sgm.hpp"
@@ -40,10 +41,27 @@ struct Config {
   std::vector<std::array<int, 2>> pair_list;
   double synchronic_days = 30;
   std::optional<std::array<double, 2>> altitude_range;
-  std::filesystem::path dem;
+  // A reference DEM (docs/design/absolute-heights.md): `dem` the file, `dem_vertical` its
+  // datum when its CRS has none. It bounds the altitude range, checks every pair's heights
+  // (survey.json dem_check) and, with `dem_anchoring`, anchors them: the bundle adjustment's
+  // height gauge, or without it a vertical offset per pair at the merge. A pair still off the
+  // DEM by more than the tolerance after that fails its units (exit 5).
+  io::DemSource dem;
+  bool dem_anchoring = true;
+  double dem_sigma_m = 2;  // the DEM's height accuracy (1 σ): Copernicus GLO-30, SRTM-class
+  std::optional<double> dem_tolerance_m;  // default: 3 · dem_sigma_m
+  double dem_tolerance() const { return dem_tolerance_m.value_or(3 * dem_sigma_m); }
   // Make the RPCs agree before anything else (bundle/run.hpp): one image-space shift per image
-  // against image 0, from tie points over the ROI; every stage then reads the corrected RPCs.
-  bool bundle_adjust = false;
+  // from tie points over the ROI, no image held fixed; every stage then reads the corrected
+  // RPCs. Default (unset): on for three images or more, and for two with a DEM to anchor them.
+  std::optional<bool> bundle_adjust;
+  // Set by the pipeline once the RPCs it names are the bundle adjustment's (written in the
+  // resolved config and plan.json, read back): a DEM's anchoring is then in them, and the merge
+  // adds no per-pair offset.
+  bool bundle_adjusted = false;
+  bool bundle_adjust_on() const {
+    return bundle_adjust.value_or(images.size() >= 3 || (!dem.empty() && dem_anchoring));
+  }
 
   // Each stage's section is read by that stage (its options_json.hpp), into the options or the
   // job its runs start from: the stage owns the names, defaults and checks, the config none.

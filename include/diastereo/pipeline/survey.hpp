@@ -27,6 +27,20 @@ rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
                                 const io::Provenance& provenance, const Execution& execution,
                                 bool recompute = false);
 
+// Why the pair's heights cannot be trusted against the config's DEM (its offset, after the
+// anchoring, beyond dem_tolerance_m), or empty: the reason its units fail with.
+std::string dem_disagreement(const Config& config, const rectify::PairSurvey& survey, int left,
+                             int right);
+
+// run.json's absolute_height from the surveys' summary (survey_plan): "dem" with every
+// pair's check against it and the offsets removed, or "relative" (docs/design/absolute-heights.md).
+nlohmann::json absolute_height(const Plan& plan, const nlohmann::json& surveys);
+// Opens the config's DEM over the ROI's ground: Error(Input) when it cannot be read, does not
+// cover the ROI or has no valid height there; a warning when it covers only part of it.
+std::string check_dem_covers(const Config& config);
+// The warning of a two-image run without a DEM whose dates are more than a day apart, or "".
+std::string unchecked_heights_warning(const Config& config);
+
 // Every pair's survey (each reused when current unless `recompute`), warnings on stderr; the
 // summary run.json keeps. `diastereo run` calls it before its units, `diastereo survey` before
 // a Slurm array, so that the units of a pair share one survey instead of each making its own.

@@ -24,7 +24,9 @@ struct RectifyJob {
   std::filesystem::path left, right;          // source images
   std::filesystem::path left_rpc, right_rpc;  // empty: the images' own RPC metadata
   std::filesystem::path out_dir;              // receives left.tif, right.tif, rect.json
-  std::filesystem::path dem;                  // optional: altitude range from a DEM
+  // Optional: the altitude range from a reference DEM, and the survey's heights checked
+  // against it (survey.json's dem_check; dem_range.hpp).
+  io::DemSource dem;
   std::string matcher = "sift";               // sift, akaze or disk-lightglue
   std::filesystem::path model;                // learned matcher model (disk-lightglue)
   std::string warp = "float";                 // float or paper
@@ -55,6 +57,8 @@ PairInputs read_pair_inputs(const RectifyJob& job);
 RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats& stats);
 // With a DEM, the job's altitude range becomes the DEM's over its ROI (dem_range.hpp).
 void resolve_dem_range(RectifyJob& job, const PairInputs& pair);
+// With a DEM, the survey's matches checked against it (survey.dem_check); `roi` the region.
+void check_survey_against_dem(const RectifyJob& job, const PairInputs& pair, PairSurvey& survey);
 // The preliminary/overview warp of the job's two images (float, windowed reads).
 PreliminaryWarp make_preliminary_warp(const RectifyJob& job);
 // The same for one image at a time, on canvases of any size (the survey's).

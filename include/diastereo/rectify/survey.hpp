@@ -17,6 +17,7 @@
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/io/sidecar.hpp"
+#include "diastereo/rectify/dem_range.hpp"
 #include "diastereo/rectify/rectify.hpp"
 
 namespace diastereo::rectify {
@@ -85,6 +86,8 @@ struct PairSurvey {
   Homography canvas_left, canvas_right;
   int canvas_width = 0, canvas_height = 0;
   bool canvas_flipped = false;
+  // With a reference DEM: the kept matches' heights against it (dem_range.hpp).
+  std::optional<DemCheck> dem_check;
   bool usable(int min_matches) const { return int(matches.size()) >= min_matches; }
 };
 

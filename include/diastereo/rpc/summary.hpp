@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "diastereo/core/geometry.hpp"
+#include "diastereo/io/dem.hpp"
 #include "diastereo/rpc/model.hpp"
 
 namespace diastereo::rpc {
@@ -23,6 +24,13 @@ ImageDomain image_domain(const RpcModel& model);
 // The four domain corners (top-left, top-right, bottom-right, bottom-left) localized at
 // height h. Throws Error(Input) when a corner does not converge.
 std::vector<GeoPoint> footprint(const RpcModel& model, double h);
+
+// The lon/lat box an image region covers: its border localized at the model's altitude
+// extremes, so that relief displacement is included (a DEM is read over it). Error(Input) when
+// no point of the border localizes.
+io::GeoBox ground_box(const RpcModel& model, const Box& region);
+// A reference DEM read over that box, widened by 10 % (io/dem.hpp).
+io::ReferenceDem dem_under(const io::DemSource& dem, const RpcModel& model, const Box& region);
 
 // Ground distance in metres covered by one pixel step along x and along y at the domain
 // centre, at height h (local ellipsoid radii; good to ~0.1 % over a pixel).
