@@ -1,5 +1,6 @@
 // synth-scene: a synthetic town seen by satellites on several dates, with exact ground truth.
 
+#include <cmath>
 #include <iostream>
 #include <optional>
 
@@ -26,8 +27,33 @@ struct Options {
   std::string layout = "plain";
   std::string aoi = "SYN_001";
   std::vector<double> rpc_bias;  // x y for every view but the first
+  std::vector<std::string> view_bias, view_bias_epipolar;  // "I,X,Y" and "I,J,D" each
   io::OutputFormat raster_format;
 };
+
+// "I,A,B": a view index (0-based, below `views`) and two numbers; Error(Usage) naming `flag`.
+std::vector<double> numbers_of(const std::string& text, const char* flag, std::size_t views) {
+  std::vector<double> f;
+  std::size_t start = 0;
+  try {
+    while (start <= text.size()) {
+      const std::size_t comma = text.find(',', start);
+      const std::string part = text.substr(start, comma == std::string::npos ? comma : comma - start);
+      std::size_t used = 0;
+      f.push_back(std::stod(part, &used));
+      if (used != part.size()) throw std::invalid_argument(part);
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+  } catch (const std::exception&) {
+    f.clear();
+  }
+  if (f.size() != 3 || f[0] != std::floor(f[0]) || f[0] < 0 || f[0] >= double(views) ||
+      !std::isfinite(f[1]) || !std::isfinite(f[2]))
+    throw_usage_error(flag, " \"", text, "\": expected VIEW,A,B with VIEW a view index from 0 to ",
+                      views - 1, " and two numbers");
+  return f;
+}
 
 synth::DatasetSpec resolve_spec(const Options& opt) {
   synth::DatasetSpec spec = synth::preset_spec(opt.preset, opt.views);
@@ -55,6 +81,17 @@ synth::DatasetSpec resolve_spec(const Options& opt) {
     if (opt.rgb) v.rgb = true;
     if (!opt.rpc_bias.empty() && i > 0)
       v.rpc_bias_x_px = opt.rpc_bias[0], v.rpc_bias_y_px = opt.rpc_bias[1];
+  }
+  for (const std::string& text : opt.view_bias) {
+    const std::vector<double> f = numbers_of(text, "--view-bias", spec.views.size());
+    spec.views[std::size_t(f[0])].rpc_bias_x_px += f[1];
+    spec.views[std::size_t(f[0])].rpc_bias_y_px += f[2];
+  }
+  for (const std::string& text : opt.view_bias_epipolar) {
+    const std::vector<double> f = numbers_of(text, "--view-bias-epipolar", spec.views.size());
+    synth::ViewSpec& v = spec.views[std::size_t(f[0])];
+    v.rpc_bias_epipolar_px = f[2];
+    v.rpc_bias_epipolar_view = static_cast<int>(f[1]);
   }
   return spec;
 }
@@ -109,6 +146,14 @@ int main(int argc, char** argv) {
   app.add_option("--rpc-bias", opt.rpc_bias,
                  "Pointing error X Y (pixels) written into the RPCs of all views but the first")
       ->expected(2);
+  app.add_option("--view-bias", opt.view_bias,
+                 "I,X,Y: a pointing error of X columns (across the track) and Y rows (along it), "
+                 "in pixels, written into the RPC of view I (0-based; any view, the first too); "
+                 "repeatable, added to --rpc-bias");
+  app.add_option("--view-bias-epipolar", opt.view_bias_epipolar,
+                 "I,J,D: a pointing error of D pixels written into view I's RPC along its "
+                 "epipolar direction against view J (positive: the pair's heights come out "
+                 "higher by D pixels of parallax); repeatable");
   app.add_flag("--write-xyz", opt.write_xyz,
                "Write <view>.xyz.tif: E, N, h of the surface seen at each pixel");
   app.add_flag("--quicklook", opt.quicklook, "Write <view>.png quicklooks");

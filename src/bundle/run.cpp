@@ -3,6 +3,7 @@
 
 #include "diastereo/bundle/run.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 
@@ -140,6 +141,19 @@ std::vector<Track> refine_tracks(const std::vector<Track>& tracks,
   return out;
 }
 
+// The images by path: the order the solve sees them in, whatever order they were listed in.
+std::vector<std::size_t> canonical_order(const BundleJob& job) {
+  std::vector<std::size_t> order(job.images.size());
+  for (std::size_t k = 0; k < order.size(); ++k) order[k] = k;
+  auto key = [&](std::size_t k) {
+    return std::pair{fs::absolute(job.images[k].image).lexically_normal().string(),
+                     job.images[k].rpc.string()};
+  };
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return key(a) < key(b); });
+  return order;
+}
+
 json window_json(const Window& w) {
   return {w.x, w.y, w.width, w.height};
 }
@@ -206,22 +220,29 @@ BundleResult run_bundle_adjust(const BundleJob& job, const io::Provenance& prove
     progress.advance(1);
   }
   const std::array<double, 2> h = heights(job, images[0].rpc);
+  // Tie points are matched, linked, refined and solved with the images in the order of their
+  // paths, not as listed: listing the same images in another order then changes nothing but
+  // the reference image's window (docs/design/bundle-adjustment.md §2, "The gauge").
+  const std::vector<std::size_t> order = canonical_order(job);
+  std::vector<Loaded> sorted;
+  for (std::size_t k : order) sorted.push_back(images[k]);
   std::vector<std::array<int, 2>> pairs;
   std::vector<std::vector<std::array<int, 2>>> matches;
   json pair_report = json::array();
   for (std::size_t a = 0; a < n; ++a)
     for (std::size_t b = a + 1; b < n; ++b) {
       pairs.push_back({int(a), int(b)});
-      matches.push_back(match_pair(job, images[a], images[b], h));
-      pair_report.push_back({{"images", {a, b}}, {"tie_points", matches.back().size()}});
+      matches.push_back(match_pair(job, sorted[a], sorted[b], h));
+      pair_report.push_back({{"images", {std::min(order[a], order[b]), std::max(order[a], order[b])}},
+                             {"tie_points", matches.back().size()}});
       progress.advance(1);
     }
   std::vector<std::vector<Point2>> points;
-  for (const Loaded& image : images) points.push_back(image.points);
+  for (const Loaded& image : sorted) points.push_back(image.points);
   std::vector<Track> tracks = link_tracks(points, pairs, matches);
-  if (job.refine) tracks = refine_tracks(tracks, images, 0.5 * (h[0] + h[1]));
+  if (job.refine) tracks = refine_tracks(tracks, sorted, 0.5 * (h[0] + h[1]));
   std::vector<rpc::RpcModel> rpcs;
-  for (const Loaded& image : images) rpcs.push_back(image.rpc);
+  for (const Loaded& image : sorted) rpcs.push_back(image.rpc);
   std::optional<io::ReferenceDem> dem;
   GroundHeight ground;
   if (!job.dem.empty()) {
@@ -230,7 +251,10 @@ BundleResult run_bundle_adjust(const BundleJob& job, const io::Provenance& prove
                                Box{double(w.x), double(w.y), double(w.width), double(w.height)}));
     ground = [&dem](double lon, double lat) { return dem->height(lon, lat); };
   }
-  const Solution solution = solve_shifts(rpcs, tracks, 0.5 * (h[0] + h[1]), job.solve, ground);
+  const Solution sorted_solution =
+      solve_shifts(rpcs, tracks, 0.5 * (h[0] + h[1]), job.solve, ground);
+  Solution solution = sorted_solution;
+  for (std::size_t k = 0; k < n; ++k) solution.shifts[order[k]] = sorted_solution.shifts[k];
 
   fs::create_directories(job.output_dir);
   BundleResult result;

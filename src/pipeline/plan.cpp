@@ -84,6 +84,17 @@ std::vector<Tile> tile_region(const Tile& region, int size) {
   return tiles;
 }
 
+// A pair chosen by a rule ("all", "synchronic", "diachronic") has its left image by path, not
+// by place in the list: the same images listed in another order then give the same pairs, each
+// rectified and matched the same way (docs/design/absolute-heights.md §3).
+std::array<int, 2> oriented(const Config& c, int i, int j) {
+  const auto key = [&](int k) {
+    return std::pair{fs::absolute(c.images[k].image).lexically_normal().string(),
+                     c.images[k].rpc.string()};
+  };
+  return key(j) < key(i) ? std::array{j, i} : std::array{i, j};
+}
+
 std::vector<std::array<int, 2>> select_pairs(const Config& c) {
   const int n = static_cast<int>(c.images.size());
   std::vector<std::array<int, 2>> pairs;
@@ -95,12 +106,12 @@ std::vector<std::array<int, 2>> select_pairs(const Config& c) {
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j) {
       if (c.pairs == "all") {
-        pairs.push_back({i, j});
+        pairs.push_back(oriented(c, i, j));
         continue;
       }
       const bool synchronic =
           match::circular_day_distance(date_of(c, i), date_of(c, j)) <= c.synchronic_days;
-      if (synchronic == (c.pairs == "synchronic")) pairs.push_back({i, j});
+      if (synchronic == (c.pairs == "synchronic")) pairs.push_back(oriented(c, i, j));
     }
   if (pairs.empty())
     throw_input_error(c.source, ": no pair of the images is ", c.pairs, " (", c.synchronic_days,

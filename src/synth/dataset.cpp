@@ -244,6 +244,39 @@ json write_view(const Scene& scene, const ViewSpec& v, const WriteSpec& out,
 
 }  // namespace
 
+Point2 epipolar_direction(const Scene& scene, const ViewSpec& view, const ViewSpec& against) {
+  const PushbroomCamera seen = view_camera(scene, view), other = view_camera(scene, against);
+  const Eigen::Vector3d x0 = seen.spec().target;
+  const Ray ray = other.ray(other.project(x0));
+  const Eigen::Vector3d x1 = x0 - ray.direction * (10.0 / -ray.direction.z());  // 10 m higher
+  const Point2 a = seen.project(x0), b = seen.project(x1);
+  const double norm = std::hypot(b.x - a.x, b.y - a.y);
+  if (!(norm > 1e-9))
+    throw_usage_error("view ", view.name, " and view ", against.name,
+                      " see the same way: their pair has no epipolar direction");
+  return {(b.x - a.x) / norm, (b.y - a.y) / norm};
+}
+
+namespace {
+
+// The epipolar biases (ViewSpec::rpc_bias_epipolar_px) turned into image shifts.
+DatasetSpec with_epipolar_biases(DatasetSpec spec, const Scene& scene) {
+  for (ViewSpec& v : spec.views) {
+    if (v.rpc_bias_epipolar_px == 0) continue;
+    const int j = v.rpc_bias_epipolar_view;
+    if (j < 0 || j >= static_cast<int>(spec.views.size()) || &spec.views[j] == &v)
+      throw_usage_error("view ", v.name, ": rpc_bias_epipolar_view ", j,
+                        " must be another view's index (0 to ", spec.views.size() - 1, ")");
+    const Point2 d = epipolar_direction(scene, v, spec.views[j]);
+    v.rpc_bias_x_px += v.rpc_bias_epipolar_px * d.x;
+    v.rpc_bias_y_px += v.rpc_bias_epipolar_px * d.y;
+    v.rpc_bias_epipolar_px = 0;  // now in the shift
+  }
+  return spec;
+}
+
+}  // namespace
+
 PushbroomCamera view_camera(const Scene& scene, const ViewSpec& v) {
   PushbroomSpec p;
   p.target = {scene.origin_e + 0.5 * scene.width * scene.spec.gsd_m,
@@ -273,12 +306,13 @@ DatasetSpec with_dfc_view_names(DatasetSpec spec, const std::string& aoi) {
 
 json write_dataset(const DatasetSpec& given, const WriteSpec& out, const io::Provenance& provenance,
                    const Execution& execution) {
-  const DatasetSpec spec = out.layout == "dfc" ? with_dfc_view_names(given, out.aoi) : given;
-  check_views(spec);
+  const DatasetSpec named = out.layout == "dfc" ? with_dfc_view_names(given, out.aoi) : given;
+  check_views(named);
   if (out.layout != "plain" && out.layout != "dfc")
     throw_usage_error("layout '", out.layout, "': expected plain or dfc");
   // Everything that can be refused is refused before the first file is written.
-  const Scene scene = generate_scene(spec.scene);
+  const Scene scene = generate_scene(named.scene);
+  const DatasetSpec spec = with_epipolar_biases(named, scene);
   for (const ViewSpec& v : spec.views) view_geometry(scene, v);
   std::error_code ec;
   fs::create_directories(out.out_dir, ec);

@@ -85,6 +85,8 @@ void visit_view(ViewSpec& v, Visitor&& f) {
       f("rgb", v.rgb);
   f("rpc_bias_x_px", v.rpc_bias_x_px), f("rpc_bias_y_px", v.rpc_bias_y_px),
       f("rpc_rotation_deg", v.rpc_rotation_deg);
+  f("rpc_bias_epipolar_px", v.rpc_bias_epipolar_px),
+      f("rpc_bias_epipolar_view", v.rpc_bias_epipolar_view);
 }
 
 struct Writer {

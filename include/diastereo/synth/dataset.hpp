@@ -38,6 +38,12 @@ struct ViewSpec {
   // Pointing error written into the RPC (the image keeps the exact camera): a shift in pixels
   // and a rotation about the image centre in degrees.
   double rpc_bias_x_px = 0, rpc_bias_y_px = 0, rpc_rotation_deg = 0;
+  // A further shift of `rpc_bias_epipolar_px` along the view's epipolar direction against view
+  // `rpc_bias_epipolar_view` (0-based; −1: none): the way this view sees a point move as it rises
+  // along the other view's line of sight at the scene centre, i.e. a height error of that pair
+  // (positive: the pair's heights come out higher). Added to rpc_bias_x/y_px when written.
+  double rpc_bias_epipolar_px = 0;
+  int rpc_bias_epipolar_view = -1;
 };
 
 struct DatasetSpec {
@@ -68,6 +74,9 @@ struct WriteSpec {
 
 // The exact camera of a view of the scene (aimed at the scene centre at ground height).
 PushbroomCamera view_camera(const Scene& scene, const ViewSpec& view);
+// The unit image direction in which `view` sees the scene centre move as it rises along the
+// line of sight of `against` (the pair's epipolar direction there, towards higher ground).
+Point2 epipolar_direction(const Scene& scene, const ViewSpec& view, const ViewSpec& against);
 
 // Generates and writes everything; returns the scene.json document (also written).
 nlohmann::json write_dataset(const DatasetSpec& spec, const WriteSpec& out,
