@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/dsm/anchor.hpp"
 #include "diastereo/dsm/fuse.hpp"
 #include "diastereo/dsm/quicklook.hpp"
 #include "diastereo/dsm/sources.hpp"
@@ -25,7 +26,24 @@ struct GroupResult {
   ImageF dsm;
   Image<std::uint32_t> counts;
   std::optional<FusedDsm> fused;  // with fusion of two groups or more (its dsm moved out)
+  json anchor = nullptr;          // with anchor_dem: each pass's offset to the DEM
 };
+
+// Each pass's DSM moved by its offset to the DEM (anchor.hpp); what was removed, for dsm.json.
+json anchor_to_dem(const io::DemSource& source, const Grid& grid, std::vector<ImageF>& dsms) {
+  const io::ReferenceDem dem = dem_over_grid(source, grid);
+  json groups = json::array();
+  for (std::size_t g = 0; g < dsms.size(); ++g) {
+    const DemOffset o = offset_to_dem(dsms[g], grid, dem);
+    if (o.cells > 0)
+      for (float& v : dsms[g].values()) v = static_cast<float>(v - o.offset_m);
+    groups.push_back({{"group", g},
+                      {"offset_removed_m", o.cells > 0 ? o.offset_m : 0.0},
+                      {"dem_cells", o.cells},
+                      {"mad_m", o.mad_m}});
+  }
+  return {{"dem", source.file.string()}, {"vertical", dem.vertical()}, {"groups", groups}};
+}
 
 struct OutputCrs {
   int epsg = 0;
@@ -126,28 +144,15 @@ void check_memory(const RasterizeJob& job, const Grid& grid,
                          "; raise it, use a coarser --resolution or split the area with --bounds");
 }
 
-// One pass: its sources with the height offset of the group each belongs to.
-struct Pass {
-  std::vector<const CloudSource*> sources;
-  std::vector<double> offsets_m;
-};
-
-GroupResult rasterize_group(const RasterizeJob& job, const Pass& group, const Grid& grid,
-                            const OutputCrs& crs, std::vector<SourceStats>& stats,
+GroupResult rasterize_group(const RasterizeJob& job, const std::vector<const CloudSource*>& group,
+                            const Grid& grid, const OutputCrs& crs, std::vector<SourceStats>& stats,
                             std::size_t first_stat, ProgressCounter& progress) {
   Accumulator accumulator(grid, job.accumulate);
-  for (std::size_t k = 0; k < group.sources.size(); ++k) {
+  for (std::size_t k = 0; k < group.size(); ++k) {
     SourceStats& s = stats[first_stat + k];
-    const double offset = group.offsets_m[k];
-    stream_points(*group.sources[k], crs.epsg, crs.crs, job.chunk_points,
-                  [&](const std::vector<double>& read) {
-                    const std::size_t n = read.size() / 3;
-                    std::vector<double> shifted;
-                    if (offset != 0) {
-                      shifted = read;
-                      for (std::size_t i = 0; i < n; ++i) shifted[3 * i + 2] -= offset;
-                    }
-                    const std::vector<double>& xyz = offset != 0 ? shifted : read;
+    stream_points(*group[k], crs.epsg, crs.crs, job.chunk_points,
+                  [&](const std::vector<double>& xyz) {
+                    const std::size_t n = xyz.size() / 3;
                     s.points += n;
                     for (std::size_t i = 0; i < n; ++i)
                       if (!std::isfinite(xyz[3 * i]) || !std::isfinite(xyz[3 * i + 1]) ||
@@ -167,24 +172,23 @@ GroupResult rasterize_all(const RasterizeJob& job,
                           const std::vector<std::vector<CloudSource>>& groups, const Grid& grid,
                           const OutputCrs& crs, std::vector<SourceStats>& stats,
                           ProgressCounter& progress) {
-  std::vector<Pass> passes(job.fusion.method == Fusion::None ? 1 : groups.size());
+  std::vector<std::vector<const CloudSource*>> passes(
+      job.fusion.method == Fusion::None ? 1 : groups.size());
   for (std::size_t g = 0; g < groups.size(); ++g)
-    for (const CloudSource& source : groups[g]) {
-      Pass& pass = passes[job.fusion.method == Fusion::None ? 0 : g];
-      pass.sources.push_back(&source);
-      pass.offsets_m.push_back(g < job.group_offsets_m.size() ? job.group_offsets_m[g] : 0.0);
-    }
+    for (const CloudSource& source : groups[g])
+      passes[job.fusion.method == Fusion::None ? 0 : g].push_back(&source);
   std::vector<ImageF> dsms;
   GroupResult total;
   total.counts = Image<std::uint32_t>(grid.width, grid.height, 1, 0);
   std::size_t first_stat = 0;
   for (const auto& pass : passes) {
     GroupResult one = rasterize_group(job, pass, grid, crs, stats, first_stat, progress);
-    first_stat += pass.sources.size();
+    first_stat += pass.size();
     for (std::size_t i = 0; i < one.counts.size(); ++i)
       total.counts.values()[i] += one.counts.values()[i];
     dsms.push_back(std::move(one.dsm));
   }
+  if (!job.anchor_dem.empty()) total.anchor = anchor_to_dem(job.anchor_dem, grid, dsms);
   if (dsms.size() == 1) {
     total.dsm = std::move(dsms[0]);
     return total;
@@ -251,7 +255,7 @@ json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
       {"fusion_threshold_m", job.fusion.close_m},
       {"register_heights", job.fusion.register_heights},
       {"register_level", to_string(job.fusion.level)},
-      {"group_offsets_m", job.group_offsets_m},
+      {"anchor_dem", job.anchor_dem.empty() ? json(nullptr) : json(job.anchor_dem.file.string())},
       {"fill_holes", job.fill_holes},
       {"crs", job.crs_epsg > 0 ? json(job.crs_epsg) : json(nullptr)},
       {"t_srs", job.t_srs_epsg > 0 ? json(job.t_srs_epsg) : json(nullptr)},
@@ -346,6 +350,7 @@ json run_rasterize(const RasterizeJob& job, const io::Provenance& provenance,
   doc["aggregation"] = to_string(job.accumulate.aggregation);
   doc["fusion"] = to_string(result.fused ? job.fusion.method : Fusion::None);
   if (result.fused) doc["registration"] = registration_json(*result.fused);
+  doc["dem_anchor"] = result.anchor;
   doc["pairs"] = groups.size();
   doc["sources"] = sources;
   doc["counts"] = {{"points", points},

@@ -276,6 +276,16 @@ ReferenceDem::ReferenceDem(const DemSource& source, const GeoBox& box) : file_(s
   coverage_ = double(covered) / (kLattice * kLattice);
 }
 
+std::optional<ReferenceDem::Cell> ReferenceDem::cell(double lon, double lat) const {
+  double x = lon, y = lat;
+  if (!to_dem_->forward(x, y)) return std::nullopt;
+  const double c = std::floor((x - geotransform_[0]) / geotransform_[1]);
+  const double r = std::floor((y - geotransform_[3]) / geotransform_[5]);
+  if (!(c >= 0 && r >= 0 && c < width_ && r < height_)) return std::nullopt;
+  const std::size_t index = std::size_t(r) * width_ + std::size_t(c);
+  return Cell{index, heights_[index]};
+}
+
 std::optional<double> ReferenceDem::height(double lon, double lat) const {
   double x = lon, y = lat;
   if (!to_dem_->forward(x, y)) return std::nullopt;

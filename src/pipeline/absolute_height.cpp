@@ -4,9 +4,11 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <map>
 
 #include "diastereo/match/dates.hpp"
 #include "diastereo/pipeline/images.hpp"
+#include "diastereo/pipeline/run.hpp"
 #include "diastereo/rpc/summary.hpp"
 #include "diastereo/pipeline/survey.hpp"
 
@@ -59,7 +61,7 @@ std::string unchecked_heights_warning(const Config& c) {
              "reference DEM (\"dem\") to check and anchor it");
 }
 
-json absolute_height(const Plan& plan, const json& surveys) {
+json absolute_height(const Plan& plan, const json& surveys, const MergeReport& merge) {
   const Config& c = plan.config;
   if (c.dem.empty())
     return {{"basis", "relative"},
@@ -68,32 +70,36 @@ json absolute_height(const Plan& plan, const json& surveys) {
                const std::string w = unchecked_heights_warning(c);
                return w.empty() ? json(nullptr) : json(w);
              }()}};
-  const bool offsets_at_merge = c.dem_anchoring && !c.bundle_adjusted;
+  // The offsets the merge removed, by pair (dsm.json's dem_anchor, in the merge's pair order).
+  std::map<std::array<int, 2>, json> removed;
+  const json anchor = merge.dsm.is_object() ? merge.dsm.value("dem_anchor", json()) : json();
+  if (anchor.is_object() && merge.pairs.size() == anchor.at("groups").size())
+    for (std::size_t g = 0; g < merge.pairs.size(); ++g) removed[merge.pairs[g]] = anchor["groups"][g];
   json pairs = json::array();
-  std::vector<double> residuals;
+  std::vector<double> offsets;
   for (const json& s : surveys) {
-    const json& check = s.value("dem_check", json());
-    json entry = {{"pair", s.at("pair")}, {"dem_check", check}};
-    if (check.is_object() && check.value("matches", 0) > 0) {
-      const double median = check.at("median_m").get<double>();
-      entry["offset_removed_at_merge_m"] = offsets_at_merge ? median : 0.0;
-      residuals.push_back(offsets_at_merge ? 0.0 : median);
+    const std::array<int, 2> pair = s.at("pair").get<std::array<int, 2>>();
+    json entry = {{"pair", pair}, {"survey_check", s.value("dem_check", json())}};
+    if (removed.count(pair)) {
+      entry["merge"] = removed[pair];
+      offsets.push_back(removed[pair].at("offset_removed_m").get<double>());
     }
     pairs.push_back(entry);
   }
   double spread = 0;
-  if (!residuals.empty())
-    spread = *std::max_element(residuals.begin(), residuals.end()) -
-             *std::min_element(residuals.begin(), residuals.end());
+  if (!offsets.empty())
+    spread = *std::max_element(offsets.begin(), offsets.end()) -
+             *std::min_element(offsets.begin(), offsets.end());
   return {{"basis", c.dem_anchoring ? "dem" : "dem (checked, not anchored)"},
           {"dem", c.dem.file.string()},
           {"dem_vertical", c.dem.vertical.empty() ? json(nullptr) : json(c.dem.vertical)},
-          {"anchoring", !c.dem_anchoring       ? "off"
-                        : c.bundle_adjusted     ? "bundle adjustment (DEM height gauge)"
-                                                : "one vertical offset per pair at the merge"},
+          {"anchoring", !c.dem_anchoring  ? "off"
+                        : c.bundle_adjusted ? "bundle adjustment (DEM height gauge), then each "
+                                              "pair's DSM onto the DEM at the merge"
+                                            : "each pair's DSM onto the DEM at the merge"},
           {"tolerance_m", c.dem_tolerance()},
           {"pairs", pairs},
-          {"residual_spread_m", spread}};
+          {"offsets_removed_spread_m", spread}};
 }
 
 }  // namespace diastereo::pipeline

@@ -3,7 +3,6 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/dsm/rasterize_dsm.hpp"
 #include "diastereo/pipeline/run.hpp"
-#include "diastereo/pipeline/survey.hpp"
 
 namespace diastereo::pipeline {
 namespace {
@@ -22,25 +21,14 @@ std::string list_units(const Plan& plan, const std::vector<int>& indices) {
 
 namespace {
 
-// The vertical offset of each pair to the DEM, removed at the merge when the DEM anchors the
-// heights and no bundle adjustment did (docs/design/absolute-heights.md §3): the median of
-// its survey's heights against the DEM. 0 for a pair the DEM does not reach.
-double pair_dem_offset(const Plan& plan, int left, int right) {
-  const auto survey = rectify::read_survey_if_current(survey_path(plan, left, right),
-                                                      survey_fingerprint(plan, left, right));
-  if (!survey || !survey->dem_check || survey->dem_check->count == 0) return 0;
-  return survey->dem_check->median_m;
-}
-
 dsm::RasterizeJob rasterize_job(const Plan& plan,
                                 const std::map<std::array<int, 2>, std::vector<fs::path>>& clouds) {
   dsm::RasterizeJob job = plan.config.dsm.raster;  // dsm::read_rasterize_keys
-  const Config& c = plan.config;
-  const bool offsets = !c.dem.empty() && c.dem_anchoring && !c.bundle_adjusted;
-  for (const auto& [pair, files] : clouds) {
-    job.groups.push_back(files);
-    if (offsets) job.group_offsets_m.push_back(pair_dem_offset(plan, pair[0], pair[1]));
-  }
+  // With a DEM to anchor to, every pair's DSM is moved onto it before fusion: what a
+  // bundle adjustment's height gauge (from sparse tie points) leaves, or the whole pointing
+  // error of a pair without it (docs/design/absolute-heights.md §3).
+  if (plan.config.dem_anchoring) job.anchor_dem = plan.config.dem;
+  for (const auto& [pair, files] : clouds) job.groups.push_back(files);
   job.output = plan.config.output / "dsm.tif";
   if (plan.config.dsm.quicklook) job.quicklook = plan.config.output / "dsm.png";
   job.count = plan.config.output / "dsm_count.tif";
@@ -68,6 +56,7 @@ MergeReport merge_plan(const Plan& plan, bool partial, const io::Provenance& pro
   if (!report.missing.empty() && !partial) return report;  // the caller lists them
   if (clouds.empty())
     throw_input_error("merge: no unit of the plan is complete; nothing to rasterize");
+  for (const auto& [pair, files] : clouds) report.pairs.push_back(pair);
   report.dsm = dsm::run_rasterize(rasterize_job(plan, clouds), provenance, execution);
   return report;
 }

@@ -176,7 +176,7 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
   for (const UnitReport& u : report.units) units.push_back(unit_json(u));
   doc["bundle_adjustment"] = bundle_summary(bundle_report);
   doc["surveys"] = surveys;
-  doc["absolute_height"] = absolute_height(plan, surveys);
+  doc["absolute_height"] = absolute_height(plan, surveys, report.merge);
   doc["units"] = units;
   doc["tiles"] = range_summary(report.units);
   doc["failed"] = report.failed();

@@ -96,9 +96,9 @@ TEST(MultiPair, BundleAdjustmentMakesThePairsAgreeAndTheFusionBeatsTheBestPair) 
   EXPECT_LT(ba_median, 0.1);  // measured 0.070 m
   EXPECT_LT(ba_max, 0.2);     // measured 0.171 m
   ASSERT_EQ(ba["bundle_adjustment"]["images"].size(), 4u);
-  EXPECT_EQ(ba["bundle_adjustment"]["images"][0]["dx_px"], 0.0);
   const json resolved = json::parse(read_text(scratch.path() / "ba" / "config.resolved.json"));
   EXPECT_EQ(resolved["bundle_adjust"], false);  // the correction is in the RPCs it names
+  EXPECT_EQ(resolved["bundle_adjusted"], true);
   EXPECT_NE(resolved["images"][3]["rpc"].get<std::string>().find("bundle/03_view_04.rpc.json"),
             std::string::npos);
 
@@ -176,7 +176,8 @@ TEST(MultiPairPleiades, BundleAdjustmentRecoversAHalfPixelPointingError) {
 
 // The copy's RPC 0.5 px off along the track puts its pair 0.94 m above the real one; registration
 // brings the fused DSM back to the single pair's agreement with s2p's DSM (−0.04 m, MAE 0.285 m
-// on the ROI); without it the fused DSM is 0.42 m high.
+// on the ROI); without it the fused DSM is 0.42 m high. The mechanics of registration alone:
+// no bundle adjustment, the first pair's level (the defaults correct the copy instead, below).
 TEST(MultiPairPleiades, RegistrationRemovesTheHeightOffsetOfAPair) {
   DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
   DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
@@ -189,7 +190,8 @@ TEST(MultiPairPleiades, RegistrationRemovesTheHeightOffsetOfAPair) {
         {"images",
          {left.string(), right.string(), {{"image", right.string()}, {"rpc", biased.string()}}}},
         {"roi", {{"x", 150}, {"y", 150}, {"w", 700}, {"h", 700}}},
-        {"dsm", {{"like", s2p.string()}, {"register_heights", reg}}},
+        {"bundle_adjust", false},
+        {"dsm", {{"like", s2p.string()}, {"register_heights", reg}, {"register_level", "first"}}},
         {"output", "out"}};
     write_text(scratch / "config.json", doc.dump());
     const CommandResult r =
@@ -219,6 +221,53 @@ TEST(MultiPairPleiades, RegistrationRemovesTheHeightOffsetOfAPair) {
     if (std::isfinite(ours.values()[i]) && std::isfinite(theirs.values()[i]))
       sum += ours.values()[i] - theirs.values()[i], ++n;
   EXPECT_GT(sum / n, 0.3);  // measured 0.42 m
+}
+
+// The same biased copy listed FIRST (issue 33): with `first` it hands its pair's level (0.94 m
+// high) to the fused DSM. The defaults (bundle adjustment on for three images, no image held
+// fixed; the consensus level) correct the odd image instead: the fused DSM stays near the real
+// pair's level (its agreement with s2p: −0.04 m; measured +0.19 m, the least correction also
+// moving img_02 a little), and listing the copy last changes it by less than 0.05 m.
+TEST(MultiPairPleiades, AnOddImageListedFirstDoesNotSetTheLevel) {
+  DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
+  DIASTEREO_REQUIRE_DATA(right, "pleiades_pair/img_02.tif");
+  DIASTEREO_REQUIRE_DATA(s2p, "pleiades_pair/s2p_dsm.tif");
+  ScratchDir scratch;
+  const fs::path biased = shifted_rpc(scratch, right, 0, 0.5);
+  const ImageF theirs = io::read_raster(s2p);
+  const json copy = {{"image", right.string()}, {"rpc", biased.string()}};
+  auto level = [&](const std::string& name, const json& images, const json& pairs, bool defaults) {
+    json doc = {{"images", images},
+                {"pairs", pairs},
+                {"roi", {{"x", 150}, {"y", 150}, {"w", 700}, {"h", 700}}},
+                {"dsm", {{"like", s2p.string()}}},
+                {"output", (scratch.path() / name).string()}};
+    if (!defaults) doc["bundle_adjust"] = false, doc["dsm"]["register_level"] = "first";
+    write_text(scratch / (name + ".json"), doc.dump());
+    const CommandResult r =
+        run_tool("diastereo", "run " + shell_quoted(scratch / (name + ".json")) + " --quiet");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    const ImageF ours = io::read_raster(scratch.path() / name / "dsm.tif");
+    double sum = 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < ours.size(); ++i)
+      if (std::isfinite(ours.values()[i]) && std::isfinite(theirs.values()[i]))
+        sum += ours.values()[i] - theirs.values()[i], ++n;
+    return sum / n;
+  };
+  // The copy and img_02 are one image: their pair has no base, so each is paired with img_01.
+  const double first_old = level("first", {copy, left.string(), right.string()},
+                                 {{0, 1}, {1, 2}}, false);
+  const double first = level("copy_first", {copy, left.string(), right.string()},
+                             {{0, 1}, {1, 2}}, true);
+  const double last = level("copy_last", {left.string(), right.string(), copy},
+                            {{0, 1}, {2, 0}}, true);
+  std::cout << "fused vs s2p, mean: copy first with the old defaults " << first_old
+            << " m, copy first " << first << " m, copy last " << last << " m\n";
+  EXPECT_GT(first_old, 0.5);  // the copy's pair, 0.94 m high, set the level
+  EXPECT_LT(std::abs(first), 0.25);
+  EXPECT_LT(std::abs(first), first_old / 3);
+  EXPECT_LT(std::abs(first - last), 0.05);
 }
 
 }  // namespace

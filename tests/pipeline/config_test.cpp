@@ -49,6 +49,38 @@ TEST(PipelineConfig, ResolvedConfigReadsBackTheSame) {
   EXPECT_EQ(once["triangulation"]["filter_3d"], json({5.0, 50}));
 }
 
+// Bundle adjustment is on by default for three images or more, and for two with a DEM to
+// anchor them; `false` turns it off. The DEM keys are checked at load.
+TEST(PipelineConfig, BundleAdjustmentAndDemDefaults) {
+  EXPECT_FALSE(parse({{"images", {"a", "b"}}}).bundle_adjust_on());
+  EXPECT_TRUE(parse({{"images", {"a", "b", "c"}}}).bundle_adjust_on());
+  EXPECT_FALSE(parse({{"images", {"a", "b", "c"}}, {"bundle_adjust", false}}).bundle_adjust_on());
+  const Config dem = parse({{"images", {"a", "b"}}, {"dem", "dem.tif"}});
+  EXPECT_TRUE(dem.bundle_adjust_on());
+  EXPECT_TRUE(dem.dem_anchoring);
+  EXPECT_DOUBLE_EQ(dem.dem_tolerance(), 6);  // 3 σ of the default 2 m
+  EXPECT_EQ(dem.dem.file, "/data/run/dem.tif");
+  EXPECT_FALSE(parse({{"images", {"a", "b"}}, {"dem", "d.tif"}, {"dem_anchoring", false}})
+                   .bundle_adjust_on());  // nothing to anchor: two images stay as they are
+  const Config egm = parse({{"images", {"a", "b"}},
+                            {"dem", "d.tif"},
+                            {"dem_vertical", "egm96"},
+                            {"dem_tolerance_m", 1.5}});
+  EXPECT_EQ(egm.dem.vertical, "egm96");
+  EXPECT_DOUBLE_EQ(egm.dem_tolerance(), 1.5);
+  const json resolved = to_json(egm);
+  EXPECT_EQ(resolved["bundle_adjust"], true);
+  EXPECT_EQ(to_json(parse_config(resolved, "/x", "resolved.json")), resolved);
+  EXPECT_NE(error_of({{"images", {"a", "b"}}, {"dem", "d.tif"}, {"dem_vertical", "egm84"}})
+                .find("/dem_vertical: expected ellipsoid, egm96, egm2008 or a PROJ grid file"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"images", {"a", "b"}}, {"dem_tolerance_m", 3}}).find("/dem"),
+            std::string::npos);
+  EXPECT_NE(error_of({{"images", {"a", "b"}}, {"dem", "d.tif"}, {"dem_sigma_m", -1}})
+                .find("/dem_sigma_m"),
+            std::string::npos);
+}
+
 TEST(PipelineConfig, RefusesWhatItDoesNotKnow) {
   EXPECT_NE(error_of({{"images", {"a", "b"}}, {"tile", 3}}).find("unknown key /tile"),
             std::string::npos);

@@ -14,6 +14,7 @@
 #include "diastereo/dsm/accumulate.hpp"
 #include "diastereo/dsm/fuse.hpp"
 #include "diastereo/dsm/grid.hpp"
+#include "diastereo/io/dem.hpp"
 #include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 
@@ -26,9 +27,9 @@ struct RasterizeJob {
   // median or average_if_close each group gives its own DSM on the common grid; they are
   // registered in height to group 0 and fused per cell (fuse.hpp).
   std::vector<std::vector<std::filesystem::path>> groups;
-  // Subtracted from every height of group g before anything else (the pipeline's per-pair
-  // anchoring to a reference DEM); empty: nothing.
-  std::vector<double> group_offsets_m;
+  // A reference DEM each group's DSM is anchored to before fusion: its offset to the DEM,
+  // compared area for area (anchor.hpp), is removed; dsm.json's dem_anchor reports them.
+  io::DemSource anchor_dem;
   std::filesystem::path output;     // dsm.tif; its sidecar is dsm.json
   std::filesystem::path count;      // optional uint32 raster: points per cell
   std::filesystem::path quicklook;  // optional PNG

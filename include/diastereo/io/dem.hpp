@@ -53,6 +53,14 @@ class ReferenceDem {
   // valid ones where some are nodata); nullopt outside the DEM or where it has no data.
   std::optional<double> height(double lon, double lat) const;
 
+  // The DEM cell holding (lon, lat): its index among the cells read and its ellipsoidal height
+  // (NaN for nodata); nullopt outside. What an area comparison with the DEM bins by.
+  struct Cell {
+    std::size_t index = 0;
+    double height = 0;
+  };
+  std::optional<Cell> cell(double lon, double lat) const;
+
   // Min and max of the valid heights read.
   std::array<double, 2> range() const { return range_; }
   // The share of the box's area the DEM covers with valid heights (0 to 1).

@@ -75,6 +75,7 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
 struct MergeReport {
   std::vector<int> missing;  // units without complete outputs
   nlohmann::json dsm;        // the dsm sidecar, null when no DSM was written
+  std::vector<std::array<int, 2>> pairs;  // the pairs merged, in the sidecar's group order
 };
 
 // Rasterizes and fuses the complete units into <output>/dsm.tif. With missing units it writes

@@ -32,9 +32,12 @@ rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
 std::string dem_disagreement(const Config& config, const rectify::PairSurvey& survey, int left,
                              int right);
 
-// run.json's absolute_height from the surveys' summary (survey_plan): "dem" with every
-// pair's check against it and the offsets removed, or "relative" (docs/design/absolute-heights.md).
-nlohmann::json absolute_height(const Plan& plan, const nlohmann::json& surveys);
+// run.json's absolute_height from the surveys' summary (survey_plan) and the merge: "dem" with
+// every pair's check against it and the offset the merge removed, or "relative"
+// (docs/design/absolute-heights.md).
+struct MergeReport;
+nlohmann::json absolute_height(const Plan& plan, const nlohmann::json& surveys,
+                               const MergeReport& merge);
 // Opens the config's DEM over the ROI's ground: Error(Input) when it cannot be read, does not
 // cover the ROI or has no valid height there; a warning when it covers only part of it.
 std::string check_dem_covers(const Config& config);

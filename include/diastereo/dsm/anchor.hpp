@@ -1,0 +1,30 @@
+#pragma once
+// A DSM's vertical offset to a reference DEM, compared area for area
+// (docs/design/absolute-heights.md §3): a 30 m DEM of a town (Copernicus GLO-30, SRTM) holds the
+// mean height of each of its cells, roofs and streets together, so the DSM is averaged over the
+// same cells before the two are compared; the median over the cells is the offset. Comparing
+// points with it instead (the survey's matches, which favour ground and roof edges) is biased by
+// the buildings' share of each cell.
+
+#include <cstddef>
+#include <string>
+
+#include "diastereo/core/image.hpp"
+#include "diastereo/dsm/grid.hpp"
+#include "diastereo/io/dem.hpp"
+
+namespace diastereo::dsm {
+
+struct DemOffset {
+  double offset_m = 0;    // median over the DEM cells of mean(DSM in the cell) − DEM
+  double mad_m = 0;       // 1.4826 · MAD of those differences
+  std::size_t cells = 0;  // DEM cells compared (at least half of their DSM cells with a height)
+};
+
+// The DEM read over the grid's ground (its corners in longitude/latitude, widened by 10 %).
+io::ReferenceDem dem_over_grid(const io::DemSource& dem, const Grid& grid);
+
+// The offset of `dsm` (on `grid`) to the DEM. No DEM cell compared: cells 0, offset 0.
+DemOffset offset_to_dem(const ImageF& dsm, const Grid& grid, const io::ReferenceDem& dem);
+
+}  // namespace diastereo::dsm
