@@ -39,9 +39,9 @@ int run(Options& opt, const cli::Context& ctx) {
   if (!job.dem.empty() && !ctx.quiet())
     if (const auto survey = rectify::read_survey_if_current(job.out_dir / "survey.json", ""))
       if (survey->dem_check)
-        std::cerr << "heights against the DEM: median " << survey->dem_check->median_m
-                  << " m, MAD " << survey->dem_check->mad_m << " m over "
-                  << survey->dem_check->count << " survey matches\n";
+        std::cerr << "heights against the DEM: median " << survey->dem_check->median_m << " m, MAD "
+                  << survey->dem_check->mad_m << " m over " << survey->dem_check->count
+                  << " survey matches\n";
   return 0;
 }
 

@@ -26,7 +26,7 @@ struct Options {
   bool write_xyz = false, quicklook = false;
   std::string layout = "plain";
   std::string aoi = "SYN_001";
-  std::vector<double> rpc_bias;  // x y for every view but the first
+  std::vector<double> rpc_bias;                            // x y for every view but the first
   std::vector<std::string> view_bias, view_bias_epipolar;  // "I,X,Y" and "I,J,D" each
   io::OutputFormat raster_format;
 };
@@ -38,7 +38,8 @@ std::vector<double> numbers_of(const std::string& text, const char* flag, std::s
   try {
     while (start <= text.size()) {
       const std::size_t comma = text.find(',', start);
-      const std::string part = text.substr(start, comma == std::string::npos ? comma : comma - start);
+      const std::string part =
+          text.substr(start, comma == std::string::npos ? comma : comma - start);
       std::size_t used = 0;
       f.push_back(std::stod(part, &used));
       if (used != part.size()) throw std::invalid_argument(part);

@@ -233,8 +233,9 @@ BundleResult run_bundle_adjust(const BundleJob& job, const io::Provenance& prove
     for (std::size_t b = a + 1; b < n; ++b) {
       pairs.push_back({int(a), int(b)});
       matches.push_back(match_pair(job, sorted[a], sorted[b], h));
-      pair_report.push_back({{"images", {std::min(order[a], order[b]), std::max(order[a], order[b])}},
-                             {"tie_points", matches.back().size()}});
+      pair_report.push_back(
+          {{"images", {std::min(order[a], order[b]), std::max(order[a], order[b])}},
+           {"tie_points", matches.back().size()}});
       progress.advance(1);
     }
   std::vector<std::vector<Point2>> points;

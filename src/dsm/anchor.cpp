@@ -34,8 +34,8 @@ io::ReferenceDem dem_over_grid(const io::DemSource& dem, const Grid& grid) {
   if (box.lon_max < box.lon_min)
     throw_input_error(dem.file.string(), ": the DSM grid cannot be placed in longitude/latitude");
   const double dx = 0.05 * (box.lon_max - box.lon_min), dy = 0.05 * (box.lat_max - box.lat_min);
-  return io::ReferenceDem(dem, {box.lon_min - dx, box.lat_min - dy, box.lon_max + dx,
-                                box.lat_max + dy});
+  return io::ReferenceDem(dem,
+                          {box.lon_min - dx, box.lat_min - dy, box.lon_max + dx, box.lat_max + dy});
 }
 
 DemOffset offset_to_dem(const ImageF& dsm, const Grid& grid, const io::ReferenceDem& dem) {

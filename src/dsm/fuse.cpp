@@ -142,8 +142,7 @@ Level parse_level(const std::string& name) {
   if (name == "consensus") return Level::Consensus;
   if (name == "first") return Level::First;
   if (name == "mean") return Level::Mean;
-  throw_usage_error("unknown registration level \"", name,
-                    "\"; expected consensus, first or mean");
+  throw_usage_error("unknown registration level \"", name, "\"; expected consensus, first or mean");
 }
 
 const char* to_string(Level level) {

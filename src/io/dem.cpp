@@ -208,7 +208,8 @@ ReferenceDem::ReferenceDem(const DemSource& source, const GeoBox& box) : file_(s
   try {
     to_dem_ = std::make_shared<CrsTransform>("EPSG:4326", own.horizontal_wkt);
   } catch (const Error&) {
-    throw_input_error(file_.string(), ": PROJ cannot transform longitude/latitude to the DEM's CRS");
+    throw_input_error(file_.string(),
+                      ": PROJ cannot transform longitude/latitude to the DEM's CRS");
   }
   const CellBox cells = cells_of(box, to_dem_.get(), gt);
   if (cells.c1 < cells.c0)

@@ -9,8 +9,8 @@
 #include "diastereo/match/dates.hpp"
 #include "diastereo/pipeline/images.hpp"
 #include "diastereo/pipeline/run.hpp"
-#include "diastereo/rpc/summary.hpp"
 #include "diastereo/pipeline/survey.hpp"
+#include "diastereo/rpc/summary.hpp"
 
 namespace diastereo::pipeline {
 namespace {
@@ -55,8 +55,8 @@ std::string unchecked_heights_warning(const Config& c) {
   if (!a || !b) return "";
   const long days = std::labs(days_from_civil(*a) - days_from_civil(*b));
   if (days <= 1) return "";
-  return cat("absolute heights unchecked: the two images are ", days,
-             " days apart (", match::to_iso(*a), ", ", match::to_iso(*b),
+  return cat("absolute heights unchecked: the two images are ", days, " days apart (",
+             match::to_iso(*a), ", ", match::to_iso(*b),
              "), so each carries its own pointing error and the DSM may be metres off; give a "
              "reference DEM (\"dem\") to check and anchor it");
 }
@@ -74,7 +74,8 @@ json absolute_height(const Plan& plan, const json& surveys, const MergeReport& m
   std::map<std::array<int, 2>, json> removed;
   const json anchor = merge.dsm.is_object() ? merge.dsm.value("dem_anchor", json()) : json();
   if (anchor.is_object() && merge.pairs.size() == anchor.at("groups").size())
-    for (std::size_t g = 0; g < merge.pairs.size(); ++g) removed[merge.pairs[g]] = anchor["groups"][g];
+    for (std::size_t g = 0; g < merge.pairs.size(); ++g)
+      removed[merge.pairs[g]] = anchor["groups"][g];
   json pairs = json::array();
   std::vector<double> offsets;
   for (const json& s : surveys) {
@@ -93,7 +94,7 @@ json absolute_height(const Plan& plan, const json& surveys, const MergeReport& m
   return {{"basis", c.dem_anchoring ? "dem" : "dem (checked, not anchored)"},
           {"dem", c.dem.file.string()},
           {"dem_vertical", c.dem.vertical.empty() ? json(nullptr) : json(c.dem.vertical)},
-          {"anchoring", !c.dem_anchoring  ? "off"
+          {"anchoring", !c.dem_anchoring    ? "off"
                         : c.bundle_adjusted ? "bundle adjustment (DEM height gauge), then each "
                                               "pair's DSM onto the DEM at the merge"
                                             : "each pair's DSM onto the DEM at the merge"},

@@ -111,9 +111,14 @@ void parse_dem(Section& top, Config& c, const fs::path& base) {
     top.get("dem_vertical", c.dem.vertical);
   // A grid file named relative to the config, like every other path; names stay names.
   if (!c.dem.vertical.empty() && c.dem.vertical != "ellipsoid" && c.dem.vertical != "egm96" &&
-      c.dem.vertical != "egm2008" && fs::path(c.dem.vertical).is_relative())
-    c.dem.vertical = (base / c.dem.vertical).lexically_normal().string();
-  io::check_dem_vertical(c.dem.vertical, c.source + ": /dem_vertical");
+      c.dem.vertical != "egm2008") {
+    const fs::path grid = fs::path(c.dem.vertical).is_relative()
+                              ? (base / c.dem.vertical).lexically_normal()
+                              : fs::path(c.dem.vertical);
+    if (!fs::is_regular_file(grid))
+      io::check_dem_vertical(c.dem.vertical, c.source + ": /dem_vertical");
+    c.dem.vertical = grid.string();
+  }
   top.get("dem_anchoring", c.dem_anchoring);
   top.get("dem_sigma_m", c.dem_sigma_m);
   top.require(c.dem_sigma_m > 0 && std::isfinite(c.dem_sigma_m), "dem_sigma_m", "positive (m)");

@@ -5,8 +5,8 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/sidecar.hpp"
-#include "diastereo/rpc/summary.hpp"
 #include "diastereo/rectify/survey.hpp"
+#include "diastereo/rpc/summary.hpp"
 
 namespace diastereo::rectify {
 namespace {
@@ -50,8 +50,8 @@ DemCheck check_against_dem(const std::vector<SurveyMatch>& matches, const rpc::R
 }
 
 json to_json(const DemCheck& c) {
-  return {{"dem", c.dem},         {"vertical", c.vertical}, {"coverage", c.coverage},
-          {"matches", c.count},   {"median_m", c.median_m}, {"mad_m", c.mad_m}};
+  return {{"dem", c.dem},       {"vertical", c.vertical}, {"coverage", c.coverage},
+          {"matches", c.count}, {"median_m", c.median_m}, {"mad_m", c.mad_m}};
 }
 
 DemCheck dem_check_from_json(const json& doc, const std::filesystem::path& file) {

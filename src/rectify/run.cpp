@@ -7,9 +7,9 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/match/matcher.hpp"
 #include "diastereo/rectify/dem_range.hpp"
-#include "diastereo/rpc/summary.hpp"
 #include "diastereo/rectify/warp.hpp"
 #include "diastereo/rpc/read.hpp"
+#include "diastereo/rpc/summary.hpp"
 #include "internal.hpp"
 
 namespace diastereo::rectify {

@@ -175,8 +175,7 @@ TEST(SolveShifts, ADemAnchorsTheHeightsOfASinglePair) {
 TEST(SolveShifts, TooFewTracksAreRefused) {
   Stack s = make_stack(three_cameras(), {{0, 0}, {0, 0}, {0, 0}}, 0.05, 0);
   s.tracks.resize(10);
-  EXPECT_EQ(test::error_from([&] { solve_shifts(s.rpcs, s.tracks, 50); }).kind(),
-            ErrorKind::Input);
+  EXPECT_EQ(test::error_from([&] { solve_shifts(s.rpcs, s.tracks, 50); }).kind(), ErrorKind::Input);
   EXPECT_EQ(test::error_from([&] { solve_shifts({s.rpcs[0]}, s.tracks, 50); }).kind(),
             ErrorKind::Usage);
 }

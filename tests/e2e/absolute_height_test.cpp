@@ -66,8 +66,10 @@ TEST(AbsoluteHeight, TheOddImageListedFirstMovesAndNoOrderChangesTheDsm) {
   const fs::path scene = scratch.path() / "scene";
   // View 0 (the first listed) 0.8 px off along its epipolar direction against view 1.
   const CommandResult made =
-      run_tool("synth-scene", "--preset multidate --views 4 --quiet --view-bias-epipolar 0,1,0.8 "
-                              "-o " + shell_quoted(scene));
+      run_tool("synth-scene",
+               "--preset multidate --views 4 --quiet --view-bias-epipolar 0,1,0.8 "
+               "-o " +
+                   shell_quoted(scene));
   ASSERT_EQ(made.exit_code, 0) << made.err;
   const ImageF gt = io::read_raster(scene / "gt_dsm.tif");
   auto run_order = [&](const std::vector<int>& order) {
@@ -77,9 +79,10 @@ TEST(AbsoluteHeight, TheOddImageListedFirstMovesAndNoOrderChangesTheDsm) {
       images.push_back((scene / ("view_0" + std::to_string(k + 1) + ".tif")).string());
       name += std::to_string(k);
     }
-    const auto [code, run] = run_config(
-        scratch, name,
-        {{"images", images}, {"pairs", "all"}, {"dsm", {{"like", (scene / "gt_dsm.tif").string()}}}});
+    const auto [code, run] = run_config(scratch, name,
+                                        {{"images", images},
+                                         {"pairs", "all"},
+                                         {"dsm", {{"like", (scene / "gt_dsm.tif").string()}}}});
     EXPECT_EQ(code, 0) << name;
     return std::pair{io::read_raster(scratch.path() / name / "dsm.tif"), run};
   };
@@ -140,8 +143,8 @@ fs::path coarse_dem(const ScratchDir& scratch, const fs::path& gt_file) {
       dem(c, r) = static_cast<float>(base + noise(rng));
     }
   io::WriteOptions o;
-  o.geotransform = std::array<double, 6>{g[0] - pad * f * g[1], f * g[1], 0,
-                                         g[3] - pad * f * g[5], 0, f * g[5]};
+  o.geotransform =
+      std::array<double, 6>{g[0] - pad * f * g[1], f * g[1], 0, g[3] - pad * f * g[5], 0, f * g[5]};
   o.crs = info.crs_wkt;
   const fs::path out = scratch.path() / "dem30.tif";
   io::write_raster(out, dem, o);
@@ -151,9 +154,9 @@ fs::path coarse_dem(const ScratchDir& scratch, const fs::path& gt_file) {
 TEST(AbsoluteHeight, ADemAnchorsASinglePairAndChecksIt) {
   ScratchDir scratch;
   const fs::path scene = scratch.path() / "scene";
-  const CommandResult made = run_tool(
-      "synth-scene",
-      "--preset synchronic --quiet --view-bias-epipolar 1,0,0.8 -o " + shell_quoted(scene));
+  const CommandResult made =
+      run_tool("synth-scene", "--preset synchronic --quiet --view-bias-epipolar 1,0,0.8 -o " +
+                                  shell_quoted(scene));
   ASSERT_EQ(made.exit_code, 0) << made.err;
   const ImageF gt = io::read_raster(scene / "gt_dsm.tif");
   const fs::path dem = coarse_dem(scratch, scene / "gt_dsm.tif");

@@ -36,6 +36,15 @@ ds = None
 for name, path in (("1", img1), ("2", img2)):
     gdal.Translate(f"u8_{name}.tif", path, outputType=gdal.GDT_Byte, scaleParams=[[0, 2000, 0, 255]])
     gdal.Translate(f"f32_{name}.tif", path, outputType=gdal.GDT_Float32)
+# DEMs for the reference-DEM cases: one far from the images (lon 0, lat 0), one in a CRS of
+# Mars (PROJ has no way there from the Earth's longitude/latitude).
+import numpy
+for name, srs in (("far_dem.tif", "EPSG:4326"), ("mars_dem.tif", "IAU_2015:49900")):
+    d = gdal.GetDriverByName("GTiff").Create(name, 10, 10, 1, gdal.GDT_Float32)
+    d.SetGeoTransform((0, 0.01, 0, 0.1, 0, -0.01))
+    d.SetProjection(srs)
+    d.GetRasterBand(1).WriteArray(numpy.full((10, 10), 5.0, numpy.float32))
+    d = None
 ds = gdal.Translate("nan.tif", img1, outputType=gdal.GDT_Float32, noData="nan")
 band = ds.GetRasterBand(1)
 band.Fill(float("nan"))
@@ -83,6 +92,21 @@ check "rpc-rectify constant image" 3 "constant image" r3/rect.json -- \
   "$bin/rpc-rectify" constant.tif "$img2" -o r3 --quiet
 check "rpc-rectify ROI outside the image" 3 "ROI" r4/rect.json -- \
   "$bin/rpc-rectify" "$img1" "$img2" -o r4 --roi 5000 5000 100 100 --quiet
+config_case "DEM that does not cover the ROI" 3 "does not cover" \
+  "$pair, $roi, \"dem\": \"$work/far_dem.tif\", \"dem_vertical\": \"egm96\""
+config_case "DEM in a CRS PROJ cannot reach" 3 "mars_dem.tif" \
+  "$pair, $roi, \"dem\": \"$work/mars_dem.tif\""
+config_case "DEM without georeferencing" 3 "georeferencing" \
+  "$pair, $roi, \"dem\": \"$img1\""
+config_case "unknown dem_vertical" 3 "/dem_vertical: expected ellipsoid, egm96, egm2008" \
+  "$pair, $roi, \"dem\": \"$work/far_dem.tif\", \"dem_vertical\": \"egm84\""
+if [ ! -e /usr/share/proj/egm08_25.gtx ] && [ ! -e /usr/share/proj/us_nga_egm08_25.tif ]; then
+  config_case "geoid grid not installed" 3 "egm08_25.gtx" \
+    "$pair, $roi, \"dem\": \"$work/far_dem.tif\", \"dem_vertical\": \"egm2008\""
+fi
+check "rpc-rectify DEM that does not cover" 3 "does not cover" rd/rect.json -- \
+  "$bin/rpc-rectify" "$img1" "$img2" -o rd --roi 150 150 300 300 --dem far_dem.tif \
+  --dem-vertical egm96 --quiet
 config_case "identical images" 3 "identical images" "\"images\": [\"$img1\", \"$img1\"], $roi"
 config_case "ROI outside the image" 3 "does not overlap" \
   "$pair, \"roi\": {\"x\": 5000, \"y\": 150, \"w\": 300, \"h\": 300}"

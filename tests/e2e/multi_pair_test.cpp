@@ -256,12 +256,12 @@ TEST(MultiPairPleiades, AnOddImageListedFirstDoesNotSetTheLevel) {
     return sum / n;
   };
   // The copy and img_02 are one image: their pair has no base, so each is paired with img_01.
-  const double first_old = level("first", {copy, left.string(), right.string()},
-                                 {{0, 1}, {1, 2}}, false);
-  const double first = level("copy_first", {copy, left.string(), right.string()},
-                             {{0, 1}, {1, 2}}, true);
-  const double last = level("copy_last", {left.string(), right.string(), copy},
-                            {{0, 1}, {2, 0}}, true);
+  const double first_old =
+      level("first", {copy, left.string(), right.string()}, {{0, 1}, {1, 2}}, false);
+  const double first =
+      level("copy_first", {copy, left.string(), right.string()}, {{0, 1}, {1, 2}}, true);
+  const double last =
+      level("copy_last", {left.string(), right.string(), copy}, {{0, 1}, {2, 0}}, true);
   std::cout << "fused vs s2p, mean: copy first with the old defaults " << first_old
             << " m, copy first " << first << " m, copy last " << last << " m\n";
   EXPECT_GT(first_old, 0.5);  // the copy's pair, 0.94 m high, set the level

@@ -87,9 +87,9 @@ TEST(ReferenceDem, BilinearInAProjectedCrs) {
   const CrsTransform to_lonlat("EPSG:32631", "EPSG:4326");
   double lon0 = e0 + 200, lat0 = n0 - 300, lon1 = e0 + 1800, lat1 = n0 - 1700;
   to_lonlat.forward(lon0, lat0), to_lonlat.forward(lon1, lat1);
-  const ReferenceDem dem({dir / "utm.tif", "ellipsoid"},
-                         {std::min(lon0, lon1), std::min(lat0, lat1), std::max(lon0, lon1),
-                          std::max(lat0, lat1)});
+  const ReferenceDem dem(
+      {dir / "utm.tif", "ellipsoid"},
+      {std::min(lon0, lon1), std::min(lat0, lat1), std::max(lon0, lon1), std::max(lat0, lat1)});
   for (const auto& [e, n] : {std::pair{e0 + 333.3, n0 - 777.7}, std::pair{e0 + 1234.5, n0 - 456}}) {
     double lon = e, lat = n;
     to_lonlat.forward(lon, lat);
@@ -106,7 +106,7 @@ TEST(ReferenceDem, BilinearInAProjectedCrs) {
 TEST(ReferenceDem, CoverageAndItsAbsence) {
   test::ScratchDir dir;
   const fs::path file = flat_dem(dir.path(), "dem.tif", 5, 0.0, -0.05);  // lon 0 to 0.1
-  const ReferenceDem half({file, "ellipsoid"}, kAroundOrigin);            // lon −0.02 to 0.02
+  const ReferenceDem half({file, "ellipsoid"}, kAroundOrigin);           // lon −0.02 to 0.02
   EXPECT_NEAR(half.coverage(), 0.5, 0.05);
   EXPECT_FALSE(half.height(-0.01, 0));
   const Error e = test::error_from([&] { ReferenceDem({file, "ellipsoid"}, {1, 1, 1.1, 1.1}); });
@@ -131,8 +131,9 @@ TEST(ReferenceDem, BadInputIsRefusedClearly) {
   check_dem_vertical("egm96", "k");
   check_dem_vertical("", "k");
   const fs::path file = flat_dem(dir.path(), "dem.tif", 100, -0.05, -0.05);
-  const Error missing =
-      test::error_from([&] { ReferenceDem({file, (dir / "nope.gtx").string()}, kAroundOrigin); });
+  const Error missing = test::error_from([&] {
+    ReferenceDem({file, (dir / "nope.gtx").string()}, kAroundOrigin);
+  });
   EXPECT_NE(std::string(missing.what()).find("nope.gtx"), std::string::npos) << missing.what();
   // EGM2008's grid is not in Debian's proj-data: the message names the file to get.
   if (!fs::exists("/usr/share/proj/egm08_25.gtx") &&

@@ -60,7 +60,7 @@ struct FusedDsm {
   Image<std::uint16_t> pairs;  // per cell: how many pairs have a height there
   ImageF spread;               // per cell: max − min of the registered heights (NaN below 2)
   std::vector<PairOffset> offsets;
-  double offset_added_m = 0;  // the chosen level minus pair 0's, put back after fusion
+  double offset_added_m = 0;             // the chosen level minus pair 0's, put back after fusion
   std::vector<Agreement> before, after;  // every pair of pairs, before and after registration
 };
 

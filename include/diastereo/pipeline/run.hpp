@@ -73,8 +73,8 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
                     const io::Provenance& provenance, const Execution& execution = {});
 
 struct MergeReport {
-  std::vector<int> missing;  // units without complete outputs
-  nlohmann::json dsm;        // the dsm sidecar, null when no DSM was written
+  std::vector<int> missing;               // units without complete outputs
+  nlohmann::json dsm;                     // the dsm sidecar, null when no DSM was written
   std::vector<std::array<int, 2>> pairs;  // the pairs merged, in the sidecar's group order
 };
 

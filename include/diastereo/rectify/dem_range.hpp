@@ -22,10 +22,10 @@ std::pair<double, double> dem_altitude_range(const io::DemSource& dem, const rpc
 
 // A pair's heights against the DEM: h − DEM at every survey match the DEM covers.
 struct DemCheck {
-  int count = 0;         // matches with a DEM height under them
-  double median_m = 0;   // the pair's offset to the DEM (positive: above it)
-  double mad_m = 0;      // 1.4826 · median |d − median|: the spread (DEM error, buildings)
-  double coverage = 0;   // share of the region the DEM covers
+  int count = 0;        // matches with a DEM height under them
+  double median_m = 0;  // the pair's offset to the DEM (positive: above it)
+  double mad_m = 0;     // 1.4826 · median |d − median|: the spread (DEM error, buildings)
+  double coverage = 0;  // share of the region the DEM covers
   std::string dem, vertical;
 };
 nlohmann::json to_json(const DemCheck& check);

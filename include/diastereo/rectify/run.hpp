@@ -27,9 +27,9 @@ struct RectifyJob {
   // Optional: the altitude range from a reference DEM, and the survey's heights checked
   // against it (survey.json's dem_check; dem_range.hpp).
   io::DemSource dem;
-  std::string matcher = "sift";               // sift, akaze or disk-lightglue
-  std::filesystem::path model;                // learned matcher model (disk-lightglue)
-  std::string warp = "float";                 // float or paper
+  std::string matcher = "sift";  // sift, akaze or disk-lightglue
+  std::filesystem::path model;   // learned matcher model (disk-lightglue)
+  std::string warp = "float";    // float or paper
   // The classical matcher looks for a keypoint's match only this many rows above and below it
   // on the rectified canvas (the RPCs' epipolar geometry, up to the pointing error); 0: anywhere.
   double row_band_px = 20;
