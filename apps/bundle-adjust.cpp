@@ -56,9 +56,10 @@ int main(int argc, char** argv) {
       {"bundle-adjust",
        "Makes the RPCs of several images agree: SIFT tie points between every pair of images "
        "(ratio test, mutual check, RPC epipolar band), linked into tracks across images, and "
-       "one image-space shift per image solved by robust least squares with the first image "
-       "held fixed. A common height shift of all points cannot be seen by tie points; it is "
-       "fixed by keeping the heights of the first pair. Writes NN_<image>.rpc.json per image "
+       "one image-space shift per image solved by robust least squares. A common translation "
+       "of the ground cannot be seen by tie points: no image is held fixed, the correction of "
+       "least total size is chosen (one odd image of several is the one that moves), and with "
+       "--dem the heights are anchored to the DEM. Writes NN_<image>.rpc.json per image "
        "(the RPC with the shift in its offsets; rpc-info shows it) and bundle.json.",
        "bundle-adjust a.tif b.tif c.tif -o ba\n"
        "  bundle-adjust a.tif b.tif --rpc a_RPC.TXT b_RPC.TXT -o ba --roi 0 0 2000 2000"});
@@ -83,6 +84,13 @@ int main(int argc, char** argv) {
   app.add_flag(
       "--no-refine", [&](std::int64_t) { opt.job.refine = false; },
       "Keep the SIFT positions (no correlation refinement of the tie points)");
+  app.add_option("--dem", opt.job.dem.file,
+                 "Reference DEM (any raster GDAL reads, any CRS): the tie points' median height "
+                 "is anchored to it, which also corrects a single pair")
+      ->check(CLI::ExistingFile);
+  app.add_option("--dem-vertical", opt.job.dem.vertical,
+                 std::string("The DEM's vertical datum when its CRS has none: ") +
+                     diastereo::io::kDemVerticalNames);
   app.add_option("--min-tracks", opt.job.solve.min_tracks,
                  "Refuse with fewer consistent tracks than this")
       ->capture_default_str();

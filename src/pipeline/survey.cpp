@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/raster.hpp"
 #include "diastereo/match/matcher.hpp"
 
 namespace diastereo::pipeline {
@@ -13,14 +15,16 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// The bounding box of the pair's tiles in its left image.
-Box tiles_box(const Plan& plan, int left, int right) {
-  int x0 = 1 << 30, y0 = x0, x1 = -x0, y1 = -x0;
-  for (const Unit& u : plan.units) {
-    if (u.left != left || u.right != right) continue;
-    x0 = std::min(x0, u.tile.x), y0 = std::min(y0, u.tile.y);
-    x1 = std::max(x1, u.tile.x + u.tile.w), y1 = std::max(y1, u.tile.y + u.tile.h);
-  }
+// The size of the left image, read once per call site (a header read).
+std::array<int, 2> left_size(const Plan& plan, int left) {
+  const io::RasterInfo info = io::raster_info(plan.config.images[left].image);
+  return {info.width, info.height};
+}
+
+Box block_box(int bx, int by, const std::array<int, 2>& size) {
+  const int x0 = bx * kSurveyBlockPx, y0 = by * kSurveyBlockPx;
+  const int x1 = std::min(size[0], x0 + kSurveyBlockPx),
+            y1 = std::min(size[1], y0 + kSurveyBlockPx);
   return {double(x0), double(y0), double(x1 - x0), double(y1 - y0)};
 }
 
@@ -39,20 +43,46 @@ rectify::RectifyJob pair_rectify_job(const Config& c, int left, int right) {
   return job;
 }
 
-fs::path survey_path(const Plan& plan, int left, int right) {
-  return plan.config.output / pair_dir(left, right) / "survey.json";
+SurveyBlock survey_block(const Plan& plan, const Unit& u) {
+  const std::array<int, 2> size = left_size(plan, u.left);
+  const int bx = (u.tile.x + u.tile.w / 2) / kSurveyBlockPx;
+  const int by = (u.tile.y + u.tile.h / 2) / kSurveyBlockPx;
+  const bool single = size[0] <= kSurveyBlockPx && size[1] <= kSurveyBlockPx;
+  return {u.left, u.right, bx, by, block_box(bx, by, size), single};
 }
 
-std::string survey_fingerprint(const Plan& plan, int left, int right) {
+std::vector<SurveyBlock> survey_blocks(const Plan& plan) {
+  std::vector<SurveyBlock> blocks;
+  for (const Unit& u : plan.units) {
+    const SurveyBlock b = survey_block(plan, u);
+    const bool known = std::any_of(blocks.begin(), blocks.end(), [&](const SurveyBlock& k) {
+      return k.left == b.left && k.right == b.right && k.bx == b.bx && k.by == b.by;
+    });
+    if (!known) blocks.push_back(b);
+  }
+  return blocks;
+}
+
+fs::path survey_path(const Plan& plan, const SurveyBlock& block) {
+  if (block.single_block)
+    return plan.config.output / pair_dir(block.left, block.right) / "survey.json";
+  char name[64];
+  std::snprintf(name, sizeof name, "survey_y%06d_x%06d.json", int(block.region.y),
+                int(block.region.x));
+  return plan.config.output / pair_dir(block.left, block.right) / name;
+}
+
+std::string survey_fingerprint(const Plan& plan, const SurveyBlock& block) {
+  const int left = block.left, right = block.right;
   const json c = to_json(plan.config);
-  const Box box = tiles_box(plan, left, right);
+  const Box& box = block.region;
   const json subject = {{"left", c["images"][left]},
                         {"right", c["images"][right]},
                         {"rectification", c["rectification"]},
                         {"altitude_range", c["altitude_range"]},
                         {"dem", c["dem"]},
                         {"dem_vertical", c["dem_vertical"]},
-                        {"tile_size", plan.config.tiles.size},
+                        {"context", survey_context_px(plan.config)},
                         {"region", {box.x, box.y, box.width, box.height}}};
   return stable_hash(subject.dump());
 }
@@ -72,17 +102,21 @@ std::string dem_disagreement(const Config& c, const rectify::PairSurvey& survey,
              ": its RPCs' pointing is off, or the DEM's datum is not dem_vertical's");
 }
 
-rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
+double survey_context_px(const Config& c) {
+  // A quarter tile beyond the block: its border tiles see matches on both sides.
+  return std::max(c.tiles.margin, c.tiles.size / 4);
+}
+
+rectify::PairSurvey pair_survey(const Plan& plan, const SurveyBlock& block,
                                 const io::Provenance& provenance, const Execution& execution,
                                 bool recompute) {
-  const fs::path path = survey_path(plan, left, right);
-  const std::string fingerprint = survey_fingerprint(plan, left, right);
+  const fs::path path = survey_path(plan, block);
+  const std::string fingerprint = survey_fingerprint(plan, block);
   if (!recompute)
     if (auto survey = rectify::read_survey_if_current(path, fingerprint)) return *survey;
-  rectify::RectifyJob job = pair_rectify_job(plan.config, left, right);
-  job.options.roi = tiles_box(plan, left, right);
-  // A quarter tile beyond the ROI: its border tiles see matches on both sides.
-  job.survey_context_px = std::max(plan.config.tiles.margin, plan.config.tiles.size / 4);
+  rectify::RectifyJob job = pair_rectify_job(plan.config, block.left, block.right);
+  job.options.roi = block.region;
+  job.survey_context_px = survey_context_px(plan.config);
   const rectify::PairInputs pair = rectify::read_pair_inputs(job);
   rectify::resolve_dem_range(job, pair);
   match::MatchStats stats;
@@ -100,20 +134,23 @@ rectify::PairSurvey pair_survey(const Plan& plan, int left, int right,
 json survey_plan(const Plan& plan, bool recompute, const io::Provenance& provenance,
                  const Execution& execution) {
   json out = json::array();
-  for (const auto& [left, right] : plan.pairs) {
-    const rectify::PairSurvey s = pair_survey(plan, left, right, provenance, execution, recompute);
+  for (const SurveyBlock& block : survey_blocks(plan)) {
+    const int left = block.left, right = block.right;
+    const rectify::PairSurvey s = pair_survey(plan, block, provenance, execution, recompute);
     if (!s.warning.empty())
       std::cerr << "warning: pair " << left << "-" << right << ": " << s.warning << '\n';
-    out.push_back({{"pair", {left, right}},
-                   {"file", fs::relative(survey_path(plan, left, right), plan.config.output)},
-                   {"matches_found", s.matches_found},
-                   {"matches_kept", s.matches.size()},
-                   {"overview_factor", s.overview_factor},
-                   {"altitude_range", s.altitude_range},
-                   {"range_source", s.range_source},
-                   {"warning", s.warning.empty() ? json(nullptr) : json(s.warning)},
-                   {"dem_check", s.dem_check ? rectify::to_json(*s.dem_check) : json(nullptr)},
-                   {"seconds", s.seconds}});
+    out.push_back(
+        {{"pair", {left, right}},
+         {"block", {block.region.x, block.region.y, block.region.width, block.region.height}},
+         {"file", fs::relative(survey_path(plan, block), plan.config.output)},
+         {"matches_found", s.matches_found},
+         {"matches_kept", s.matches.size()},
+         {"overview_factor", s.overview_factor},
+         {"altitude_range", s.altitude_range},
+         {"range_source", s.range_source},
+         {"warning", s.warning.empty() ? json(nullptr) : json(s.warning)},
+         {"dem_check", s.dem_check ? rectify::to_json(*s.dem_check) : json(nullptr)},
+         {"seconds", s.seconds}});
   }
   return out;
 }

@@ -224,7 +224,8 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
           [&] { triangulate_unit(plan, u, p, provenance, execution); });
   };
   try {
-    const rectify::PairSurvey survey = pair_survey(plan, u.left, u.right, provenance, execution);
+    const rectify::PairSurvey survey =
+        pair_survey(plan, survey_block(plan, u), provenance, execution);
     if (const std::string off = dem_disagreement(plan.config, survey, u.left, u.right);
         !off.empty()) {
       report.status = "failed";

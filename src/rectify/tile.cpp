@@ -119,9 +119,9 @@ double canvas_error_px(const PairInputs& pair, const Rectification& r, int grid)
 
 // The tile as an integer window of the pair's canvas, when that canvas is exact enough here:
 // the same resampling grid in every tile, whatever the tiling.
-void use_pair_canvas(Rectification& r, const PairInputs& pair, const PairSurvey& s,
+bool use_pair_canvas(Rectification& r, const PairInputs& pair, const PairSurvey& s,
                      const RectifyOptions& opt, double max_error_px) {
-  if (s.canvas_width <= 0) return;
+  if (s.canvas_width <= 0) return false;
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
   for (const Point2& c : {Point2{r.roi.x, r.roi.y}, Point2{r.roi.x + r.roi.width, r.roi.y},
                           Point2{r.roi.x, r.roi.y + r.roi.height},
@@ -138,9 +138,19 @@ void use_pair_canvas(Rectification& r, const PairInputs& pair, const PairSurvey&
   w.height = static_cast<int>(std::ceil(y1 - oy));
   w.flipped = s.canvas_flipped;
   const double error = canvas_error_px(pair, w, opt.virtual_grid);
-  if (error > max_error_px) return;
+  if (error > max_error_px) return false;
   w.rpc_epipolar_rms_px = error;
   r = w;
+  return true;
+}
+
+// Every match of the survey: the neighbourhood of a tile that is a window of the survey's
+// canvas, for its vertical correction.
+Neighbourhood whole_survey(const PairSurvey& s) {
+  Neighbourhood n;
+  for (const SurveyMatch& m : s.matches) n.matches.push_back(&m);
+  n.context_px = std::max(s.region.width, s.region.height);
+  return n;
 }
 
 }  // namespace
@@ -167,12 +177,18 @@ Rectification rectify_tile(const PairInputs& pair, const RectifyOptions& opt,
   geometry.h_min = heights[0];
   geometry.h_max = heights[1];
   Rectification r = rpc_rectification(pair, geometry);
-  use_pair_canvas(r, pair, survey, geometry, range.max_canvas_error_px);
+  const bool on_canvas = use_pair_canvas(r, pair, survey, geometry, range.max_canvas_error_px);
   r.range_source = source;
   r.range_matches = static_cast<int>(near.matches.size());
   r.range_context_px = near.context_px;
+  // On the pair's canvas, one vertical correction for the whole canvas, from all its matches:
+  // the canvas is one rectification, so its pointing correction is one too, and a tile then
+  // gets the same correction whatever the tiling or the ROI that made it (docs/design/
+  // pair-survey.md). A tile off the canvas has its own rectification and its own correction.
   if (usable)
-    vertical_correction(r, pair, near, opt.vertical_gate_px * survey.overview_factor);
+    vertical_correction(r, pair,
+                        on_canvas && mode == TileRange::Local ? whole_survey(survey) : near,
+                        opt.vertical_gate_px * survey.overview_factor);
   else
     r.fallback = survey.warning;
   // 2 px beyond the range's corners: the affine canvas is exact only to the sub-pixel.
