@@ -45,9 +45,10 @@ std::optional<Point2> refine_tie_point(const Chip& left, const Point2& pl, const
   for (int j = -r; j <= r; ++j)
     for (int i = -r; i <= r; ++i) t.push_back(sample(left, pl.x + i, pl.y + j));
   if (!normalised(t)) return std::nullopt;
+  std::vector<double> w;
+  w.reserve(t.size());
   auto score = [&](double dx, double dy) {
-    std::vector<double> w;
-    w.reserve(t.size());
+    w.clear();
     for (int j = -r; j <= r; ++j)
       for (int i = -r; i <= r; ++i)
         w.push_back(sample(right, pr.x + dx + m.a * i + m.b * j, pr.y + dy + m.c * i + m.d * j));
@@ -56,15 +57,23 @@ std::optional<Point2> refine_tie_point(const Chip& left, const Point2& pl, const
     for (std::size_t k = 0; k < t.size(); ++k) s += t[k] * w[k];
     return s;
   };
-  // A 0.25-px grid over the search square, then a parabola through the best and its
-  // neighbours on each axis.
+  // A 0.5-px grid over the search square, a 0.25-px one around its best (a third of the
+  // correlations of a 0.25-px grid over the whole square: the peak of an 11-px window is
+  // several pixels wide), then a parabola through the best and its neighbours on each axis.
   constexpr double kStep = 0.25;
-  const int n = static_cast<int>(std::floor(options.search_px / kStep));
+  const int n = static_cast<int>(std::floor(options.search_px / (2 * kStep)));
   double best = -2, bx = 0, by = 0;
   for (int v = -n; v <= n; ++v)
     for (int u = -n; u <= n; ++u) {
-      const double s = score(u * kStep, v * kStep);
-      if (s > best) best = s, bx = u * kStep, by = v * kStep;
+      const double s = score(2 * u * kStep, 2 * v * kStep);
+      if (s > best) best = s, bx = 2 * u * kStep, by = 2 * v * kStep;
+    }
+  const double cx = bx, cy = by;
+  for (int v = -1; v <= 1; ++v)
+    for (int u = -1; u <= 1; ++u) {
+      if (u == 0 && v == 0) continue;
+      const double s = score(cx + u * kStep, cy + v * kStep);
+      if (s > best) best = s, bx = cx + u * kStep, by = cy + v * kStep;
     }
   if (best < options.min_ncc) return std::nullopt;
   // Parabola vertex through (−h, c, +h) samples; 0 when they do not bracket a maximum.

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <exception>
 #include <map>
 
 #include "diastereo/bundle/refine.hpp"
@@ -84,6 +85,7 @@ std::vector<std::array<int, 2>> match_pair(const BundleJob& job, const Loaded& a
                                            const std::array<double, 2>& h) {
   match::DescriptorMatchOptions options;
   options.ratio = job.ratio;
+  options.flann = true;
   match::Matches matches = match::match_descriptors(a.features, b.features, options);
   const match::AffineFundamental f =
       match::rpc_affine_fundamental(a.rpc, b.rpc, match::pixel_area(a.window), h[0], h[1]);
@@ -120,24 +122,31 @@ LocalAffine local_affine(const Loaded& a, const Loaded& b, double h) {
 // Every observation of a track refined against its first one (the same template for all, so
 // that the track stays one ground point); observations that do not correlate are dropped.
 std::vector<Track> refine_tracks(const std::vector<Track>& tracks,
-                                 const std::vector<Loaded>& images, double h) {
+                                 const std::vector<Loaded>& images, double h, int threads) {
   const std::size_t n = images.size();
   std::vector<LocalAffine> affine(n * n);
   for (std::size_t a = 0; a < n; ++a)
     for (std::size_t b = 0; b < n; ++b)
       if (a != b) affine[a * n + b] = local_affine(images[a], images[b], h);
-  std::vector<Track> out;
-  for (const Track& t : tracks) {
-    Track refined = {t.front()};
+  // Each track on its own (the chips are only read): in parallel, kept in their order.
+  std::vector<Track> refined(tracks.size());
+  const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(tracks.size());
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 64)
+  for (std::ptrdiff_t i = 0; i < count; ++i) {
+    const Track& t = tracks[i];
+    Track& r = refined[i];
+    r = {t.front()};
     const Loaded& anchor = images[t.front().image];
     for (std::size_t k = 1; k < t.size(); ++k) {
       const Observation& o = t[k];
       const auto p = refine_tie_point(anchor.chip, t.front().pixel, images[o.image].chip, o.pixel,
                                       affine[t.front().image * n + o.image]);
-      if (p) refined.push_back({o.image, *p});
+      if (p) r.push_back({o.image, *p});
     }
-    if (refined.size() >= 2) out.push_back(std::move(refined));
   }
+  std::vector<Track> out;
+  for (Track& t : refined)
+    if (t.size() >= 2) out.push_back(std::move(t));
   return out;
 }
 
@@ -210,15 +219,34 @@ fs::path corrected_rpc_path(const fs::path& output_dir, int index, const fs::pat
 BundleResult run_bundle_adjust(const BundleJob& job, const io::Provenance& provenance,
                                const Execution& execution) {
   const auto start = std::chrono::steady_clock::now();
+  json timings = json::object();
+  auto lap = [&, last = start](const char* stage) mutable {
+    const auto now = std::chrono::steady_clock::now();
+    timings[stage] = std::chrono::duration<double>(now - last).count();
+    last = now;
+  };
   check_job(job);
   std::vector<Loaded> images = load_images(job);
   const std::size_t n = images.size();
   const std::size_t pair_count = n * (n - 1) / 2;
   ProgressCounter progress(execution.progress_sink(), n + pair_count + 1, "bundle adjustment");
-  for (std::size_t k = 0; k < n; ++k) {
-    detect(job, images[k], job.images[k].image);
-    progress.advance(1);
+  // One image per thread (GDAL reads and OpenCV's SIFT are independent per image); an error is
+  // rethrown after the loop, the first image's first.
+  const int threads = execution.resolved_threads();
+  std::vector<std::exception_ptr> failed(n);
+  const std::ptrdiff_t count = static_cast<std::ptrdiff_t>(n);
+#pragma omp parallel for num_threads(std::min <int>(threads, int(n))) schedule(dynamic, 1)
+  for (std::ptrdiff_t k = 0; k < count; ++k) {
+    try {
+      detect(job, images[k], job.images[k].image);
+    } catch (...) {
+      failed[k] = std::current_exception();
+    }
   }
+  for (const std::exception_ptr& e : failed)
+    if (e) std::rethrow_exception(e);
+  progress.advance(n);
+  lap("detection");
   const std::array<double, 2> h = heights(job, images[0].rpc);
   // Tie points are matched, linked, refined and solved with the images in the order of their
   // paths, not as listed: listing the same images in another order then changes nothing but
@@ -227,21 +255,35 @@ BundleResult run_bundle_adjust(const BundleJob& job, const io::Provenance& prove
   std::vector<Loaded> sorted;
   for (std::size_t k : order) sorted.push_back(images[k]);
   std::vector<std::array<int, 2>> pairs;
-  std::vector<std::vector<std::array<int, 2>>> matches;
-  json pair_report = json::array();
   for (std::size_t a = 0; a < n; ++a)
-    for (std::size_t b = a + 1; b < n; ++b) {
-      pairs.push_back({int(a), int(b)});
-      matches.push_back(match_pair(job, sorted[a], sorted[b], h));
-      pair_report.push_back(
-          {{"images", {std::min(order[a], order[b]), std::max(order[a], order[b])}},
-           {"tie_points", matches.back().size()}});
-      progress.advance(1);
+    for (std::size_t b = a + 1; b < n; ++b) pairs.push_back({int(a), int(b)});
+  // Every pair on its own (FLANN's index is rebuilt per call from a fixed seed, per thread).
+  std::vector<std::vector<std::array<int, 2>>> matches(pairs.size());
+  std::vector<std::exception_ptr> match_failed(pairs.size());
+  const std::ptrdiff_t pair_total = static_cast<std::ptrdiff_t>(pairs.size());
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 1)
+  for (std::ptrdiff_t k = 0; k < pair_total; ++k) {
+    try {
+      matches[k] = match_pair(job, sorted[pairs[k][0]], sorted[pairs[k][1]], h);
+    } catch (...) {
+      match_failed[k] = std::current_exception();
     }
+  }
+  for (const std::exception_ptr& e : match_failed)
+    if (e) std::rethrow_exception(e);
+  json pair_report = json::array();
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const std::size_t a = order[pairs[k][0]], b = order[pairs[k][1]];
+    pair_report.push_back(
+        {{"images", {std::min(a, b), std::max(a, b)}}, {"tie_points", matches[k].size()}});
+  }
+  progress.advance(pairs.size());
   std::vector<std::vector<Point2>> points;
   for (const Loaded& image : sorted) points.push_back(image.points);
   std::vector<Track> tracks = link_tracks(points, pairs, matches);
-  if (job.refine) tracks = refine_tracks(tracks, sorted, 0.5 * (h[0] + h[1]));
+  lap("matching");
+  if (job.refine) tracks = refine_tracks(tracks, sorted, 0.5 * (h[0] + h[1]), threads);
+  lap("refinement");
   std::vector<rpc::RpcModel> rpcs;
   for (const Loaded& image : sorted) rpcs.push_back(image.rpc);
   std::optional<io::ReferenceDem> dem;
@@ -254,6 +296,7 @@ BundleResult run_bundle_adjust(const BundleJob& job, const io::Provenance& prove
   }
   const Solution sorted_solution =
       solve_shifts(rpcs, tracks, 0.5 * (h[0] + h[1]), job.solve, ground);
+  lap("solve");
   Solution solution = sorted_solution;
   for (std::size_t k = 0; k < n; ++k) solution.shifts[order[k]] = sorted_solution.shifts[k];
 
@@ -298,8 +341,9 @@ BundleResult run_bundle_adjust(const BundleJob& job, const io::Provenance& prove
   result.report["gauge"] = solution.dem ? "dem" : "least correction";
   result.report["rms_before_px"] = solution.rms_before_px;
   result.report["rms_after_px"] = solution.rms_after_px;
-  result.report["timings_s"] = {
-      {"total", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
+  timings["total"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  result.report["timings_s"] = timings;
   progress.advance(1);
   io::write_sidecar(job.output_dir / "bundle.json", result.report);
   return result;
