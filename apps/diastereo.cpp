@@ -17,7 +17,7 @@ namespace fs = std::filesystem;
 constexpr int kPartialSuccess = 5;  // docs/architecture.md §7: some units failed
 
 struct Options {
-  std::string config, plan, out, from;
+  std::string config, plan, out, from, dem, dem_vertical;
   int index = -1;
   bool force = false, partial = false;
 };
@@ -59,10 +59,23 @@ int run_failures(const pipeline::RunReport& report) {
   return all_failed && one_code && code > 0 ? code : partial;
 }
 
-int run(const Options& opt, const cli::Context& ctx) {
-  const auto progress = ctx.progress("diastereo");
+// The config with the command line's overrides: output folder, reference DEM and its datum.
+pipeline::Config read_config_with_overrides(const Options& opt) {
   pipeline::Config config = pipeline::read_config(opt.config);
   if (!opt.out.empty()) config.output = fs::absolute(opt.out);
+  if (!opt.dem.empty()) config.dem.file = fs::absolute(opt.dem);
+  if (!opt.dem_vertical.empty()) {
+    io::check_dem_vertical(opt.dem_vertical, "--dem-vertical");
+    config.dem.vertical = opt.dem_vertical;
+  }
+  if (config.dem.empty() && !opt.dem_vertical.empty())
+    throw_usage_error("--dem-vertical needs a DEM (--dem or the config's \"dem\")");
+  return config;
+}
+
+int run(const Options& opt, const cli::Context& ctx) {
+  const auto progress = ctx.progress("diastereo");
+  const pipeline::Config config = read_config_with_overrides(opt);
   const pipeline::RunReport report = pipeline::run_pipeline(
       config, run_options(opt), ctx.provenance(), ctx.execution(progress.get()));
   int skipped = 0;
@@ -76,8 +89,9 @@ int run(const Options& opt, const cli::Context& ctx) {
 }
 
 int plan(const Options& opt, const cli::Context& ctx) {
-  pipeline::Config config = pipeline::read_config(opt.config);
-  if (!opt.out.empty()) config.output = fs::absolute(opt.out);
+  const pipeline::Config config = read_config_with_overrides(opt);
+  if (const std::string w = pipeline::check_dem_covers(config); !w.empty())
+    std::cerr << "warning: " << w << '\n';
   // Bundle adjustment runs here, once, so that every array task reads the corrected RPCs.
   const pipeline::Plan plan = pipeline::make_plan(
       pipeline::with_bundle_adjustment(config, opt.force, ctx.provenance(), ctx.execution()));
@@ -178,6 +192,13 @@ int main(int argc, char** argv) {
   CLI::App* merge_cmd = app.add_subcommand("merge", "Rasterize and fuse the units of a plan");
   merge_cmd->add_option("PLAN", opt.plan, "plan.json")->required()->check(CLI::ExistingFile);
   merge_cmd->add_flag("--partial", opt.partial, "Merge the complete units even if some are not");
+  for (CLI::App* cmd : {run_cmd, plan_cmd}) {
+    cmd->add_option("--dem", opt.dem, "Reference DEM (overrides the config's \"dem\")")
+        ->check(CLI::ExistingFile);
+    cmd->add_option("--dem-vertical", opt.dem_vertical,
+                    std::string("The DEM's vertical datum (overrides \"dem_vertical\"): ") +
+                        io::kDemVerticalNames);
+  }
   for (CLI::App* cmd : {run_cmd, unit_cmd}) {
     cmd->add_flag("--force", opt.force, "Recompute complete units too");
     std::string stages;

@@ -7,6 +7,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/pipeline/plan.hpp"
+#include "diastereo/pipeline/survey.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::pipeline {
@@ -79,6 +80,22 @@ TEST(PipelineConfig, BundleAdjustmentAndDemDefaults) {
   EXPECT_NE(error_of({{"images", {"a", "b"}}, {"dem", "d.tif"}, {"dem_sigma_m", -1}})
                 .find("/dem_sigma_m"),
             std::string::npos);
+}
+
+// Two images of different dates and no DEM: each carries its own pointing error, and nothing
+// checks the heights; a run says so.
+TEST(PipelineConfig, TwoDatesWithoutADemAreWarnedOf) {
+  auto two = [](const char* a, const char* b) {
+    return json{{"images", {{{"image", "a.tif"}, {"date", a}}, {{"image", "b.tif"}, {"date", b}}}}};
+  };
+  const std::string w = unchecked_heights_warning(parse(two("2015-01-10", "2015-05-05")));
+  EXPECT_NE(w.find("absolute heights unchecked"), std::string::npos) << w;
+  EXPECT_NE(w.find("115 days"), std::string::npos) << w;
+  EXPECT_EQ(unchecked_heights_warning(parse(two("2013-06-29", "2013-06-30"))), "");  // a day
+  json with_dem = two("2015-01-10", "2015-05-05");
+  with_dem["dem"] = "dem.tif";
+  EXPECT_EQ(unchecked_heights_warning(parse(with_dem)), "");
+  EXPECT_EQ(unchecked_heights_warning(parse({{"images", {"a.tif", "b.tif"}}})), "");  // no dates
 }
 
 TEST(PipelineConfig, RefusesWhatItDoesNotKnow) {
