@@ -84,13 +84,9 @@ int main(int argc, char** argv) {
   app.add_flag(
       "--no-refine", [&](std::int64_t) { opt.job.refine = false; },
       "Keep the SIFT positions (no correlation refinement of the tie points)");
-  app.add_option("--dem", opt.job.dem.file,
-                 "Reference DEM (any raster GDAL reads, any CRS): the tie points' median height "
-                 "is anchored to it, which also corrects a single pair")
-      ->check(CLI::ExistingFile);
-  app.add_option("--dem-vertical", opt.job.dem.vertical,
-                 std::string("The DEM's vertical datum when its CRS has none: ") +
-                     diastereo::io::kDemVerticalNames);
+  tool.add_dem(opt.job.dem,
+               "the tie points' median height is anchored to it, which also corrects a single "
+               "pair");
   app.add_option("--min-tracks", opt.job.solve.min_tracks,
                  "Refuse with fewer consistent tracks than this")
       ->capture_default_str();

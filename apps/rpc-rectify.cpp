@@ -8,7 +8,6 @@
 namespace {
 
 using namespace diastereo;
-using diastereo::io::check_dem_vertical;
 
 struct Options {
   rectify::RectifyJob job;
@@ -20,7 +19,6 @@ int run(Options& opt, const cli::Context& ctx) {
   if (opt.roi.size() == 4) job.options.roi = Box{opt.roi[0], opt.roi[1], opt.roi[2], opt.roi[3]};
   if (opt.alt_range.size() == 2)
     job.options.h_min = opt.alt_range[0], job.options.h_max = opt.alt_range[1];
-  check_dem_vertical(job.dem.vertical, "--dem-vertical");
   if (const std::string w = io::dem_datum_warning(job.dem); !w.empty())
     std::cerr << "warning: " << w << '\n';
   const auto progress = ctx.progress();
@@ -78,13 +76,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--alt-range", opt.alt_range, "Altitude range MIN MAX (m, ellipsoidal)")
       ->expected(2);
-  app.add_option("--dem", opt.job.dem.file,
-                 "Reference DEM (any raster GDAL reads, any CRS): the altitude range over the ROI "
-                 "(±100 m), and the survey's heights checked against it (survey.json dem_check)")
-      ->check(CLI::ExistingFile);
-  app.add_option("--dem-vertical", opt.job.dem.vertical,
-                 std::string("The DEM's vertical datum when its CRS has none: ") +
-                     diastereo::io::kDemVerticalNames + " (default: ellipsoidal, with a warning)");
+  tool.add_dem(opt.job.dem,
+               "the altitude range over the ROI (±100 m), and the survey's heights checked "
+               "against it (survey.json dem_check)");
   app.add_option("--margin", opt.job.options.margin_px,
                  "Minimum disparity after the translation (px)")
       ->capture_default_str();

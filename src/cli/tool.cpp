@@ -97,6 +97,23 @@ Tool::Tool(ToolInfo info) : info_(std::move(info)), app_(info_.description, info
   app_.get_formatter()->column_width(34);
 }
 
+void Tool::add_dem(io::DemSource& dem, const std::string& use) {
+  app_.add_option("--dem", dem.file,
+                  "Reference DEM (any raster GDAL reads, in any CRS PROJ knows): " + use)
+      ->check(CLI::ExistingFile);
+  app_.add_option("--dem-vertical", dem.vertical,
+                  std::string("The DEM's vertical datum when its CRS has none: ") +
+                      io::kDemVerticalNames + " (default: ellipsoidal, with a warning)")
+      ->check([](const std::string& value) {
+        try {
+          io::check_dem_vertical(value, "--dem-vertical");
+        } catch (const Error& e) {
+          return std::string(e.what());
+        }
+        return std::string();
+      });
+}
+
 void Tool::add_output_format(io::OutputFormat& output) {
   app_.add_option("--of", output.format, "Output raster format: GTiff or COG (GDAL's driver names)")
       ->check(CLI::IsMember(io::output_formats()))

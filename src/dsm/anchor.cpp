@@ -6,20 +6,10 @@
 #include <vector>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/core/statistics.hpp"
 #include "diastereo/io/crs.hpp"
 
 namespace diastereo::dsm {
-namespace {
-
-double median_of(std::vector<double> v) {
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  const double upper = v[mid];
-  if (v.size() % 2) return upper;
-  return 0.5 * (*std::max_element(v.begin(), v.begin() + mid) + upper);
-}
-
-}  // namespace
 
 io::ReferenceDem dem_over_grid(const io::DemSource& dem, const Grid& grid) {
   const io::CrsTransform to_lonlat(grid.crs(), "EPSG:4326");
@@ -71,9 +61,8 @@ DemOffset offset_to_dem(const ImageF& dsm, const Grid& grid, const io::Reference
   std::sort(differences.begin(), differences.end());
   std::vector<double> d;
   for (const auto& [index, v] : differences) d.push_back(v);
-  out.offset_m = median_of(d);
-  for (double& v : d) v = std::abs(v - out.offset_m);
-  out.mad_m = 1.4826 * median_of(d);
+  out.offset_m = median(d);
+  out.mad_m = scaled_mad(d);
   return out;
 }
 

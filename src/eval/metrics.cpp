@@ -4,17 +4,11 @@
 #include <cmath>
 #include <vector>
 
+#include "diastereo/core/statistics.hpp"
+
 namespace diastereo::eval {
 
-namespace {
-double median_of(std::vector<double> v) {
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  const double upper = v[mid];
-  if (v.size() % 2) return upper;
-  return 0.5 * (upper + *std::max_element(v.begin(), v.begin() + mid));  // numpy's median
-}
-}  // namespace
+using diastereo::median;  // numpy's median (core/statistics.hpp)
 
 DsmMetrics dsm_metrics(const ImageF& gt, const ImageF& aligned, double completeness_m) {
   DsmMetrics m;
@@ -36,12 +30,12 @@ DsmMetrics dsm_metrics(const ImageF& gt, const ImageF& aligned, double completen
   if (errors.empty()) return m;
   const double n = static_cast<double>(errors.size());
   m.mae = sum_abs / n, m.rmse = std::sqrt(sum_sq / n), m.mean_signed = sum / n;
-  const double med = median_of(errors);
+  const double med = median(errors);
   std::vector<double> abs_err(errors.size()), dev(errors.size());
   for (std::size_t i = 0; i < errors.size(); ++i)
     abs_err[i] = std::abs(errors[i]), dev[i] = std::abs(errors[i] - med);
-  m.median_abs = median_of(std::move(abs_err));
-  m.nmad = 1.4826 * median_of(std::move(dev));
+  m.median_abs = median(std::move(abs_err));
+  m.nmad = 1.4826 * median(std::move(dev));
   return m;
 }
 

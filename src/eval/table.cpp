@@ -6,16 +6,11 @@
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/core/statistics.hpp"
 
 namespace diastereo::eval {
 
 namespace {
-
-double median_of(std::vector<double> v) {
-  std::sort(v.begin(), v.end());
-  const std::size_t n = v.size();
-  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
 
 std::string column_name(const EvalLabels& l) {
   return l.split.empty() || l.split == "unknown" ? l.dataset : l.dataset + " " + l.split;
@@ -69,7 +64,7 @@ Table aggregate_variant(const std::vector<PairRecord>& records, const std::strin
   }
   for (auto& [key, cell] : t.cells) {
     for (const auto& [aoi, v] : values[key])
-      cell.aois.push_back({aoi, median_of(v), static_cast<int>(v.size())});
+      cell.aois.push_back({aoi, diastereo::median(v), static_cast<int>(v.size())});
     const int n = static_cast<int>(cell.aois.size());
     if (n == 0) continue;
     double sum = 0;

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/core/statistics.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/rectify/survey.hpp"
 #include "diastereo/rpc/summary.hpp"
@@ -12,14 +13,6 @@ namespace diastereo::rectify {
 namespace {
 
 using nlohmann::json;
-
-double median_of(std::vector<double> v) {
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + mid, v.end());
-  const double upper = v[mid];
-  if (v.size() % 2) return upper;
-  return 0.5 * (*std::max_element(v.begin(), v.begin() + mid) + upper);
-}
 
 }  // namespace
 
@@ -43,9 +36,8 @@ DemCheck check_against_dem(const std::vector<SurveyMatch>& matches, const rpc::R
   }
   out.count = static_cast<int>(d.size());
   if (d.empty()) return out;
-  out.median_m = median_of(d);
-  for (double& v : d) v = std::abs(v - out.median_m);
-  out.mad_m = 1.4826 * median_of(d);
+  out.median_m = median(d);
+  out.mad_m = scaled_mad(d);
   return out;
 }
 

@@ -13,6 +13,7 @@
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/core/progress.hpp"
+#include "diastereo/io/dem.hpp"
 #include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 
@@ -53,6 +54,8 @@ class Tool {
   // The shared `--of GTiff|COG` and `--co KEY=VALUE` options (GDAL's convention) of the rasters
   // a tool writes; `output`'s format is the default shown in --help.
   void add_output_format(io::OutputFormat& output);
+  // --dem FILE (its use said by `use`) and --dem-vertical DATUM (checked), bound to `dem`.
+  void add_dem(io::DemSource& dem, const std::string& use);
   // Parses argv, applies --threads, runs `body` and returns the process exit code.
   int run(int argc, char** argv, const std::function<int(const Context&)>& body);
 
