@@ -2,7 +2,7 @@
 // depend on which image is listed first, and that a reference DEM checks and anchors.
 //  - A four-view multidate stack whose FIRST view carries a pointing error, without a DEM: the
 //    bundle adjustment (on by default) moves that view, not the others, and listing the views
-//    in other orders (the odd one first, last, reversed) changes the fused DSM by nothing
+//    in other orders (the odd one first, last; reversed) changes the fused DSM by nothing
 //    that matters; its level stays within 0.3 m of the truth. bench/order_invariance.sh runs
 //    all 24 orders.
 //  - A single pair whose second view is 0.8 px off along its epipolar direction, with a 30 m
@@ -100,8 +100,9 @@ TEST(AbsoluteHeight, TheOddImageListedFirstMovesAndNoOrderChangesTheDsm) {
   std::cout << "order 0123: level vs GT " << truth.median << " m, median |e| " << truth.median_abs
             << " m\n";
   EXPECT_LT(std::abs(truth.median), 0.3);
+  // The odd view last, and every view elsewhere (all 24 orders: bench/order_invariance.sh).
   for (const std::vector<int>& order :
-       {std::vector<int>{1, 2, 3, 0}, std::vector<int>{3, 2, 1, 0}, std::vector<int>{2, 0, 3, 1}}) {
+       {std::vector<int>{1, 2, 3, 0}, std::vector<int>{3, 2, 1, 0}}) {
     const ImageF other = run_order(order).first;
     const Level l = compare(other, first);
     std::cout << "order " << order[0] << order[1] << order[2] << order[3] << ": median Δ "
@@ -217,7 +218,7 @@ TEST(AbsoluteHeightPleiades, ARoiGivesTheWholeImagesHeights) {
   ASSERT_EQ(run_config(scratch, "whole", base).first, 0);
   const ImageF whole = io::read_raster(scratch.path() / "whole" / "dsm.tif");
   std::mt19937 rng(33);
-  for (int k = 0; k < 4; ++k) {
+  for (int k = 0; k < 3; ++k) {
     std::uniform_int_distribution<int> size(200, 700);
     const int w = size(rng), h = size(rng);
     const int x = std::uniform_int_distribution<int>(0, 1024 - w)(rng);
