@@ -17,7 +17,7 @@ struct Options {
   std::vector<std::string> inputs;
   std::vector<double> bounds;
   std::string aggregation = "max", sigma = "inf", fuse = "none", crs, t_srs;
-  std::string level = "first";
+  std::string level = dsm::to_string(dsm::FusionOptions{}.level);
   bool no_register = false;
 };
 
@@ -83,8 +83,9 @@ int main(int argc, char** argv) {
        "in it; --radius spreads points to neighbouring cells, --sigma weights the mean by "
        "distance (plyflatten). Each positional argument is one stereo pair: separate several "
        "clouds of the same pair (tiles) with commas; --fuse median rasterizes each pair on the "
-       "common grid, registers them in height to the first (the median of their differences is "
-       "removed, the mean offset put back) and takes the per-cell median of the pairs; --fuse "
+       "common grid, registers them in height (each pair's level fitted to the medians of every "
+       "two pairs' differences, the fused DSM at the median of those levels) and takes the "
+       "per-cell median of the pairs; --fuse "
        "average_if_close also drops cells where the pairs spread more than --fusion-threshold "
        "(s2p). Writes a float32 GeoTIFF (NaN "
        "nodata) and the sidecar X.json.",
@@ -123,8 +124,10 @@ int main(int argc, char** argv) {
                  "average_if_close: the largest spread of the pairs kept, in metres")
       ->capture_default_str();
   app.add_option("--register-level", opt.level,
-                 "Level of the fused DSM: first (the first pair's) or mean (s2p: the pairs' mean)")
-      ->check(CLI::IsMember({"first", "mean"}))
+                 "Level of the fused DSM: consensus (the median of the pairs' levels: no pair "
+                 "privileged), first (the first pair's) or mean (s2p: the pairs' mean)")
+      ->check(CLI::IsMember({"consensus", "first", "mean"}))
+      ->capture_default_str()
       ->capture_default_str();
   app.add_flag("--no-register", opt.no_register,
                "Fuse the pairs as they are, without removing their height offsets");
