@@ -42,10 +42,33 @@ std::string check_dem_covers(const Config& c) {
   if (c.dem.empty()) return "";
   const SceneImages images(c);
   const Tile roi = images.roi_in(0);
-  const io::ReferenceDem dem = rpc::dem_under(
-      c.dem, images.rpc(0), Box{double(roi.x), double(roi.y), double(roi.w), double(roi.h)});
-  if (dem.coverage() >= 0.999) return "";
-  return cat(c.dem.file.string(), ": the DEM covers only ", std::round(1000 * dem.coverage()) / 10,
+  const rpc::RpcModel& model = images.rpc(0);
+  const io::ReferenceDem dem =
+      rpc::dem_under(c.dem, model, Box{double(roi.x), double(roi.y), double(roi.w), double(roi.h)});
+  // The ROI's ground where it is: a lattice of its pixels localized at the DEM's middle height,
+  // then again at the DEM's height found there (the RPC's whole altitude range would spread it
+  // over kilometres of relief displacement).
+  constexpr int kLattice = 16;
+  int covered = 0;
+  const double middle = 0.5 * (dem.range()[0] + dem.range()[1]);
+  for (int j = 0; j < kLattice; ++j)
+    for (int i = 0; i < kLattice; ++i) {
+      const Point2 p{roi.x + roi.w * (i + 0.5) / kLattice, roi.y + roi.h * (j + 0.5) / kLattice};
+      double h = middle;
+      std::optional<double> found;
+      for (int round = 0; round < 3; ++round) {
+        const rpc::Localization g = rpc::localize(model, p, h);
+        found = g.converged ? dem.height(g.lon, g.lat) : std::nullopt;
+        if (!found) break;
+        h = *found;
+      }
+      covered += found.has_value();
+    }
+  const double share = double(covered) / (kLattice * kLattice);
+  if (covered == 0)
+    throw_input_error(c.dem.file.string(), ": the DEM does not cover the ROI's ground");
+  if (share >= 0.999) return "";
+  return cat(c.dem.file.string(), ": the DEM covers only ", std::round(1000 * share) / 10,
              " % of the ROI's ground; heights are checked and anchored on that part only");
 }
 

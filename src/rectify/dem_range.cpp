@@ -27,7 +27,7 @@ DemCheck check_against_dem(const std::vector<SurveyMatch>& matches, const rpc::R
   DemCheck out;
   out.dem = dem.file().string();
   out.vertical = dem.vertical();
-  out.coverage = dem.coverage();
+
   std::vector<double> d;
   for (const SurveyMatch& m : matches) {
     const rpc::Localization g = rpc::localize(left, m.left, m.h);
@@ -35,6 +35,7 @@ DemCheck check_against_dem(const std::vector<SurveyMatch>& matches, const rpc::R
     if (const auto h = dem.height(g.lon, g.lat)) d.push_back(m.h - *h);
   }
   out.count = static_cast<int>(d.size());
+  out.coverage = matches.empty() ? 0.0 : double(d.size()) / double(matches.size());
   if (d.empty()) return out;
   out.median_m = median(d);
   out.mad_m = scaled_mad(d);

@@ -25,7 +25,7 @@ struct DemCheck {
   int count = 0;        // matches with a DEM height under them
   double median_m = 0;  // the pair's offset to the DEM (positive: above it)
   double mad_m = 0;     // 1.4826 · median |d − median|: the spread (DEM error, buildings)
-  double coverage = 0;  // share of the region the DEM covers
+  double coverage = 0;  // share of the matches with a DEM height under them
   std::string dem, vertical;
 };
 nlohmann::json to_json(const DemCheck& check);
