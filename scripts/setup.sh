@@ -6,6 +6,7 @@ set -euo pipefail
 PACKAGES=(
   build-essential cmake git pkg-config
   libgdal-dev gdal-bin libproj-dev proj-bin
+  proj-data                           # the EGM96 geoid grid (egm96_15.gtx) of a reference DEM
   libeigen3-dev libopencv-dev
   nlohmann-json3-dev libcli11-dev
   libgtest-dev libgmock-dev
