@@ -28,13 +28,9 @@ io::ReferenceDem dem_over_grid(const io::DemSource& dem, const Grid& grid) {
                           {box.lon_min - dx, box.lat_min - dy, box.lon_max + dx, box.lat_max + dy});
 }
 
-DemOffset offset_to_dem(const ImageF& dsm, const Grid& grid, const io::ReferenceDem& dem) {
-  struct Bin {
-    double sum = 0, dem = 0;
-    std::size_t valid = 0, total = 0;
-  };
+DemCells::DemCells(const Grid& grid, const io::ReferenceDem& dem) {
   const io::CrsTransform to_lonlat(grid.crs(), "EPSG:4326");
-  std::unordered_map<std::size_t, Bin> bins;
+  std::unordered_map<std::size_t, std::size_t> bin_of;  // DEM cell index → bin
   // At most about 4 M cells compared: a lattice of the grid beyond that (the DEM's cells are
   // tens of grid cells wide, each still sees hundreds).
   const int step = std::max(1, static_cast<int>(std::ceil(std::sqrt(double(grid.cells()) / 4e6))));
@@ -45,22 +41,27 @@ DemOffset offset_to_dem(const ImageF& dsm, const Grid& grid, const io::Reference
       if (!to_lonlat.forward(lon, lat)) continue;
       const auto cell = dem.cell(lon, lat);
       if (!cell || !std::isfinite(cell->height)) continue;
-      Bin& bin = bins[cell->index];
-      bin.dem = cell->height;
-      ++bin.total;
-      const float h = dsm(col, row);
-      if (std::isfinite(h)) bin.sum += h, ++bin.valid;
+      const auto [it, added] = bin_of.emplace(cell->index, bins_.size());
+      if (added) bins_.push_back({cell->height, 0});
+      ++bins_[it->second].total;
+      members_.push_back({std::size_t(row) * grid.width + col, it->second});
     }
-  std::vector<std::pair<std::size_t, double>> differences;  // by DEM cell, for a fixed order
-  for (const auto& [index, bin] : bins)
-    if (bin.valid > 0 && 2 * bin.valid >= bin.total)
-      differences.push_back({index, bin.sum / double(bin.valid) - bin.dem});
+}
+
+DemOffset DemCells::offset_of(const ImageF& dsm) const {
+  std::vector<double> sum(bins_.size(), 0);
+  std::vector<std::size_t> valid(bins_.size(), 0);
+  for (const Member& m : members_) {
+    const float h = dsm.values()[m.cell];
+    if (std::isfinite(h)) sum[m.bin] += h, ++valid[m.bin];
+  }
+  std::vector<double> d;  // mean − DEM of every DEM cell at least half covered
+  for (std::size_t b = 0; b < bins_.size(); ++b)
+    if (valid[b] > 0 && 2 * valid[b] >= bins_[b].total)
+      d.push_back(sum[b] / double(valid[b]) - bins_[b].dem);
   DemOffset out;
-  out.cells = differences.size();
-  if (differences.empty()) return out;
-  std::sort(differences.begin(), differences.end());
-  std::vector<double> d;
-  for (const auto& [index, v] : differences) d.push_back(v);
+  out.cells = d.size();
+  if (d.empty()) return out;
   out.offset_m = median(d);
   out.mad_m = scaled_mad(d);
   return out;

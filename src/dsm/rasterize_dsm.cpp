@@ -32,9 +32,10 @@ struct GroupResult {
 // Each pass's DSM moved by its offset to the DEM (anchor.hpp); what was removed, for dsm.json.
 json anchor_to_dem(const io::DemSource& source, const Grid& grid, std::vector<ImageF>& dsms) {
   const io::ReferenceDem dem = dem_over_grid(source, grid);
+  const DemCells cells(grid, dem);
   json groups = json::array();
   for (std::size_t g = 0; g < dsms.size(); ++g) {
-    const DemOffset o = offset_to_dem(dsms[g], grid, dem);
+    const DemOffset o = cells.offset_of(dsms[g]);
     if (o.cells > 0)
       for (float& v : dsms[g].values()) v = static_cast<float>(v - o.offset_m);
     groups.push_back({{"group", g},

@@ -62,10 +62,6 @@ std::vector<std::string> grids_of(const std::string& name) {
   return {};
 }
 
-bool known_name(const std::string& v) {
-  return v == "ellipsoid" || v == "egm96" || v == "egm2008";
-}
-
 // What a DEM's own CRS says of its heights.
 struct OwnDatum {
   std::string horizontal_wkt;  // the CRS without its vertical part
@@ -177,8 +173,12 @@ CellBox cells_of(const GeoBox& box, const CrsTransform* to_dem, const std::array
 
 }  // namespace
 
+bool is_dem_datum_name(const std::string& v) {
+  return v == "ellipsoid" || v == "egm96" || v == "egm2008";
+}
+
 void check_dem_vertical(const std::string& vertical, const std::string& key) {
-  if (vertical.empty() || known_name(vertical) || fs::is_regular_file(vertical)) return;
+  if (vertical.empty() || is_dem_datum_name(vertical) || fs::is_regular_file(vertical)) return;
   throw_input_error(key, ": expected ", kDemVerticalNames, ", got \"", vertical,
                     "\" (not a known datum, and no such file)");
 }

@@ -110,8 +110,7 @@ void parse_dem(Section& top, Config& c, const fs::path& base) {
   if (top.has("dem_vertical") && !top.at("dem_vertical").is_null())
     top.get("dem_vertical", c.dem.vertical);
   // A grid file named relative to the config, like every other path; names stay names.
-  if (!c.dem.vertical.empty() && c.dem.vertical != "ellipsoid" && c.dem.vertical != "egm96" &&
-      c.dem.vertical != "egm2008") {
+  if (!c.dem.vertical.empty() && !io::is_dem_datum_name(c.dem.vertical)) {
     const fs::path grid = fs::path(c.dem.vertical).is_relative()
                               ? (base / c.dem.vertical).lexically_normal()
                               : fs::path(c.dem.vertical);

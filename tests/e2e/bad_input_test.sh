@@ -92,6 +92,12 @@ check "rpc-rectify constant image" 3 "constant image" r3/rect.json -- \
   "$bin/rpc-rectify" constant.tif "$img2" -o r3 --quiet
 check "rpc-rectify ROI outside the image" 3 "ROI" r4/rect.json -- \
   "$bin/rpc-rectify" "$img1" "$img2" -o r4 --roi 5000 5000 100 100 --quiet
+check "synth-scene --view-bias of a view that is not there" 2 "expected VIEW,A,B" vb/scene.json -- \
+  "$bin/synth-scene" --preset synchronic --view-bias 7,0.5,0 -o vb --quiet
+check "synth-scene --view-bias not numbers" 2 "expected VIEW,A,B" vb/scene.json -- \
+  "$bin/synth-scene" --preset synchronic --view-bias 1,half,0 -o vb --quiet
+check "synth-scene --view-bias-epipolar against itself" 2 "another view" vb/scene.json -- \
+  "$bin/synth-scene" --preset synchronic --view-bias-epipolar 1,1,0.8 -o vb --quiet
 config_case "DEM that does not cover the ROI" 3 "does not cover" \
   "$pair, $roi, \"dem\": \"$work/far_dem.tif\", \"dem_vertical\": \"egm96\""
 config_case "DEM in a CRS PROJ cannot reach" 3 "mars_dem.tif" \

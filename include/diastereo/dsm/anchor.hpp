@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <string>
+#include <vector>
 
 #include "diastereo/core/image.hpp"
 #include "diastereo/dsm/grid.hpp"
@@ -24,7 +25,26 @@ struct DemOffset {
 // The DEM read over the grid's ground (its corners in longitude/latitude, widened by 10 %).
 io::ReferenceDem dem_over_grid(const io::DemSource& dem, const Grid& grid);
 
-// The offset of `dsm` (on `grid`) to the DEM. No DEM cell compared: cells 0, offset 0.
-DemOffset offset_to_dem(const ImageF& dsm, const Grid& grid, const io::ReferenceDem& dem);
+// Which DEM cell each cell of `grid` falls in (on a lattice of at most about 4 M grid cells),
+// found once: every pair's DSM on the grid is then compared with the DEM without transforming
+// a coordinate again.
+class DemCells {
+ public:
+  DemCells(const Grid& grid, const io::ReferenceDem& dem);
+  // The offset of `dsm` (on the grid) to the DEM. No DEM cell compared: cells 0, offset 0.
+  DemOffset offset_of(const ImageF& dsm) const;
+
+ private:
+  struct Member {
+    std::size_t cell;  // index of the grid cell in the DSM
+    std::size_t bin;   // index of its DEM cell among bins_
+  };
+  struct Bin {
+    double dem = 0;         // the DEM cell's height
+    std::size_t total = 0;  // grid cells sampled in it
+  };
+  std::vector<Member> members_;
+  std::vector<Bin> bins_;
+};
 
 }  // namespace diastereo::dsm

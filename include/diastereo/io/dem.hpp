@@ -28,6 +28,8 @@ struct DemSource {
   bool empty() const { return file.empty(); }
 };
 
+// Whether `vertical` is one of the datum names (not a grid file).
+bool is_dem_datum_name(const std::string& vertical);
 // Error(Input) naming `key` for a `vertical` that is neither a known name nor an existing file.
 void check_dem_vertical(const std::string& vertical, const std::string& key);
 
