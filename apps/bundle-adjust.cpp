@@ -4,7 +4,9 @@
 #include <iomanip>
 #include <iostream>
 
+#include "diastereo/bundle/options.hpp"
 #include "diastereo/bundle/run.hpp"
+#include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
 
 namespace {
@@ -75,20 +77,9 @@ int main(int argc, char** argv) {
   app.add_option("--altitude-range", opt.altitude_range,
                  "MIN MAX heights of the scene (default: the first RPC's validity range)")
       ->expected(2);
-  app.add_option("--max-keypoints", opt.job.max_keypoints, "Strongest SIFT keypoints per image")
-      ->capture_default_str();
-  app.add_option("--ratio", opt.job.ratio, "Lowe's ratio test")->capture_default_str();
-  app.add_option("--epipolar-band", opt.job.epipolar_band_px,
-                 "Keep tie points within this many pixels of the RPC epipolar lines")
-      ->capture_default_str();
-  app.add_flag(
-      "--no-refine", [&](std::int64_t) { opt.job.refine = false; },
-      "Keep the SIFT positions (no correlation refinement of the tie points)");
   tool.add_dem(opt.job.dem,
                "the tie points' median height is anchored to it, which also corrects a single "
                "pair");
-  app.add_option("--min-tracks", opt.job.solve.min_tracks,
-                 "Refuse with fewer consistent tracks than this")
-      ->capture_default_str();
+  cli::add_options(app, bundle::bundle_options(), opt.job);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

@@ -14,8 +14,6 @@ namespace {
 using namespace diastereo;
 namespace fs = std::filesystem;
 
-constexpr int kPartialSuccess = 5;  // docs/architecture.md §7: some units failed
-
 struct Options {
   std::string config, plan, out, from, dem, dem_vertical;
   int index = -1;
@@ -34,29 +32,20 @@ int report_failures(const std::vector<int>& failed, const pipeline::Plan* plan) 
   std::cerr << "error: " << failed.size() << " unit(s) failed:";
   for (int i : failed) std::cerr << ' ' << i << (plan ? " (" + plan->units[i].dir + ")" : "");
   std::cerr << "; see run.json and each unit's unit.json; rerun to retry only them\n";
-  return kPartialSuccess;
+  return kExitPartial;
 }
 
-// A run whose every unit failed for one reason (a network that cannot reach the pair's
-// disparities, say) is that reason's error, with its exit code; otherwise partial success (5),
-// with the first failures' messages so the cause is on the terminal and not only in unit.json.
+// The failures' first messages, so that the cause is on the terminal and not only in unit.json;
+// the status is the report's (pipeline::RunReport::exit_code).
 int run_failures(const pipeline::RunReport& report) {
   const std::vector<int> failed = report.failed();
   if (failed.empty()) return 0;
   std::size_t shown = 0;
-  int code = -1;
-  bool one_code = true;
-  for (const pipeline::UnitReport& u : report.units) {
-    if (u.status != "failed") continue;
-    if (shown++ < 3)
+  for (const pipeline::UnitReport& u : report.units)
+    if (u.status == "failed" && shown++ < 3)
       std::cerr << "error: unit " << u.index << " (" << u.dir << "): " << u.error << '\n';
-    one_code = one_code && (code < 0 || code == u.exit_code);
-    code = u.exit_code;
-  }
-  const bool all_failed = failed.size() == report.units.size();
-  if (all_failed && report.units.size() == 1) return code > 0 ? code : kPartialSuccess;
-  const int partial = report_failures(failed, nullptr);
-  return all_failed && one_code && code > 0 ? code : partial;
+  if (failed.size() < report.units.size() || report.units.size() > 1) report_failures(failed, nullptr);
+  return report.exit_code();
 }
 
 // The config with the command line's overrides: output folder, reference DEM and its datum.
@@ -117,7 +106,7 @@ int run_unit(const Options& opt, const cli::Context& ctx) {
       pipeline::run_unit(plan, index, run_options(opt), ctx.provenance(), ctx.execution());
   if (r.status == "failed") {
     std::cerr << "error: unit " << index << " (" << r.dir << "): " << r.error << '\n';
-    return r.exit_code ? r.exit_code : 1;
+    return r.exit_code ? r.exit_code : kExitOther;
   }
   if (!ctx.quiet()) std::cerr << "unit " << index << " (" << r.dir << "): " << r.status << '\n';
   return 0;
@@ -145,7 +134,7 @@ int merge(const Options& opt, const cli::Context& ctx) {
     std::cerr << "error: merge: " << r.missing.size() << " of " << plan.units.size()
               << " units are not complete: " << pipeline::list_units(plan, r.missing)
               << "; run them (diastereo run-unit PLAN --index I) or merge with --partial\n";
-    return kPartialSuccess;
+    return kExitPartial;
   }
   if (!ctx.quiet()) std::cerr << "DSM " << (plan.config.output / "dsm.tif").string() << '\n';
   return r.missing.empty() ? 0 : report_failures(r.missing, &plan);

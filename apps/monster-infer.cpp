@@ -4,7 +4,9 @@
 #include <iomanip>
 #include <iostream>
 
+#include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
+#include "diastereo/stereo/options.hpp"
 #include "diastereo/stereo/monster_infer.hpp"
 
 namespace {
@@ -24,11 +26,10 @@ int run(Options& opt, const cli::Context& ctx) {
       stereo::run_monster_infer(job, ctx.provenance(), ctx.execution(progress.get()));
   if (ctx.quiet()) return 0;
   for (const auto& w : doc["warnings"]) std::cerr << "warning: " << w.get<std::string>() << "\n";
-  std::cerr << "disparity " << doc["size"][0] << "x" << doc["size"][1] << " on "
-            << doc["device"].get<std::string>() << " (" << doc["precision"].get<std::string>()
-            << ", " << doc["tiles"].size() << " tile(s)): " << std::fixed << std::setprecision(1)
-            << 100.0 * doc["valid_fraction"].get<double>() << "% valid, " << std::setprecision(2)
-            << doc["timings_s"]["total"].get<double>() << " s\n";
+  std::cerr << cli::disparity_summary(doc, " on " + doc["device"].get<std::string>() + " (" +
+                                               doc["precision"].get<std::string>() + ", " +
+                                               std::to_string(doc["tiles"].size()) + " tile(s))")
+            << '\n';
   return 0;
 }
 
@@ -42,7 +43,7 @@ int main(int argc, char** argv) {
        "The input is prepared as the paper's evaluation does (NaN -> 0, pan -> 3 channels, "
        "/255 or min-max over the whole image, x255), padded (centred, replicate) to the "
        "smallest exported shape that holds it; larger images are cut into blended tiles of the "
-       "largest shape (a deviation from the paper) unless --center-crop is given. Writes the "
+       "largest shape (a deviation from the paper) unless --centre-crop is given. Writes the "
        "disparity (float32, NaN invalid; left (u, v) matches right (u - d, v)) and the sidecar "
        "X.json. Needs a build with LibTorch.",
        "monster-infer rect/rect.json --model monster_1024.pt -o rect/disp.tif\n"
@@ -54,34 +55,11 @@ int main(int argc, char** argv) {
   app.add_option("RECT_JSON", job.rectification, "rect.json written by rpc-rectify")
       ->required()
       ->check(CLI::ExistingFile);
-  app.add_option("--model", job.model, "Exported network (.pt TorchScript or .pt2 AOTInductor)")
-      ->required();
   app.add_option("-o,--out", job.output, "Output disparity GeoTIFF")->required();
-  app.add_option("--device", job.device, "auto, cpu, cuda or cuda:N")->capture_default_str();
-  app.add_option("--precision", job.precision, "fp32 (paper), fp16 or bf16 (autocast)")
-      ->check(CLI::IsMember({"fp32", "fp16", "bf16"}))
-      ->capture_default_str();
+  cli::add_options(app, stereo::monster_options(), job);
+  app.get_option("--model")->required();
   app.add_option("--tile", opt.tile, "Tile W H: one of the export's shapes (default: the largest)")
       ->expected(2);
-  app.add_option("--overlap", job.overlap, "Overlap of neighbouring tiles (px)")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  app.add_option("--center-crop", job.centre_crop,
-                 "Centre-crop sides longer than N (paper: 1024); NaN outside the crop")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--normalize", job.normalize, "paper, or percentile:P1,P2 (e.g. percentile:1,99)")
-      ->capture_default_str();
-  app.add_option("--iters-check", job.iterations,
-                 "Refuse an export whose GRU iteration count is not N (paper: 32)")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--batch", job.batch, "Pairs per forward call; must equal the export's")
-      ->check(CLI::PositiveNumber);
-  app.add_option("--architecture", job.architecture,
-                 "Required diastereo.json architecture (empty: any)")
-      ->capture_default_str();
-  app.add_flag(
-      "--strict-range", job.strict_range,
-      "Refuse a disparity range outside [0, max_disp] instead of shifting the right image into it");
   tool.add_output_format(job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

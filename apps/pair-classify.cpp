@@ -4,10 +4,12 @@
 #include <iostream>
 #include <optional>
 
+#include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/sidecar.hpp"
+#include "diastereo/match/options.hpp"
 #include "diastereo/match/pair_classify.hpp"
 
 namespace {
@@ -22,11 +24,7 @@ struct Options {
   std::string pairs = "all";
   std::string pair_file;
   std::string dates_file;
-  int max_days = 30;
-  int min_matches = 40;
-  std::string screen = "test";
-  double ratio = 0.6;
-  double ransac_px = 0.3;
+  match::PairScreenOptions screen;
 };
 
 std::vector<match::AcquisitionDate> resolve_dates(const std::vector<std::string>& images,
@@ -73,15 +71,11 @@ json sidecar_json(const fs::path& sidecar, const std::vector<std::string>& image
   const json inputs = {{"images", listed},
                        {"dates_file", stored(opt.dates_file)},
                        {"pair_file", stored(opt.pair_file)}};
-  const json params = {{"pairs", opt.pair_file.empty() ? opt.pairs : "given"},
-                       {"max_days", o.max_days},
-                       {"min_matches", o.min_matches},
-                       {"screen", match::to_string(o.rule)},
-                       {"detector", "sift"},
-                       {"flann", {{"trees", 5}, {"checks", 50}}},
-                       {"ratio", o.matching.matching.ratio},
-                       {"mutual", o.matching.matching.mutual},
-                       {"ransac_px", o.matching.ransac->threshold_px}};
+  json params = match::pair_screen_options().params(o);
+  params["pairs"] = opt.pair_file.empty() ? opt.pairs : "given";
+  params["detector"] = "sift";
+  params["flann"] = {{"trees", 5}, {"checks", 50}};
+  params["mutual"] = o.matching.matching.mutual;
   const io::Provenance provenance = ctx.provenance();
   json doc = io::make_sidecar("pair_labels", provenance, inputs, params);
   json counts = {{"synchronic", 0}, {"diachronic", 0}, {"discarded", 0}};
@@ -93,12 +87,7 @@ json sidecar_json(const fs::path& sidecar, const std::vector<std::string>& image
 }
 
 int run(Options opt, const cli::Context& ctx) {
-  match::PairScreenOptions options;
-  options.max_days = opt.max_days;
-  options.min_matches = opt.min_matches;
-  options.rule = match::screen_rule_from_string(opt.screen);
-  options.matching.matching.ratio = opt.ratio;
-  options.matching.ransac->threshold_px = opt.ransac_px;
+  const match::PairScreenOptions& options = opt.screen;
 
   std::vector<std::string> images = opt.images;
   const auto pairs = resolve_pairs(images, opt);
@@ -117,7 +106,7 @@ int run(Options opt, const cli::Context& ctx) {
   if (!ctx.quiet())
     std::cerr << rows.size() << " pairs: " << doc["counts"]["synchronic"] << " synchronic, "
               << doc["counts"]["diachronic"] << " diachronic, " << doc["counts"]["discarded"]
-              << " discarded by the " << opt.screen << " screen\n";
+              << " discarded by the " << match::to_string(options.rule) << " screen\n";
   return 0;
 }
 
@@ -149,22 +138,6 @@ int main(int argc, char** argv) {
                  "CSV of pairs with the header left,right (implies --pairs given)");
   app.add_option("--dates", opt.dates_file,
                  "CSV image,datetime; overrides the dates found in the images");
-  app.add_option("--max-days", opt.max_days,
-                 "Circular day-of-year distance above which a pair is diachronic")
-      ->check(CLI::Range(0, 182))
-      ->capture_default_str();
-  app.add_option("--min-matches", opt.min_matches, "SIFT match count of the hard-pair screen")
-      ->check(CLI::NonNegativeNumber)
-      ->capture_default_str();
-  app.add_option("--screen", opt.screen,
-                 "test: synchronic >= min, diachronic < min; train: only diachronic < min; none")
-      ->check(CLI::IsMember({"test", "train", "none"}))
-      ->capture_default_str();
-  app.add_option("--ratio", opt.ratio, "Lowe ratio of the match count")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
-  app.add_option("--ransac", opt.ransac_px, "F-RANSAC threshold of the match count (px)")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  cli::add_options(app, match::pair_screen_options(), opt.screen);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

@@ -4,7 +4,9 @@
 #include <iostream>
 #include <sstream>
 
+#include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
+#include "diastereo/dsm/options.hpp"
 #include "diastereo/dsm/rasterize_dsm.hpp"
 #include "diastereo/dsm/sources.hpp"
 
@@ -15,10 +17,7 @@ using namespace diastereo;
 struct Options {
   dsm::RasterizeJob job;
   std::vector<std::string> inputs;
-  std::vector<double> bounds;
-  std::string aggregation = "max", sigma = "inf", fuse = "none", crs, t_srs;
-  std::string level = dsm::to_string(dsm::FusionOptions{}.level);
-  bool no_register = false;
+  std::string sigma = "inf", crs, t_srs;
 };
 
 // One positional argument = one pair; its clouds are separated by commas.
@@ -48,13 +47,7 @@ double parse_sigma(const std::string& text) {
 int run(Options& opt, const cli::Context& ctx) {
   dsm::RasterizeJob& job = opt.job;
   job.groups = groups_of(opt.inputs);
-  if (opt.bounds.size() == 4)
-    job.bounds = dsm::Bounds{opt.bounds[0], opt.bounds[1], opt.bounds[2], opt.bounds[3]};
-  job.accumulate.aggregation = dsm::parse_aggregation(opt.aggregation);
   job.accumulate.sigma = parse_sigma(opt.sigma);
-  job.fusion.method = dsm::parse_fusion(opt.fuse);
-  job.fusion.register_heights = !opt.no_register;
-  job.fusion.level = dsm::parse_level(opt.level);
   if (!opt.crs.empty()) job.crs_epsg = dsm::parse_epsg(opt.crs, "--crs");
   if (!opt.t_srs.empty()) job.t_srs_epsg = dsm::parse_epsg(opt.t_srs, "--t-srs");
   const auto progress = ctx.progress("rasterize-dsm");
@@ -82,15 +75,15 @@ int main(int argc, char** argv) {
        "the paper's evaluation), mean (s2p), median or min of the heights of the points falling "
        "in it; --radius spreads points to neighbouring cells, --sigma weights the mean by "
        "distance (plyflatten). Each positional argument is one stereo pair: separate several "
-       "clouds of the same pair (tiles) with commas; --fuse median rasterizes each pair on the "
+       "clouds of the same pair (tiles) with commas; --fusion median rasterizes each pair on the "
        "common grid, registers them in height (each pair's level fitted to the medians of every "
        "two pairs' differences, the fused DSM at the median of those levels) and takes the "
-       "per-cell median of the pairs; --fuse "
+       "per-cell median of the pairs; --fusion "
        "average_if_close also drops cells where the pairs spread more than --fusion-threshold "
        "(s2p). Writes a float32 GeoTIFF (NaN "
        "nodata) and the sidecar X.json.",
        "rasterize-dsm tri/cloud.json -o dsm.tif --resolution 0.5 --quicklook dsm.png\n"
-       "  rasterize-dsm p1/t1.ply,p1/t2.ply p2/t1.ply,p2/t2.ply -o dsm.tif --fuse median\n"
+       "  rasterize-dsm p1/t1.ply,p1/t2.ply p2/t1.ply,p2/t2.ply -o dsm.tif --fusion median\n"
        "  rasterize-dsm cloud.ply -o dsm.tif --like GT_DSM.tif --aggregation max --of COG"});
   Options opt;
   dsm::RasterizeJob& job = opt.job;
@@ -100,52 +93,20 @@ int main(int argc, char** argv) {
                  "separated by commas")
       ->required();
   app.add_option("-o,--out", job.output, "Output DSM GeoTIFF")->required();
-  app.add_option("--resolution", job.resolution, "Cell size in CRS units (ignored with --like)")
-      ->capture_default_str();
-  app.add_option("--bounds", opt.bounds,
-                 "Grid extent XMIN YMIN XMAX YMAX (moved outward to multiples of the resolution)")
-      ->expected(4);
-  app.add_option("--like", job.like, "Use this raster's grid and CRS")->check(CLI::ExistingFile);
-  app.add_option("--aggregation", opt.aggregation, "max, mean, median or min")
-      ->check(CLI::IsMember({"max", "mean", "median", "min"}))
-      ->capture_default_str();
-  app.add_option("--radius", job.accumulate.radius,
-                 "Also put each point in the (2R+1)^2 cells around its own")
-      ->capture_default_str();
+  cli::add_options(app, dsm::rasterize_options(), job);
   app.add_option("--sigma", opt.sigma,
                  "Gaussian weight of the mean, in CRS units (inf: equal weights)")
       ->capture_default_str();
-  app.add_option("--fuse", opt.fuse,
-                 "Fusion of the pairs: none (all clouds in one raster), median or "
-                 "average_if_close")
-      ->check(CLI::IsMember({"none", "median", "average_if_close"}))
-      ->capture_default_str();
-  app.add_option("--fusion-threshold", job.fusion.close_m,
-                 "average_if_close: the largest spread of the pairs kept, in metres")
-      ->capture_default_str();
-  app.add_option("--register-level", opt.level,
-                 "Level of the fused DSM: consensus (the median of the pairs' levels: no pair "
-                 "privileged), first (the first pair's) or mean (s2p: the pairs' mean)")
-      ->check(CLI::IsMember({"consensus", "first", "mean"}))
-      ->capture_default_str()
-      ->capture_default_str();
-  app.add_flag("--no-register", opt.no_register,
-               "Fuse the pairs as they are, without removing their height offsets");
   app.add_option("--pair-count", job.pair_count,
                  "With fusion: also write the number of pairs per cell (uint16 GeoTIFF)");
   app.add_option("--spread", job.spread,
                  "With fusion: also write the pairs' spread per cell (float32 GeoTIFF, m)");
-  app.add_option("--fill-holes", job.fill_holes,
-                 "Fill NaN holes of at most N cells from their lower rim (0: off)")
-      ->capture_default_str();
   app.add_option("--count", job.count, "Also write the number of points per cell (uint32 GeoTIFF)");
   app.add_option("--quicklook", job.quicklook,
                  "Also write a hillshaded colour PNG with scale bar and legend");
   app.add_option("--crs", opt.crs, "CRS of clouds whose PLY has no CRS comment (EPSG code)");
   app.add_option("--t-srs", opt.t_srs,
                  "Output CRS (EPSG code; default: --like's, else the first cloud's)");
-  app.add_option("--memory-limit-mb", job.memory_limit_mb, "Refuse to run above this (MiB)")
-      ->capture_default_str();
   tool.add_output_format(job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

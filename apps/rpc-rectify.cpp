@@ -2,7 +2,9 @@
 
 #include <iostream>
 
+#include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
+#include "diastereo/rectify/options.hpp"
 #include "diastereo/rectify/run.hpp"
 
 namespace {
@@ -52,9 +54,9 @@ int main(int argc, char** argv) {
        "virtual RPC matches give an affine epipolar geometry, rectifying similarities and a shear "
        "at the mean altitude; both images are mirrored if needed so that disparity grows with "
        "altitude. The pair is first surveyed: sparse matches over the ROI grown by "
-       "--survey-context (on a downsampled overview when large) are triangulated, and the heights "
+       "--survey-context-px (on a downsampled overview when large) are triangulated, and the heights "
        "of those in and around the ROI give its altitude range (quantiles --quantile, plus a "
-       "margin) and so its disparity range (minimum = --margin), and their vertical residuals "
+       "margin) and so its disparity range (minimum = --margin-px), and their vertical residuals "
        "the correction s = median(vL - vR). With fewer than --min-matches usable matches the "
        "range is --alt-range's or the RPC's whole one, loudly. Writes left.tif, right.tif, "
        "rect.json and survey.json into -o.",
@@ -72,42 +74,12 @@ int main(int argc, char** argv) {
   app.add_option("--right-rpc", opt.job.right_rpc, "RPC file of the right image");
   app.add_option("--roi", opt.roi, "ROI in left-image pixels: X Y W H (default: the overlap)")
       ->expected(4);
-  app.add_option("--roi-margin", opt.job.options.roi_margin_px, "Grow the ROI by this many pixels")
-      ->capture_default_str();
   app.add_option("--alt-range", opt.alt_range, "Altitude range MIN MAX (m, ellipsoidal)")
       ->expected(2);
   tool.add_dem(opt.job.dem,
                "the altitude range over the ROI (±100 m), and the survey's heights checked "
                "against it (survey.json dem_check)");
-  app.add_option("--margin", opt.job.options.margin_px,
-                 "Minimum disparity after the translation (px)")
-      ->capture_default_str();
-  app.add_option("--quantile", opt.job.options.quantile,
-                 "Quantile of the matches' heights taken on each side of the range")
-      ->capture_default_str();
-  app.add_option("--survey-context", opt.job.survey_context_px,
-                 "Survey the ROI grown by this many pixels (default: the ROI's larger side)");
-  app.add_option("--survey-max-pixels", opt.job.survey_max_pixels,
-                 "Match the survey on an overview of at most this many pixels")
-      ->capture_default_str();
-  app.add_option("--vertical-gate", opt.job.options.vertical_gate_px,
-                 "Drop matches this far from the median vL - vR (px)")
-      ->capture_default_str();
-  app.add_option("--min-matches", opt.job.options.min_matches,
-                 "Fewer usable matches: altitude-range fallback")
-      ->capture_default_str();
-  app.add_option("--matcher", opt.job.matcher, "sift, akaze or disk-lightglue")
-      ->check(CLI::IsMember({"sift", "akaze", "disk-lightglue"}))
-      ->capture_default_str();
-  app.add_option("--model", opt.job.model, "Learned matcher model file (disk-lightglue)");
-  app.add_option("--warp", opt.job.warp,
-                 "float (bicubic, NaN outside) or paper (bilinear, 0 outside, 8-bit)")
-      ->check(CLI::IsMember({"float", "paper"}))
-      ->capture_default_str();
-  app.add_flag("--extend-left", opt.job.options.extend_left,
-               "Widen the canvas to the left by d_max so every ROI pixel can be matched");
-  app.add_option("--virtual-grid", opt.job.options.virtual_grid, "Virtual RPC matches per axis")
-      ->capture_default_str();
+  cli::add_options(app, rectify::rectify_options(), opt.job);
   tool.add_output_format(opt.job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

@@ -5,7 +5,9 @@
 #include <iostream>
 #include <limits>
 
+#include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
+#include "diastereo/triangulate/options.hpp"
 #include "diastereo/triangulate/run.hpp"
 
 namespace {
@@ -15,7 +17,6 @@ using namespace diastereo;
 struct Options {
   triangulate::TriangulateJob job;
   std::vector<double> left_roi;
-  std::vector<double> filter;
   bool no_cloud = false, no_colours = false, keep_all = false;
 };
 
@@ -26,12 +27,6 @@ int run(Options& opt, const cli::Context& ctx) {
   if (opt.keep_all) job.options.max_epipolar_error_px = std::numeric_limits<double>::infinity();
   if (opt.left_roi.size() == 4)
     job.options.left_roi = Box{opt.left_roi[0], opt.left_roi[1], opt.left_roi[2], opt.left_roi[3]};
-  if (opt.filter.size() == 2) {
-    job.filter.radius_m = opt.filter[0];
-    job.filter.min_count = static_cast<int>(opt.filter[1]);
-    if (job.filter.min_count != opt.filter[1] || job.filter.min_count < 1)
-      throw_usage_error("--filter-3d: the count must be a whole number >= 1, got ", opt.filter[1]);
-  }
   const auto progress = ctx.progress("triangulate");
   const nlohmann::json doc =
       triangulate::run_triangulate(job, ctx.provenance(), ctx.execution(progress.get()));
@@ -55,7 +50,7 @@ int main(int argc, char** argv) {
        "pixel (u, v) with disparity d, the height along the left line of sight of "
        "p = H_left^-1(u, v) that best meets q = H_right^-1(u - d, v) (s2p's iterative "
        "linearisation, per-pixel convergence), then (lon, lat) = localize(p, h). Points farther "
-       "than --max-epipolar-error from their epipolar curve are dropped. Writes the heights in "
+       "than --max-epipolar-error-px from their epipolar curve are dropped. Writes the heights in "
        "the rectified-left grid (float32, metres above the WGS84 ellipsoid, NaN = none) with "
        "the sidecar X.json, the epipolar errors X.epipolar.tif, and a binary PLY cloud in the "
        "output CRS (UTM of the scene by default) coloured from the left image, with its "
@@ -83,30 +78,11 @@ int main(int argc, char** argv) {
   app.add_option("--left-grid", job.left_grid,
                  "Also write the heights resampled onto the left image grid of the ROI");
   app.add_option("--t-srs", job.t_srs, "Output CRS as EPSG:<code> (default: UTM of the ROI)");
-  app.add_option("--max-epipolar-error", job.options.max_epipolar_error_px,
-                 "Drop points farther than this from their epipolar curve (right-image px)")
-      ->capture_default_str();
   app.add_flag("--keep-all", opt.keep_all, "Keep every converged point (no epipolar threshold)");
-  app.add_option("--border-trim", job.options.border_trim,
-                 "Drop N px at every border of the disparity (the paper: 32)")
-      ->capture_default_str();
   app.add_option("--left-roi", opt.left_roi,
                  "Keep points whose rounded left pixel is in X Y W H (edges included)")
       ->expected(4);
-  app.add_option("--filter-3d", opt.filter,
-                 "Remove isolated points: RADIUS_M MIN_COUNT (s2p uses 5 50)")
-      ->expected(2);
-  app.add_option("--gsd", job.filter.gsd_m,
-                 "Ground distance between grid neighbours for --filter-3d (default: measured)");
-  app.add_option("--height-tolerance", job.options.solver.tolerance_m,
-                 "Stop the height iteration below this update (m)")
-      ->capture_default_str();
-  app.add_flag("--exact", job.options.exact,
-               "Solve every pixel through the RPCs (default: interpolate exact epipolar curves "
-               "of a 16-px lattice, ~30x faster, same heights to ~1e-4 m)");
-  app.add_option("--max-iterations", job.options.solver.max_iterations,
-                 "Height iterations per point at most")
-      ->capture_default_str();
+  cli::add_options(app, triangulate::triangulate_options(), job);
   tool.add_output_format(job.raster_format);
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(opt, ctx); });
 }

@@ -128,7 +128,7 @@ int main(int argc, char** argv) {
     job.groups = {{dir / "cloud.ply"}};
     job.output = dir / "dsm.tif";
     job.resolution = resolution;
-    job.accumulate.aggregation = dsm::parse_aggregation(aggregation);
+    job.accumulate.aggregation = dsm::aggregation_names().parse(aggregation);
     start = Clock::now();
     dsm::run_rasterize(job, {"rasterize_bench", "", "", ""});
     row((std::string("run_rasterize ") + aggregation + " (PLY->GeoTIFF)").c_str(), n,

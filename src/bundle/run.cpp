@@ -8,6 +8,7 @@
 #include <exception>
 #include <map>
 
+#include "diastereo/bundle/options.hpp"
 #include "diastereo/bundle/refine.hpp"
 #include "diastereo/core/error.hpp"
 #include "diastereo/core/progress.hpp"
@@ -39,9 +40,7 @@ void check_job(const BundleJob& job) {
   if (job.images.size() < 2)
     throw_usage_error("bundle adjustment needs two images or more, got ", job.images.size());
   if (job.output_dir.empty()) throw_usage_error("no output folder given (-o)");
-  if (job.max_keypoints < 16) throw_usage_error("--max-keypoints must be >= 16");
-  if (!(job.ratio > 0 && job.ratio <= 1)) throw_usage_error("--ratio must be in (0, 1]");
-  if (!(job.epipolar_band_px > 0)) throw_usage_error("--epipolar-band must be positive (px)");
+  bundle_options().validate(job);
   if (job.altitude_range && !((*job.altitude_range)[0] < (*job.altitude_range)[1]))
     throw_usage_error("the altitude range must be [min, max] with min < max");
 }
@@ -177,17 +176,14 @@ json job_inputs_json(const BundleJob& job) {
   return {{"images", images}};
 }
 
+// The table's options (bundle/options.hpp), with the region, the DEM and the heights tied.
 json job_params_json(const BundleJob& job) {
-  return {{"roi", job.roi ? window_json(*job.roi) : json(nullptr)},
-          {"dem", job.dem.empty() ? json(nullptr) : json(fs::absolute(job.dem.file).string())},
-          {"dem_vertical", job.dem.vertical},
-          {"altitude_range", job.altitude_range ? json(*job.altitude_range) : json(nullptr)},
-          {"max_keypoints", job.max_keypoints},
-          {"ratio", job.ratio},
-          {"epipolar_band_px", job.epipolar_band_px},
-          {"refine", job.refine},
-          {"min_outlier_px", job.solve.min_outlier_px},
-          {"min_tracks", job.solve.min_tracks}};
+  json params = bundle_options().params(job);
+  params["roi"] = job.roi ? window_json(*job.roi) : json(nullptr);
+  params["dem"] = job.dem.empty() ? json(nullptr) : json(fs::absolute(job.dem.file).string());
+  params["dem_vertical"] = job.dem.vertical;
+  params["altitude_range"] = job.altitude_range ? json(*job.altitude_range) : json(nullptr);
+  return params;
 }
 
 std::optional<BundleResult> reusable_result(const BundleJob& job) {

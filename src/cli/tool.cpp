@@ -4,6 +4,7 @@
 #include <gdal.h>
 #include <proj.h>
 
+#include <iomanip>
 #include <iostream>
 #include <new>
 #include <opencv2/core.hpp>
@@ -60,6 +61,14 @@ void configure_libraries(int threads) {
 }
 
 }  // namespace
+
+std::string disparity_summary(const nlohmann::json& doc, const std::string& detail) {
+  std::ostringstream out;
+  out << "disparity " << doc["size"][0] << "x" << doc["size"][1] << detail << ": " << std::fixed
+      << std::setprecision(1) << 100.0 * doc["valid_fraction"].get<double>() << "% valid, "
+      << std::setprecision(2) << doc["timings_s"]["total"].get<double>() << " s";
+  return out.str();
+}
 
 std::string tool_version() {
   return kVersion;
@@ -135,7 +144,7 @@ int Tool::run(int argc, char** argv, const std::function<int(const Context&)>& b
     // --help and --version arrive as "successful" parse errors and print to stdout.
     if (e.get_exit_code() == static_cast<int>(CLI::ExitCodes::Success)) return app_.exit(e);
     std::cerr << "error: " << e.what() << " (see " << info_.name << " --help)\n";
-    return 2;
+    return kExitUsage;
   }
   try {
     configure_libraries(threads_);
@@ -147,10 +156,10 @@ int Tool::run(int argc, char** argv, const std::function<int(const Context&)>& b
   } catch (const std::bad_alloc&) {
     std::cerr << "error: out of memory (try a smaller tile, a narrower range or "
                  "--memory-limit-mb)\n";
-    return 4;
+    return kExitResource;
   } catch (const std::exception& e) {
     std::cerr << "error: " << e.what() << '\n';
-    return 1;
+    return kExitOther;
   }
 }
 

@@ -4,12 +4,12 @@ namespace diastereo {
 
 int exit_code(ErrorKind kind) {
   switch (kind) {
-    case ErrorKind::Usage: return 2;
-    case ErrorKind::Input: return 3;
-    case ErrorKind::Resource: return 4;
-    case ErrorKind::Runtime: return 1;
+    case ErrorKind::Usage: return kExitUsage;
+    case ErrorKind::Input: return kExitInput;
+    case ErrorKind::Resource: return kExitResource;
+    case ErrorKind::Runtime: return kExitOther;
   }
-  return 1;
+  return kExitOther;
 }
 
 const char* to_string(ErrorKind kind) {

@@ -14,29 +14,20 @@ constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr int kMaxRadius = 100;
 }  // namespace
 
-Aggregation parse_aggregation(const std::string& name) {
-  if (name == "max") return Aggregation::Max;
-  if (name == "mean") return Aggregation::Mean;
-  if (name == "median") return Aggregation::Median;
-  if (name == "min") return Aggregation::Min;
-  throw_usage_error("unknown aggregation \"", name, "\"; expected max, mean, median or min");
-}
-
-const char* to_string(Aggregation aggregation) {
-  switch (aggregation) {
-    case Aggregation::Max: return "max";
-    case Aggregation::Mean: return "mean";
-    case Aggregation::Median: return "median";
-    case Aggregation::Min: return "min";
-  }
-  return "?";
+const NameTable<Aggregation>& aggregation_names() {
+  static const NameTable<Aggregation> names(
+      "aggregation", {{Aggregation::Max, "max"},
+                      {Aggregation::Mean, "mean"},
+                      {Aggregation::Median, "median"},
+                      {Aggregation::Min, "min"}});
+  return names;
 }
 
 void check_options(const AccumulateOptions& options) {
   if (options.radius < 0 || options.radius > kMaxRadius)
-    throw_usage_error("--radius must be from 0 to ", kMaxRadius, " cells, got ", options.radius);
+    throw_usage_error("radius must be from 0 to ", kMaxRadius, " cells, got ", options.radius);
   if (!(options.sigma > 0))
-    throw_usage_error("--sigma must be positive (or inf for equal weights), got ", options.sigma);
+    throw_usage_error("sigma must be positive (or inf for equal weights), got ", options.sigma);
 }
 
 std::size_t bytes_per_cell(const AccumulateOptions& options) {

@@ -122,41 +122,23 @@ float fuse_cell(std::vector<float>& values, const FusionOptions& options, float&
 
 }  // namespace
 
-Fusion parse_fusion(const std::string& name) {
-  if (name == "none") return Fusion::None;
-  if (name == "median") return Fusion::Median;
-  if (name == "average_if_close") return Fusion::AverageIfClose;
-  throw_usage_error("unknown fusion \"", name, "\"; expected none, median or average_if_close");
+const NameTable<Fusion>& fusion_names() {
+  static const NameTable<Fusion> names("fusion", {{Fusion::None, "none"},
+                                                  {Fusion::Median, "median"},
+                                                  {Fusion::AverageIfClose, "average_if_close"}});
+  return names;
 }
 
-const char* to_string(Fusion fusion) {
-  switch (fusion) {
-    case Fusion::Median: return "median";
-    case Fusion::AverageIfClose: return "average_if_close";
-    case Fusion::None: break;
-  }
-  return "none";
-}
-
-Level parse_level(const std::string& name) {
-  if (name == "consensus") return Level::Consensus;
-  if (name == "first") return Level::First;
-  if (name == "mean") return Level::Mean;
-  throw_usage_error("unknown registration level \"", name, "\"; expected consensus, first or mean");
-}
-
-const char* to_string(Level level) {
-  switch (level) {
-    case Level::First: return "first";
-    case Level::Mean: return "mean";
-    case Level::Consensus: break;
-  }
-  return "consensus";
+const NameTable<Level>& level_names() {
+  static const NameTable<Level> names(
+      "registration level",
+      {{Level::Consensus, "consensus"}, {Level::First, "first"}, {Level::Mean, "mean"}});
+  return names;
 }
 
 void check_options(const FusionOptions& options) {
   if (!(options.close_m > 0) || !std::isfinite(options.close_m))
-    throw_usage_error("the fusion threshold must be a positive number of metres, got ",
+    throw_usage_error("fusion_threshold must be a positive number of metres, got ",
                       options.close_m);
 }
 

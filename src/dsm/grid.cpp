@@ -17,7 +17,7 @@ namespace {
 
 void check_resolution(double resolution) {
   if (!(resolution > 0) || !std::isfinite(resolution))
-    throw_usage_error("--resolution must be a positive number, got ", resolution);
+    throw_usage_error("resolution must be a positive number, got ", resolution);
 }
 
 Grid make_grid(double x_min, double y_max, double resolution, double width, double height,
@@ -45,7 +45,7 @@ Grid grid_for_points(const Bounds& points, double r, int epsg) {
 Grid grid_for_box(const Bounds& box, double r, int epsg) {
   check_resolution(r);
   if (box.empty() || !(box.x_max > box.x_min) || !(box.y_max > box.y_min))
-    throw_usage_error("--bounds must be XMIN YMIN XMAX YMAX with XMIN < XMAX and YMIN < YMAX");
+    throw_usage_error("bounds must be XMIN YMIN XMAX YMAX with XMIN < XMAX and YMIN < YMAX");
   const double x0 = std::floor(box.x_min / r), x1 = std::ceil(box.x_max / r);
   const double y0 = std::floor(box.y_min / r), y1 = std::ceil(box.y_max / r);
   return make_grid(x0 * r, y1 * r, r, x1 - x0, y1 - y0, epsg);

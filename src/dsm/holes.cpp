@@ -96,7 +96,7 @@ void fill_hole(ImageF& dsm, const std::vector<int>& cells, std::vector<int>& ind
 }  // namespace
 
 std::size_t fill_small_holes(ImageF& dsm, int max_area) {
-  if (max_area < 0) throw_usage_error("--fill-holes must be >= 0, got ", max_area);
+  if (max_area < 0) throw_usage_error("fill_holes must be >= 0, got ", max_area);
   if (max_area == 0 || dsm.empty()) return 0;
   if (dsm.size() > static_cast<std::size_t>(std::numeric_limits<int>::max()))
     throw_usage_error("hole filling: the DSM has more than 2^31 cells");

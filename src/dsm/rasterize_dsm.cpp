@@ -7,6 +7,7 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/dsm/anchor.hpp"
 #include "diastereo/dsm/fuse.hpp"
+#include "diastereo/dsm/options.hpp"
 #include "diastereo/dsm/quicklook.hpp"
 #include "diastereo/dsm/sources.hpp"
 #include "diastereo/io/file.hpp"
@@ -56,12 +57,12 @@ void check_job(const RasterizeJob& job) {
   for (const auto& group : job.groups)
     if (group.empty()) throw_usage_error("an empty group of point clouds (check the commas)");
   if (job.output.empty()) throw_usage_error("no output DSM given (-o)");
-  if (job.bounds && !job.like.empty()) throw_usage_error("give --bounds or --like, not both");
-  if (!(job.resolution > 0) || !std::isfinite(job.resolution))
-    throw_usage_error("--resolution must be a positive number, got ", job.resolution);
+  if (job.bounds && !job.like.empty()) throw_usage_error("give bounds or like, not both");
+  rasterize_options().validate(job);
   if (std::ranges::find(io::output_formats(), job.raster_format.format) ==
       io::output_formats().end())
-    throw_usage_error("--of must be GTiff or COG, got ", job.raster_format.format);
+    throw_usage_error("format must be ", or_list(io::output_formats()), ", got ",
+                      job.raster_format.format);
   if (job.chunk_points == 0) throw_usage_error("the chunk size must be at least one point");
   check_options(job.accumulate);
   check_options(job.fusion);
@@ -240,31 +241,19 @@ json registration_json(const FusedDsm& fused) {
           {"agreement_after", agreement_json(fused.after)}};
 }
 
+// The table's options as they ran (dsm/options.hpp), with the grid they gave and the settings
+// the table does not hold.
 json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
-  json params = {
-      {"resolution", {grid.dx, grid.dy}},
-      {"grid_from", !job.like.empty() ? "like"
-                    : job.bounds      ? "bounds"
-                                      : "points"},
-      {"bounds",
-       job.bounds ? json{job.bounds->x_min, job.bounds->y_min, job.bounds->x_max, job.bounds->y_max}
-                  : json(nullptr)},
-      {"aggregation", to_string(job.accumulate.aggregation)},
-      {"radius", job.accumulate.radius},
-      {"sigma", std::isfinite(job.accumulate.sigma) ? json(job.accumulate.sigma) : json(nullptr)},
-      {"fuse", to_string(job.fusion.method)},
-      {"fusion_threshold_m", job.fusion.close_m},
-      {"register_heights", job.fusion.register_heights},
-      {"register_level", to_string(job.fusion.level)},
-      {"anchor_dem", job.anchor_dem.empty() ? json(nullptr) : json(job.anchor_dem.file.string())},
-      {"fill_holes", job.fill_holes},
-      {"crs", job.crs_epsg > 0 ? json(job.crs_epsg) : json(nullptr)},
-      {"t_srs", job.t_srs_epsg > 0 ? json(job.t_srs_epsg) : json(nullptr)},
-      {"format", job.raster_format.format},
-      {"creation_options", job.raster_format.creation_options},
-      {"memory_limit_mb", job.memory_limit_mb},
-      {"chunk_points", job.chunk_points},
-      {"threads", threads}};
+  json params = rasterize_options().params(job);
+  params["resolution"] = {grid.dx, grid.dy};
+  params["grid_from"] = !job.like.empty() ? "like" : job.bounds ? "bounds" : "points";
+  params["sigma"] = std::isfinite(job.accumulate.sigma) ? json(job.accumulate.sigma) : json(nullptr);
+  params["anchor_dem"] =
+      job.anchor_dem.empty() ? json(nullptr) : json(job.anchor_dem.file.string());
+  params["crs"] = job.crs_epsg > 0 ? json(job.crs_epsg) : json(nullptr);
+  params["t_srs"] = job.t_srs_epsg > 0 ? json(job.t_srs_epsg) : json(nullptr);
+  params["chunk_points"] = job.chunk_points;
+  params["threads"] = threads;
   return params;
 }
 

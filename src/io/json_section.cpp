@@ -27,6 +27,11 @@ const json& JsonSection::at(const char* key) {
   return doc_.at(key);
 }
 
+const json* JsonSection::find(const char* key) {
+  known_.insert(key);
+  return doc_.contains(key) ? &doc_.at(key) : nullptr;
+}
+
 JsonSection JsonSection::child(const char* key) {
   known_.insert(key);
   static const json empty = json::object();

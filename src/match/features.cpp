@@ -103,19 +103,12 @@ Features in_deterministic_order(Features raw, int max_keypoints) {
 
 }  // namespace
 
-const char* to_string(FeatureMethod method) {
-  switch (method) {
-    case FeatureMethod::Akaze: return "akaze";
-    case FeatureMethod::DiskLightGlue: return "disk-lightglue";
-    default: return "sift";
-  }
-}
-
-FeatureMethod feature_method_from_string(const std::string& name) {
-  if (name == "sift") return FeatureMethod::Sift;
-  if (name == "akaze") return FeatureMethod::Akaze;
-  if (name == "disk-lightglue") return FeatureMethod::DiskLightGlue;
-  throw_usage_error("unknown matcher '", name, "': expected sift, akaze or disk-lightglue");
+const NameTable<FeatureMethod>& feature_method_names() {
+  static const NameTable<FeatureMethod> names("matcher", {{FeatureMethod::Sift, "sift"},
+                                                          {FeatureMethod::Akaze, "akaze"},
+                                                          {FeatureMethod::DiskLightGlue,
+                                                           "disk-lightglue"}});
+  return names;
 }
 
 ImageF matching_band(const ImageF& image) {

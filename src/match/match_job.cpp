@@ -8,6 +8,7 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/match/draw.hpp"
 #include "diastereo/match/match_io.hpp"
+#include "diastereo/match/options.hpp"
 #include "diastereo/rpc/read.hpp"
 
 namespace diastereo::match {
@@ -17,15 +18,15 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 void check_job(const MatchJob& job) {
+  match_options().validate(job);
   const bool csv_name = match_format_for(job.output) == MatchFormat::Csv;
   if (job.csv && !csv_name)
-    throw_usage_error("--csv writes CSV, but -o ", job.output.string(), " does not end in .csv");
+    throw_usage_error("csv writes CSV, but the output ", job.output.string(), " does not end in .csv");
   if (!job.features.empty() && job.options.features.method != FeatureMethod::DiskLightGlue)
     throw_usage_error(
-        "--features writes the learned method's keypoints: it needs --method "
-        "disk-lightglue");
+        "features writes the learned method's keypoints: it needs method disk-lightglue");
   if (job.roi && (job.roi->width <= 0 || job.roi->height <= 0))
-    throw_usage_error("--roi X Y W H needs a positive width and height, got ", job.roi->width,
+    throw_usage_error("roi X Y W H needs a positive width and height, got ", job.roi->width,
                       " x ", job.roi->height);
 }
 
@@ -59,25 +60,21 @@ json window_json(const std::optional<Window>& w) {
   return w ? json{w->x, w->y, w->width, w->height} : json();
 }
 
+// The table's options as they ran (match/options.hpp), with the windows read and the settings
+// the tool does not offer.
 json params_json(const MatchJob& job, const MatchImage& l, const MatchImage& r) {
   const PairMatchOptions& o = job.options;
-  return {{"method", to_string(o.features.method)},
-          {"model", o.learned.model.empty() ? json() : json(o.learned.model)},
-          {"roi", window_json(o.features.roi)},
-          {"left_window",
-           window_json(Window{l.origin.x, l.origin.y, l.pixels.width(), l.pixels.height()})},
-          {"right_window",
-           window_json(Window{r.origin.x, r.origin.y, r.pixels.width(), r.pixels.height()})},
-          {"max_keypoints", o.features.max_keypoints},
-          {"ratio", o.matching.ratio},
-          {"mutual", o.matching.mutual},
-          {"flann", o.matching.flann},
-          {"flann_seed", o.matching.seed},
-          {"rpc_filter", o.rpc_filter},
-          {"rpc_band_px", o.rpc.band_px},
-          {"ransac_px", o.ransac ? json(o.ransac->threshold_px) : json()},
-          {"ransac_confidence", o.ransac ? json(o.ransac->confidence) : json()},
-          {"ransac_min_matches", o.ransac ? json(o.ransac->min_matches) : json()}};
+  json params = match_options().params(job);
+  params["model"] = o.learned.model.empty() ? json() : json(o.learned.model);
+  params["roi"] = window_json(o.features.roi);
+  params["left_window"] =
+      window_json(Window{l.origin.x, l.origin.y, l.pixels.width(), l.pixels.height()});
+  params["right_window"] =
+      window_json(Window{r.origin.x, r.origin.y, r.pixels.width(), r.pixels.height()});
+  params["flann_seed"] = o.matching.seed;
+  params["ransac_confidence"] = o.ransac ? json(o.ransac->confidence) : json();
+  params["ransac_min_matches"] = o.ransac ? json(o.ransac->min_matches) : json();
+  return params;
 }
 
 json features_json(const LearnedFeatures& f) {

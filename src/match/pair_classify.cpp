@@ -56,29 +56,18 @@ std::size_t index_of(const std::string& name, std::vector<std::string>& images) 
 
 }  // namespace
 
-const char* to_string(ScreenRule rule) {
-  switch (rule) {
-    case ScreenRule::Test: return "test";
-    case ScreenRule::Train: return "train";
-    case ScreenRule::None: return "none";
-  }
-  return "?";
+const NameTable<ScreenRule>& screen_rule_names() {
+  static const NameTable<ScreenRule> names(
+      "screen rule",
+      {{ScreenRule::Test, "test"}, {ScreenRule::Train, "train"}, {ScreenRule::None, "none"}});
+  return names;
 }
 
-ScreenRule screen_rule_from_string(const std::string& name) {
-  if (name == "test") return ScreenRule::Test;
-  if (name == "train") return ScreenRule::Train;
-  if (name == "none") return ScreenRule::None;
-  throw_usage_error("unknown screen rule '", name, "': expected test, train or none");
-}
-
-const char* to_string(PairLabel label) {
-  switch (label) {
-    case PairLabel::Synchronic: return "synchronic";
-    case PairLabel::Diachronic: return "diachronic";
-    case PairLabel::Discarded: return "discarded";
-  }
-  return "?";
+const NameTable<PairLabel>& pair_label_names() {
+  static const NameTable<PairLabel> names("pair label", {{PairLabel::Synchronic, "synchronic"},
+                                                         {PairLabel::Diachronic, "diachronic"},
+                                                         {PairLabel::Discarded, "discarded"}});
+  return names;
 }
 
 PairMatchOptions screening_match_options() {

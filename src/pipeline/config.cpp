@@ -3,12 +3,13 @@
 #include <cmath>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/dsm/options_json.hpp"
+#include "diastereo/dsm/options.hpp"
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/json_section.hpp"
-#include "diastereo/rectify/options_json.hpp"
-#include "diastereo/stereo/options_json.hpp"
-#include "diastereo/triangulate/options_json.hpp"
+#include "diastereo/io/options.hpp"
+#include "diastereo/rectify/options.hpp"
+#include "diastereo/stereo/options.hpp"
+#include "diastereo/triangulate/options.hpp"
 
 namespace diastereo::pipeline {
 namespace {
@@ -84,23 +85,16 @@ void parse_pairs(Section& top, Config& c) {
 void parse_matcher(Section s, Config::Matcher& m, const fs::path& base) {
   s.get("method", m.method);
   s.require(m.method == "sgm" || m.method == "monster", "method", "sgm or monster");
-  stereo::read_sgm_keys(s, m.sgm);
-  stereo::read_monster_keys(s, m.monster, base);
+  stereo::sgm_options().read(s, m.sgm);
+  stereo::monster_options().read(s, m.monster, base);
   s.require(m.method != "monster" || !m.monster.model.empty(), "model",
             "the model file (an export of scripts/export_monster.py) when method is monster");
   s.check_no_unknown_keys();
 }
 
-void parse_tiles(Section s, Config::Tiles& t) {
-  s.get("size", t.size);
-  s.require(t.size >= 64, "size", "at least 64 px");
-  s.get("margin", t.margin);
-  s.require(t.margin >= 0, "margin", ">= 0");
-  s.check_no_unknown_keys();
-}
 
 void parse_dsm(Section s, Config::Dsm& d, const fs::path& base) {
-  dsm::read_rasterize_keys(s, d.raster, base);
+  dsm::rasterize_options().read(s, d.raster, base);
   s.get("quicklook", d.quicklook);
   s.check_no_unknown_keys();
 }
@@ -118,15 +112,6 @@ void parse_dem(Section& top, Config& c, const fs::path& base) {
       io::check_dem_vertical(c.dem.vertical, c.source + ": /dem_vertical");
     c.dem.vertical = grid.string();
   }
-  top.get("dem_anchoring", c.dem_anchoring);
-  top.get("dem_sigma_m", c.dem_sigma_m);
-  top.require(c.dem_sigma_m > 0 && std::isfinite(c.dem_sigma_m), "dem_sigma_m", "positive (m)");
-  if (top.has("dem_tolerance_m") && !top.at("dem_tolerance_m").is_null()) {
-    double t = 0;
-    top.get("dem_tolerance_m", t);
-    top.require(t > 0 && std::isfinite(t), "dem_tolerance_m", "positive (m)");
-    c.dem_tolerance_m = t;
-  }
   if (c.dem.empty() && (!c.dem.vertical.empty() || c.dem_tolerance_m))
     top.fail("dem", "a DEM file when dem_vertical or dem_tolerance_m is given");
 }
@@ -138,7 +123,70 @@ void parse_section(Section s, Read read) {
   s.check_no_unknown_keys();
 }
 
+io::OptionTable<Config> make_config_options() {
+  io::OptionTable<Config> t;
+  t.field({.key = "synchronic_days",
+           .help = "Pairs whose dates are at most this many days apart (day of year) are "
+                   "synchronic",
+           .unit = "days",
+           .expected = "from 0 to 182"},
+          [](auto& c) -> auto& { return c.synchronic_days; },
+          [](double d) { return d >= 0 && d <= 182; });
+  t.field({.key = "dem_anchoring", .help = "Move the heights onto the DEM (with dem)"},
+          [](auto& c) -> auto& { return c.dem_anchoring; });
+  t.field({.key = "dem_sigma_m", .help = "The DEM's height accuracy (1 sigma)", .unit = "m",
+           .expected = "positive (m)"},
+          [](auto& c) -> auto& { return c.dem_sigma_m; },
+          [](double m) { return m > 0 && std::isfinite(m); });
+  t.custom({.key = "dem_tolerance_m",
+            .type = io::OptionType::Number,
+            .help = "A pair further than this from the DEM fails (null: 3 dem_sigma_m)",
+            .unit = "m",
+            .expected = "positive (m)",
+            .nullable = true},
+           [](const Config& c) { return c.dem_tolerance_m ? json(*c.dem_tolerance_m) : json(); },
+           [](Config& c, const json& v) {
+             c.dem_tolerance_m = v.is_null() ? std::nullopt : std::optional(v.get<double>());
+           },
+           [](const Config& c) {
+             return !c.dem_tolerance_m ||
+                    (*c.dem_tolerance_m > 0 && std::isfinite(*c.dem_tolerance_m));
+           });
+  t.field({.key = "bundle_adjust",
+           .help = "Tie the images' RPCs first (null: with 3+ images, or 2 and a DEM)"},
+          [](auto& c) -> auto& { return c.bundle_adjust; });
+  t.field({.key = "bundle_adjusted",
+           .help = "The images' RPCs are already tied (by bundle-adjust): skip the stage"},
+          [](auto& c) -> auto& { return c.bundle_adjusted; });
+  t.field({.key = "threads", .help = "Worker threads (0: all cores)", .expected = ">= 0"},
+          [](auto& c) -> auto& { return c.threads; }, [](int n) { return n >= 0; });
+  t.field({.key = "parallel_units", .help = "Units run at the same time", .expected = ">= 1"},
+          [](auto& c) -> auto& { return c.parallel_units; }, [](int n) { return n >= 1; });
+  return t;
+}
+
+io::OptionTable<Config::Tiles> make_tiles_options() {
+  io::OptionTable<Config::Tiles> t;
+  t.field({.key = "size", .help = "Target tile size in reference pixels", .unit = "px",
+           .expected = "at least 64 px"},
+          [](auto& t) -> auto& { return t.size; }, [](int s) { return s >= 64; });
+  t.field({.key = "margin", .help = "Extra context rectified and matched around each tile",
+           .unit = "px", .expected = ">= 0"},
+          [](auto& t) -> auto& { return t.margin; }, [](int m) { return m >= 0; });
+  return t;
+}
+
 }  // namespace
+
+const io::OptionTable<Config>& config_options() {
+  static const io::OptionTable<Config> table = make_config_options();
+  return table;
+}
+
+const io::OptionTable<Config::Tiles>& tiles_options() {
+  static const io::OptionTable<Config::Tiles> table = make_tiles_options();
+  return table;
+}
 
 Config parse_config(const json& doc, const fs::path& base_dir, const std::string& source) {
   Config c;
@@ -149,7 +197,6 @@ Config parse_config(const json& doc, const fs::path& base_dir, const std::string
   c.images = parse_images(top, base);
   parse_roi(top, c, base);
   parse_pairs(top, c);
-  top.get("synchronic_days", c.synchronic_days);
   top.numbers("altitude_range", c.altitude_range);
   if (c.altitude_range && !((*c.altitude_range)[0] < (*c.altitude_range)[1]))
     top.fail("altitude_range", "[min, max] with min < max");
@@ -158,26 +205,18 @@ Config parse_config(const json& doc, const fs::path& base_dir, const std::string
   // surface later as an out-of-memory refusal of the matcher.
   if (c.altitude_range && ((*c.altitude_range)[0] < -1000 || (*c.altitude_range)[1] > 10000))
     top.fail("altitude_range", "within [-1000, 10000] m above the ellipsoid");
+  config_options().read(top, c, base);
   parse_dem(top, c, base);
-  if (top.has("bundle_adjust") && !top.at("bundle_adjust").is_null()) {
-    bool on = false;
-    top.get("bundle_adjust", on);
-    c.bundle_adjust = on;
-  }
   parse_section(top.child("rectification"),
-                [&](Section& s) { rectify::read_rectify_keys(s, c.rectification, base); });
+                [&](Section& s) { rectify::rectify_options().read(s, c.rectification, base); });
   parse_matcher(top.child("matcher"), c.matcher, base);
-  parse_tiles(top.child("tiles"), c.tiles);
-  parse_section(top.child("triangulation"), [&](Section& s) {
-    triangulate::read_triangulation_keys(s, c.triangulation.options, c.triangulation.filter);
-  });
+  parse_section(top.child("tiles"),
+                [&](Section& s) { tiles_options().read(s, c.tiles); });
+  parse_section(top.child("triangulation"),
+                [&](Section& s) { triangulate::triangulate_options().read(s, c.triangulation); });
   parse_dsm(top.child("dsm"), c.dsm, base);
   top.path("output", c.output, base);
   if (!top.has("output")) c.output = (base / "out").lexically_normal();
-  top.get("threads", c.threads);
-  top.get("parallel_units", c.parallel_units);
-  if (c.parallel_units < 1) top.fail("parallel_units", ">= 1");
-  top.get("bundle_adjusted", c.bundle_adjusted);
   top.has("schema");  // the resolved config carries these two; they are accepted back
   top.has("comment");
   top.check_no_unknown_keys();
@@ -214,34 +253,32 @@ json to_json(const Config& c) {
     for (const auto& p : c.pair_list) pairs.push_back({p[0], p[1]});
   }
   json rectification = json::object(), matcher = {{"method", c.matcher.method}};
-  rectify::write_rectify_keys(c.rectification, rectification);
-  stereo::write_sgm_keys(c.matcher.sgm, matcher);
-  stereo::write_monster_keys(c.matcher.monster, matcher);
+  rectify::rectify_options().write(c.rectification, rectification);
+  stereo::sgm_options().write(c.matcher.sgm, matcher);
+  stereo::monster_options().write(c.matcher.monster, matcher);
   json triangulation = json::object(), dsm = {{"quicklook", c.dsm.quicklook}};
-  triangulate::write_triangulation_keys(c.triangulation.options, c.triangulation.filter,
-                                        triangulation);
-  dsm::write_rasterize_keys(c.dsm.raster, dsm);
-  return {{"schema", "diastereo.config"},
-          {"images", images},
-          {"roi", roi},
-          {"pairs", pairs},
-          {"synchronic_days", c.synchronic_days},
-          {"altitude_range", c.altitude_range ? json(*c.altitude_range) : json(nullptr)},
-          {"dem", io::optional_path_json(c.dem.file)},
-          {"dem_vertical", c.dem.vertical.empty() ? json(nullptr) : json(c.dem.vertical)},
-          {"dem_anchoring", c.dem_anchoring},
-          {"dem_sigma_m", c.dem_sigma_m},
-          {"dem_tolerance_m", c.dem.empty() ? json(nullptr) : json(c.dem_tolerance())},
-          {"bundle_adjust", c.bundle_adjust_on()},
-          {"bundle_adjusted", c.bundle_adjusted},
-          {"rectification", rectification},
-          {"matcher", matcher},
-          {"tiles", {{"size", c.tiles.size}, {"margin", c.tiles.margin}}},
-          {"triangulation", triangulation},
-          {"dsm", dsm},
-          {"output", c.output.string()},
-          {"threads", c.threads},
-          {"parallel_units", c.parallel_units}};
+  triangulate::triangulate_options().write(c.triangulation, triangulation);
+  dsm::rasterize_options().write(c.dsm.raster, dsm);
+  json tiles = json::object();
+  tiles_options().write(c.tiles, tiles);
+  json doc = {{"schema", "diastereo.config"},
+              {"images", images},
+              {"roi", roi},
+              {"pairs", pairs},
+              {"altitude_range", c.altitude_range ? json(*c.altitude_range) : json(nullptr)},
+              {"dem", io::optional_path_json(c.dem.file)},
+              {"dem_vertical", c.dem.vertical.empty() ? json(nullptr) : json(c.dem.vertical)},
+              {"rectification", rectification},
+              {"matcher", matcher},
+              {"tiles", tiles},
+              {"triangulation", triangulation},
+              {"dsm", dsm},
+              {"output", c.output.string()}};
+  config_options().write(c, doc);
+  // What the rules resolve to, so that a resolved config runs the same without them.
+  doc["dem_tolerance_m"] = c.dem.empty() ? json(nullptr) : json(c.dem_tolerance());
+  doc["bundle_adjust"] = c.bundle_adjust_on();
+  return doc;
 }
 
 }  // namespace diastereo::pipeline

@@ -127,6 +127,21 @@ std::vector<int> RunReport::failed() const {
   return out;
 }
 
+int RunReport::exit_code() const {
+  const std::vector<int> failures = failed();
+  if (failures.empty()) return 0;
+  int code = -1;
+  bool one_code = true;
+  for (const UnitReport& u : units) {
+    if (u.status != "failed") continue;
+    one_code = one_code && (code < 0 || code == u.exit_code);
+    code = u.exit_code;
+  }
+  const bool all_failed = failures.size() == units.size();
+  if (all_failed && (units.size() == 1 || one_code) && code > 0) return code;
+  return kExitPartial;
+}
+
 RunReport run_pipeline(const Config& config, const RunOptions& options,
                        const io::Provenance& provenance, const Execution& execution) {
   const Clock::time_point start = Clock::now();

@@ -230,7 +230,7 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
         !off.empty()) {
       report.status = "failed";
       report.error = off;
-      report.exit_code = 5;
+      report.exit_code = kExitPartial;
       write_record(plan, u, p, report, provenance);
       return report;
     }
@@ -248,7 +248,7 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
         report.status = "failed";
         report.error = "the tile fails its checks, also with the pair's whole altitude range: " +
                        check.summary();
-        report.exit_code = 5;
+        report.exit_code = kExitPartial;
       }
     }
     report.range_source = rectify::read_rectification(p.rect).rectification.range_source;
@@ -259,7 +259,7 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
   } catch (const std::exception& e) {
     report.status = "failed";
     report.error = e.what();
-    report.exit_code = 1;
+    report.exit_code = kExitOther;
   }
   write_record(plan, u, p, report, provenance);
   return report;

@@ -69,10 +69,6 @@ Rectification extended_left(Rectification r) {
 Rectification rectify_pair(const PairInputs& pair, const RectifyOptions& opt,
                            const PreliminaryWarp& warp_preliminary, const RectifiedMatcher& matcher,
                            const Execution& execution) {
-  if (!(opt.quantile >= 0 && opt.quantile < 0.5))
-    throw_usage_error("quantile must be in [0, 0.5), got ", opt.quantile);
-  if (!(opt.vertical_gate_px > 0))
-    throw_usage_error("vertical gate must be positive, got ", opt.vertical_gate_px);
   Progress& progress = execution.progress_sink();
   Rectification r = rpc_rectification(pair, opt);
   progress.update(0.1, "preliminary warp");

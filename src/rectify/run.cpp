@@ -7,6 +7,7 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/match/matcher.hpp"
 #include "diastereo/rectify/dem_range.hpp"
+#include "diastereo/rectify/options.hpp"
 #include "diastereo/rectify/warp.hpp"
 #include "diastereo/rpc/read.hpp"
 #include "diastereo/rpc/summary.hpp"
@@ -51,7 +52,7 @@ std::array<int, 2> image_size(const fs::path& path) {
 // (docs/design/dense-accuracy.md, "The survey's range").
 RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats& stats) {
   match::PairMatchOptions m;
-  m.features.method = match::feature_method_from_string(job.matcher);
+  m.features.method = match::feature_method_names().parse(job.matcher);
   m.learned.model = job.model.string();
   m.matching.row_band_px = job.row_band_px;
   m.ransac->threshold_px = 1.0;
@@ -87,24 +88,16 @@ void write_rectified(const fs::path& path, const ImageF& image, WarpMode mode,
   io::write_raster(path, bytes, w);
 }
 
+// The table's options as they ran (rectify/options.hpp), with the settings the tool does not
+// offer: the polarity probe, the range margin, the DEM and the tile's range rule.
 nlohmann::json params_json(const RectifyJob& job, const RectifyOptions& o) {
-  return {{"roi_margin_px", o.roi_margin_px},
-          {"virtual_grid", o.virtual_grid},
-          {"polarity_probe_m", o.polarity_probe_m},
-          {"margin_px", o.margin_px},
-          {"quantile", o.quantile},
-          {"vertical_gate_px", o.vertical_gate_px},
-          {"min_matches", o.min_matches},
-          {"range_margin", o.range_margin},
-          {"extend_left", o.extend_left},
-          {"matcher", job.matcher},
-          {"model", job.model.string()},
-          {"warp", job.warp},
-          {"row_band_px", job.row_band_px},
-          {"dem", job.dem.file.string()},
-          {"dem_vertical", job.dem.vertical},
-          {"survey_context_px", job.survey_context_px},
-          {"tile_range", job.tile_range == TileRange::Local ? "local" : "pair"}};
+  nlohmann::json params = rectify_options().params(job);
+  params["polarity_probe_m"] = o.polarity_probe_m;
+  params["range_margin"] = o.range_margin;
+  params["dem"] = job.dem.file.string();
+  params["dem_vertical"] = job.dem.vertical;
+  params["tile_range"] = job.tile_range == TileRange::Local ? "local" : "pair";
+  return params;
 }
 
 }  // namespace
@@ -178,6 +171,7 @@ Rectification rematched_tile(const PairInputs& pair, RectifyOptions options,
 
 RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenance,
                           const Execution& execution) {
+  rectify_options().validate(job);
   std::error_code ec;
   fs::create_directories(job.out_dir, ec);
   if (ec)
@@ -187,7 +181,7 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
   RectifyJob resolved = job;
   resolve_dem_range(resolved, pair);
   RectifyOptions& options = resolved.options;
-  const WarpMode mode = parse_warp_mode(job.warp);
+  const WarpMode mode = warp_mode_names().parse(job.warp);
   match::MatchStats stats;
   PairSurvey survey;
   if (job.survey) {
@@ -223,7 +217,7 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
                   job.raster_format);
   write_rectified(result.right_image, warp_file(job.right, r.h_right, r.width, r.height, mode),
                   mode, job.raster_format);
-  write_rectification(job.out_dir / "rect.json", result, params_json(job, options), provenance);
+  write_rectification(job.out_dir / "rect.json", result, params_json(resolved, options), provenance);
   return result;
 }
 

@@ -72,7 +72,7 @@ void write_rectification(const fs::path& sidecar_path, const RectifiedPair& p, c
   doc["rpc_epipolar_rms_px"] = r.rpc_epipolar_rms_px;
   doc["affine_fundamental"] = {r.fundamental.a, r.fundamental.b, r.fundamental.c, r.fundamental.d,
                                r.fundamental.e};
-  doc["warp"] = to_string(p.warp);
+  doc["warp"] = warp_mode_names().name(p.warp);
   io::write_sidecar(sidecar_path, doc);
 }
 
@@ -123,7 +123,7 @@ RectifiedPair read_rectification(const fs::path& path) {
   r.rpc_epipolar_rms_px = io::sidecar_field<double>(doc, "/rpc_epipolar_rms_px", path);
   const auto f = io::sidecar_field<std::array<double, 5>>(doc, "/affine_fundamental", path);
   r.fundamental = {f[0], f[1], f[2], f[3], f[4]};
-  p.warp = parse_warp_mode(io::sidecar_field<std::string>(doc, "/warp", path));
+  p.warp = warp_mode_names().parse(io::sidecar_field<std::string>(doc, "/warp", path));
   return p;
 }
 

@@ -72,14 +72,10 @@ ImageF to_byte_range(const ImageF& img) {
 
 }  // namespace
 
-WarpMode parse_warp_mode(const std::string& name) {
-  if (name == "float") return WarpMode::Float;
-  if (name == "paper") return WarpMode::Paper;
-  throw_usage_error("warp mode '", name, "': expected float or paper");
-}
-
-const char* to_string(WarpMode mode) {
-  return mode == WarpMode::Float ? "float" : "paper";
+const NameTable<WarpMode>& warp_mode_names() {
+  static const NameTable<WarpMode> names("warp mode",
+                                         {{WarpMode::Float, "float"}, {WarpMode::Paper, "paper"}});
+  return names;
 }
 
 ImageF warp_image(const ImageF& source, const Homography& source_to_canvas, int width, int height,

@@ -11,20 +11,11 @@
 
 namespace diastereo::stereo {
 
-Subpixel parse_subpixel(const std::string& name) {
-  if (name == "none") return Subpixel::None;
-  if (name == "vfit") return Subpixel::VFit;
-  if (name == "parabola") return Subpixel::Parabola;
-  throw_usage_error("unknown sub-pixel method '", name, "': expected none, vfit or parabola");
-}
-
-std::string to_string(Subpixel mode) {
-  switch (mode) {
-    case Subpixel::None: return "none";
-    case Subpixel::VFit: return "vfit";
-    case Subpixel::Parabola: return "parabola";
-  }
-  return "none";
+const NameTable<Subpixel>& subpixel_names() {
+  static const NameTable<Subpixel> names("sub-pixel method", {{Subpixel::None, "none"},
+                                                              {Subpixel::VFit, "vfit"},
+                                                              {Subpixel::Parabola, "parabola"}});
+  return names;
 }
 
 double subpixel_offset(Subpixel mode, double before, double centre, double after) {

@@ -8,6 +8,7 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/core/progress.hpp"
 #include "diastereo/stereo/filters.hpp"
+#include "diastereo/stereo/options.hpp"
 
 namespace diastereo::stereo {
 namespace {
@@ -87,35 +88,13 @@ void post_process(Selection& maps, const ImageU8& right_valid, const SgmOptions&
 
 }  // namespace
 
-bool parse_subpixel_from_costs(const std::string& name) {
-  if (name == "costs") return true;
-  if (name == "aggregate") return false;
-  throw_usage_error("unknown sub-pixel source '", name, "': expected costs or aggregate");
-}
-
-const char* subpixel_source_name(bool from_costs) {
-  return from_costs ? "costs" : "aggregate";
+const NameTable<bool>& subpixel_source_names() {
+  static const NameTable<bool> names("sub-pixel source", {{true, "costs"}, {false, "aggregate"}});
+  return names;
 }
 
 void check_options(const SgmOptions& o) {
-  check_census_window(o.census);
-  if (o.mgm && (o.mgm_neighbours < 2 || o.mgm_neighbours > 4))
-    throw_usage_error("--mgm-neighbours must be 2 to 4, got ", o.mgm_neighbours);
-  if (!(o.p1 >= 0) || !(o.p2 >= o.p1))
-    throw_usage_error("penalties need 0 <= P1 <= P2, got --p1 ", o.p1, " --p2 ", o.p2);
-  if (!(o.uniqueness > 0 && o.uniqueness <= 1))
-    throw_usage_error("--uniqueness must be in (0, 1] (1 turns it off), got ", o.uniqueness);
-  if (!(o.left_right_tau >= 0))
-    throw_usage_error("--lr-tau must be >= 0 px, got ", o.left_right_tau);
-  if (o.speckle_size < 0 || !(o.speckle_range >= 0))
-    throw_usage_error("--speckle-size and --speckle-range must be >= 0, got ", o.speckle_size,
-                      " and ", o.speckle_range);
-  if (!(o.rim_jump >= 0) || o.rim_reach < 0)
-    throw_usage_error("--rim-jump and --rim-reach must be >= 0, got ", o.rim_jump, " and ",
-                      o.rim_reach);
-  if (o.memory_limit_mb <= 0)
-    throw_usage_error("--memory-limit-mb must be > 0, got ", o.memory_limit_mb);
-  check_aggregation_options(aggregation_options(o), census_bits(o.census));
+  sgm_options().validate(o);
 }
 
 bool uses_overcount_fix(const SgmOptions& o) {

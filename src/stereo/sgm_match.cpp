@@ -7,6 +7,7 @@
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/rectify/sidecar.hpp"
+#include "diastereo/stereo/options.hpp"
 
 namespace diastereo::stereo {
 namespace fs = std::filesystem;
@@ -41,30 +42,17 @@ DisparityWindows make_windows(const SgmMatchJob& job, const rectify::Rectificati
                              d_min, d_max);
 }
 
+// The table's options as they ran (stereo/options.hpp), with what they resolve to.
 nlohmann::json params_json(const SgmOptions& o, int threads) {
   const AggregationOptions a = aggregation_options(o);
-  return {{"census", {o.census.width, o.census.height}},
-          {"paths", o.paths},
-          {"mgm", o.mgm},
-          {"mgm_neighbours", o.mgm ? o.mgm_neighbours : 1},
-          {"p1", o.p1},
-          {"p2", o.p2},
-          {"p1_cost_units", a.p1},
-          {"p2_cost_units", a.p2},
-          {"subpixel", to_string(o.subpixel)},
-          {"subpixel_from", subpixel_source_name(o.subpixel_from_costs)},
-          {"uniqueness", o.uniqueness},
-          {"left_right_check", o.left_right},
-          {"left_right_tau_px", o.left_right_tau},
-          {"median_3x3", o.median},
-          {"speckle_size", o.speckle_size},
-          {"speckle_range_px", o.speckle_range},
-          {"rim_jump_px", o.rim_jump},
-          {"rim_reach_px", o.rim_reach},
-          {"overcount_fix", uses_overcount_fix(o)},
-          {"memory_limit_mb", o.memory_limit_mb},
-          {"confidence", o.confidence},
-          {"threads", threads}};
+  nlohmann::json params = sgm_options().params(o);
+  params["mgm_neighbours"] = o.mgm ? o.mgm_neighbours : 1;
+  params["overcount_fix"] = uses_overcount_fix(o);
+  params["p1_cost_units"] = a.p1;
+  params["p2_cost_units"] = a.p2;
+  params["confidence"] = o.confidence;
+  params["threads"] = threads;
+  return params;
 }
 
 nlohmann::json statistics_json(const SgmStats& s) {

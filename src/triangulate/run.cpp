@@ -9,6 +9,7 @@
 #include "diastereo/io/ply.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/rectify/sidecar.hpp"
+#include "diastereo/triangulate/options.hpp"
 #include "diastereo/triangulate/products.hpp"
 
 namespace diastereo::triangulate {
@@ -97,23 +98,20 @@ nlohmann::json counts_json(const TriangulationCounts& c, std::int64_t filtered) 
           {"points", c.points - filtered}};
 }
 
+// The table's options as they ran (triangulate/options.hpp), with the CRS, the ROI, the GSD
+// measured for the filter and what the tool's other flags chose.
 nlohmann::json params_json(const TriangulateJob& job, int epsg, double gsd) {
   const TriangulationOptions& o = job.options;
-  nlohmann::json roi = nullptr;
-  if (o.left_roi) roi = {o.left_roi->x, o.left_roi->y, o.left_roi->width, o.left_roi->height};
-  return {{"crs", "EPSG:" + std::to_string(epsg)},
-          {"max_epipolar_error_px", std::isfinite(o.max_epipolar_error_px)
-                                        ? nlohmann::json(o.max_epipolar_error_px)
-                                        : nlohmann::json("inf")},
-          {"border_trim", o.border_trim},
-          {"left_roi", roi},
-          {"height_tolerance_m", o.solver.tolerance_m},
-          {"max_iterations", o.solver.max_iterations},
-          {"filter_radius_m", job.filter.radius_m},
-          {"filter_min_count", job.filter.min_count},
-          {"filter_gsd_m", gsd},
-          {"colours", job.colours},
-          {"solver", o.exact ? "exact" : "lattice"}};
+  nlohmann::json params = triangulate_options().params(job);
+  params["crs"] = "EPSG:" + std::to_string(epsg);
+  if (!std::isfinite(o.max_epipolar_error_px)) params["max_epipolar_error_px"] = "inf";
+  params["left_roi"] = o.left_roi ? nlohmann::json{o.left_roi->x, o.left_roi->y,
+                                                   o.left_roi->width, o.left_roi->height}
+                                  : nlohmann::json(nullptr);
+  params["gsd_m"] = gsd;
+  params["colours"] = job.colours;
+  params["solver"] = o.exact ? "exact" : "lattice";
+  return params;
 }
 
 void write_float(const fs::path& path, const ImageF& image, const TriangulateJob& job,
@@ -154,6 +152,7 @@ int parse_epsg(const std::string& crs) {
 
 nlohmann::json run_triangulate(const TriangulateJob& job, const io::Provenance& provenance,
                                const Execution& execution) {
+  triangulate_options().validate(job);
   const Clock::time_point start = Clock::now();
   const fs::path cloud = job.cloud.empty() ? cloud_path_for(job.output) : job.cloud;
   check_no_collision(job, cloud);

@@ -11,6 +11,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/crs.hpp"
+#include "diastereo/triangulate/options.hpp"
 #include "epipolar_grid.hpp"
 
 namespace diastereo::triangulate {
@@ -118,12 +119,12 @@ class RowTriangulator {
   std::optional<io::CrsTransform> to_crs_;  // PROJ objects are not shared between threads
 };
 
+// The checks of the option table (triangulate/options.hpp), for callers that hold the options
+// alone.
 void check_options(const TriangulationOptions& o) {
-  if (o.border_trim < 0) throw_usage_error("--border-trim must be >= 0, got ", o.border_trim);
-  if (!(o.max_epipolar_error_px > 0))
-    throw_usage_error("--max-epipolar-error must be > 0 px, got ", o.max_epipolar_error_px);
-  if (o.solver.max_iterations < 1 || !(o.solver.tolerance_m > 0))
-    throw_usage_error("the height iteration needs max_iterations >= 1 and a tolerance > 0");
+  TriangulateJob job;
+  job.options = o;
+  triangulate_options().validate(job);
 }
 
 // The heights the lattice must span: exact solutions on a sparse sample of the pixels, widened

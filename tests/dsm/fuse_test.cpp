@@ -118,9 +118,9 @@ TEST(FusePairs, PairsWithTooFewCommonCellsStayUnregistered) {
   EXPECT_EQ(fused.offsets[1].common_cells, 5u);
   EXPECT_EQ(fused.offset_added_m, 0);
   EXPECT_FLOAT_EQ(fused.dsm(10, 10), 7.f);
-  EXPECT_EQ(parse_fusion("average_if_close"), Fusion::AverageIfClose);
+  EXPECT_EQ(fusion_names().parse("average_if_close"), Fusion::AverageIfClose);
   EXPECT_STREQ(to_string(Fusion::AverageIfClose), "average_if_close");
-  EXPECT_EQ(test::error_from([] { parse_fusion("mean"); }).kind(), ErrorKind::Usage);
+  EXPECT_EQ(test::error_from([] { fusion_names().parse("mean"); }).kind(), ErrorKind::Usage);
 }
 
 ImageF square(int size, float value) {

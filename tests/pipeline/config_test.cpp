@@ -163,7 +163,7 @@ TEST(PipelineConfig, NamesAreCheckedByTheStageThatOwnsThem) {
                          {"dsm", {{"aggregation", "median"}, {"fusion", "none"}}}}));
 }
 
-// Each stage's own keys (options_json.hpp) are checked at load and reported at their pointer.
+// Each stage's own keys (its option table, options.hpp) are checked at load and reported at their pointer.
 TEST(PipelineConfig, StagesCheckTheirOwnKeysAtLoad) {
   const auto error_at = [](const char* section, json keys) {
     return error_of({{"images", {"a", "b"}}, {section, std::move(keys)}});
@@ -178,8 +178,10 @@ TEST(PipelineConfig, StagesCheckTheirOwnKeysAtLoad) {
             std::string::npos);
   EXPECT_NE(error_at("triangulation", {{"filter_3d", {0, 4}}}).find("/triangulation/filter_3d"),
             std::string::npos);
-  EXPECT_NE(error_at("matcher", {{"census", {4, 5}}}).find("/matcher must be SGM options"),
+  EXPECT_NE(error_at("matcher", {{"census", {4, 5}}}).find("/matcher/census must be odd sizes"),
             std::string::npos);
+  // A check across keys is reported at the section, naming the keys.
+  EXPECT_NE(error_at("matcher", {{"p1", 40}, {"p2", 30}}).find("p1 <= p2"), std::string::npos);
   // Numbers beyond an int are refused, not cast (undefined for 1e18) or wrapped into a valid
   // looking value (2^32 + 8 paths would wrap to 8): found by the config fuzzer.
   EXPECT_NE(error_at("matcher", {{"census", {5, 1111111111111111115ll}}})

@@ -283,8 +283,8 @@ TEST(Subpixel, FitsAreExactOnTheirOwnShapes) {
   EXPECT_NEAR(subpixel_offset(Subpixel::Parabola, p(-1), p(0), p(1)), -0.2, 1e-12);
   EXPECT_EQ(subpixel_offset(Subpixel::VFit, 3, 3, 3), 0.0);
   EXPECT_EQ(subpixel_offset(Subpixel::None, 5, 0, 1), 0.0);
-  EXPECT_EQ(parse_subpixel("parabola"), Subpixel::Parabola);
-  EXPECT_THROW(parse_subpixel("cubic"), Error);
+  EXPECT_EQ(subpixel_names().parse("parabola"), Subpixel::Parabola);
+  EXPECT_THROW(subpixel_names().parse("cubic"), Error);
 }
 
 }  // namespace

@@ -66,6 +66,10 @@ class Tool {
   int threads_ = 0;
 };
 
+// The status line of a disparity sidecar (sgm-match, monster-infer): "disparity WxH<detail>:
+// V% valid, T s".
+std::string disparity_summary(const nlohmann::json& sidecar, const std::string& detail);
+
 // Tool version, git sha and the versions of GDAL, PROJ, OpenCV and LibTorch.
 std::string version_text(const std::string& tool_name);
 std::string tool_version();

@@ -17,6 +17,14 @@ enum class ErrorKind {
   Runtime,   // anything else that went wrong while working: exit 1
 };
 
+// The process statuses of docs/architecture.md §7, decided here alone: the executables' single
+// catch (cli::Tool::run), the pipeline's unit records and the driver all take them from this.
+inline constexpr int kExitOther = 1;     // anything else that went wrong
+inline constexpr int kExitUsage = 2;     // ErrorKind::Usage
+inline constexpr int kExitInput = 3;     // ErrorKind::Input
+inline constexpr int kExitResource = 4;  // ErrorKind::Resource, and std::bad_alloc
+inline constexpr int kExitPartial = 5;   // some units of a run failed, the others are kept
+
 int exit_code(ErrorKind kind);
 const char* to_string(ErrorKind kind);
 

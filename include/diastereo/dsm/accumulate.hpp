@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "diastereo/core/image.hpp"
+#include "diastereo/core/names.hpp"
 #include "diastereo/dsm/grid.hpp"
 
 namespace diastereo::dsm {
@@ -16,8 +17,8 @@ namespace diastereo::dsm {
 // max: the paper's evaluation and s2p-hd (a z-buffer: the highest surface wins); mean: s2p
 // (Gaussian-weighted when sigma is finite); median and min: unweighted, like max.
 enum class Aggregation { Max, Mean, Median, Min };
-Aggregation parse_aggregation(const std::string& name);  // Error(Usage) for an unknown name
-const char* to_string(Aggregation aggregation);
+const NameTable<Aggregation>& aggregation_names();  // max, mean, median, min
+inline const char* to_string(Aggregation a) { return aggregation_names().name(a).c_str(); }
 
 struct AccumulateOptions {
   Aggregation aggregation = Aggregation::Max;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "diastereo/core/image.hpp"
+#include "diastereo/core/names.hpp"
 
 namespace diastereo::dsm {
 
@@ -15,15 +16,15 @@ namespace diastereo::dsm {
 // the pair DSMs; average_if_close: that median where the pairs' spread is at most
 // `close_m`, else no data (s2p's fusion_operator).
 enum class Fusion { None, Median, AverageIfClose };
-Fusion parse_fusion(const std::string& name);  // Error(Usage) naming the choices otherwise
-const char* to_string(Fusion fusion);
+const NameTable<Fusion>& fusion_names();  // none, median, average_if_close
+inline const char* to_string(Fusion f) { return fusion_names().name(f).c_str(); }
 // The level of the fused DSM (docs/design/multi-pair-fusion.md §2): the median of the pairs'
 // levels (Consensus, the default: no pair is privileged, listing the images in another order
 // does not move it, and one odd pair of three or more cannot drag it), pair 0's (First) or the
 // pairs' mean (Mean: s2p adds the mean offset back).
 enum class Level { Consensus, First, Mean };
-Level parse_level(const std::string& name);  // "consensus", "first" or "mean"; Error(Usage)
-const char* to_string(Level level);
+const NameTable<Level>& level_names();  // consensus, first, mean
+inline const char* to_string(Level l) { return level_names().name(l).c_str(); }
 
 struct FusionOptions {
   Fusion method = Fusion::None;

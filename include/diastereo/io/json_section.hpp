@@ -39,6 +39,8 @@ class JsonSection {
   template <std::size_t N>
   void integers(const char* key, std::optional<std::array<int, N>>& out);
   const nlohmann::json& at(const char* key);
+  // The key's value, null included, or nullptr when absent; marks it as known.
+  const nlohmann::json* find(const char* key);
   // The sub-object at `key` (an empty one when absent or null).
   JsonSection child(const char* key);
 

@@ -9,6 +9,7 @@
 
 #include "diastereo/core/geometry.hpp"
 #include "diastereo/core/image.hpp"
+#include "diastereo/core/names.hpp"
 
 namespace diastereo::match {
 
@@ -16,9 +17,11 @@ namespace diastereo::match {
 // keypoints and matches both come from networks (match_pair runs it; detect_features does not).
 enum class FeatureMethod { Sift, Akaze, DiskLightGlue };
 
-const char* to_string(FeatureMethod method);  // "sift", "akaze", "disk-lightglue"
+const NameTable<FeatureMethod>& feature_method_names();  // sift, akaze, disk-lightglue
+inline const char* to_string(FeatureMethod method) {
+  return feature_method_names().name(method).c_str();
+}
 // Error(Usage) naming the accepted values for anything else.
-FeatureMethod feature_method_from_string(const std::string& name);
 
 struct FeatureOptions {
   FeatureMethod method = FeatureMethod::Sift;

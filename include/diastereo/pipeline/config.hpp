@@ -12,11 +12,11 @@
 
 #include "diastereo/dsm/rasterize_dsm.hpp"
 #include "diastereo/io/dem.hpp"
+#include "diastereo/io/options.hpp"
 #include "diastereo/rectify/run.hpp"
 #include "diastereo/stereo/monster_infer.hpp"
 #include "diastereo/stereo/sgm.hpp"
-#include "diastereo/triangulate/isolated_points.hpp"
-#include "diastereo/triangulate/triangulate.hpp"
+#include "diastereo/triangulate/run.hpp"
 
 namespace diastereo::pipeline {
 
@@ -79,10 +79,9 @@ struct Config {
     int margin = 32;  // extra context rectified and matched around each tile
   } tiles;
 
-  struct Triangulation {  // triangulate::read_triangulation_keys
-    triangulate::TriangulationOptions options;
-    triangulate::IsolatedPointFilter filter;
-  } triangulation;
+  // The job every tile's triangulation starts from: its options and isolated-point filter, read
+  // through triangulate::triangulate_options().
+  triangulate::TriangulateJob triangulation;
 
   struct Dsm {
     // dsm::read_rasterize_keys. Three defaults are the pipeline's own, measured: the points
@@ -108,6 +107,12 @@ struct Config {
   int threads = 0;         // 0: all cores
   int parallel_units = 1;  // units run at the same time (threads are shared among them)
 };
+
+// The config's own top-level options (synchronic_days, the DEM's settings, bundle_adjust,
+// threads, parallel_units) and the tiles section, declared once each (io/options.hpp); every
+// stage's section has its stage's table.
+const io::OptionTable<Config>& config_options();
+const io::OptionTable<Config::Tiles>& tiles_options();
 
 // Parses a config document; relative paths are resolved against `base_dir`. Error(Input) naming
 // `source` and the key for unknown keys, wrong types or impossible values.

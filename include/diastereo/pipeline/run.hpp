@@ -91,6 +91,10 @@ struct RunReport {
   std::vector<UnitReport> units;
   MergeReport merge;
   std::vector<int> failed() const;
+  // The run's exit status (docs/architecture.md §7): 0 when every unit succeeded; a run whose
+  // every unit failed for one kind of reason (a single unit, or all with the same code) is that
+  // reason's code; otherwise kExitPartial.
+  int exit_code() const;
 };
 
 // Plans (writing plan.json and config.resolved.json), runs the units `config.parallel_units`

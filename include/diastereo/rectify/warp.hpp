@@ -15,12 +15,12 @@
 #include "diastereo/core/execution.hpp"
 #include "diastereo/core/homography.hpp"
 #include "diastereo/core/image.hpp"
+#include "diastereo/core/names.hpp"
 
 namespace diastereo::rectify {
 
 enum class WarpMode { Float, Paper };
-WarpMode parse_warp_mode(const std::string& name);  // "float" or "paper"
-const char* to_string(WarpMode mode);
+const NameTable<WarpMode>& warp_mode_names();  // float, paper
 
 // `source_to_canvas` maps source pixel coordinates to canvas coordinates.
 ImageF warp_image(const ImageF& source, const Homography& source_to_canvas, int width, int height,

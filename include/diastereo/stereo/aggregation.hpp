@@ -36,8 +36,8 @@ struct AggregationOptions {
   bool byte_storage = true;
   // Each pass's own argmin per pixel (AggregatedVolume::pass_best), from which the selection
   // counts the passes that agree with its choice (the confidence raster). It is a search over
-  // the slots per pass and pixel, 15–18 % of the aggregation's time (docs/sgm-match.md,
-  // "Speed"); false leaves pass_best empty.
+  // the slots per pass and pixel, 15–18 % of the aggregation's time (docs/design/sgm-speed.md);
+  // false leaves pass_best empty.
   bool pass_argmins = true;
 };
 

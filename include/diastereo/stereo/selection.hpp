@@ -9,6 +9,7 @@
 
 #include "diastereo/core/execution.hpp"
 #include "diastereo/core/image.hpp"
+#include "diastereo/core/names.hpp"
 #include "diastereo/stereo/aggregation.hpp"
 #include "diastereo/stereo/cost_volume.hpp"
 
@@ -19,8 +20,8 @@ enum class Subpixel {
   VFit,      // symmetric "V" through S(d − 1), S(d), S(d + 1) (s2p's vfit)
   Parabola,  // parabola through the same three values (libSGM, OpenCV)
 };
-Subpixel parse_subpixel(const std::string& name);  // "none", "vfit", "parabola"; else Usage
-std::string to_string(Subpixel mode);
+const NameTable<Subpixel>& subpixel_names();  // none, vfit, parabola
+inline const std::string& to_string(Subpixel mode) { return subpixel_names().name(mode); }
 
 // The offset in [−0.5, 0.5] of the minimum from the middle sample, given the costs at d − 1,
 // d and d + 1 with `centre` the lowest. 0 when the three are flat.

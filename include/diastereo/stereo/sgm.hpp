@@ -57,12 +57,11 @@ struct SgmOptions {
   bool confidence = true;
 };
 
-// Error(Usage) for any option out of range.
+// Error(Usage) for any option out of range: the checks of stereo/options.hpp's table.
 void check_options(const SgmOptions& options);
 
-// The names of where the sub-pixel fit is made: "costs" or "aggregate" (Error(Usage) else).
-bool parse_subpixel_from_costs(const std::string& name);
-const char* subpixel_source_name(bool from_costs);
+// Where the sub-pixel fit is made: "costs" (true) or "aggregate" (false).
+const NameTable<bool>& subpixel_source_names();
 
 // The overcount fix the options resolve to.
 bool uses_overcount_fix(const SgmOptions& options);

@@ -1,0 +1,65 @@
+#include "diastereo/io/options.hpp"
+
+#include <algorithm>
+#include <cstdint>
+#include <limits>
+
+namespace diastereo::io {
+namespace {
+
+using nlohmann::json;
+
+bool fits_int(const json& v) {
+  if (!v.is_number_integer()) return false;
+  if (v.is_number_unsigned()) return v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<int>::max());
+  const std::int64_t i = v.get<std::int64_t>();
+  return i >= std::numeric_limits<int>::min() && i <= std::numeric_limits<int>::max();
+}
+
+bool is_list_of(const json& v, int count, bool (*element)(const json&)) {
+  if (!v.is_array() || (count > 0 && static_cast<int>(v.size()) != count)) return false;
+  return std::all_of(v.begin(), v.end(), element);
+}
+
+std::string list_of(int count, const char* what) {
+  return count > 0 ? "a list of " + std::to_string(count) + " " + what
+                   : std::string("a list of ") + what;
+}
+
+}  // namespace
+
+std::string OptionSpec::flag() const {
+  std::string f = "--" + key;
+  std::replace(f.begin(), f.end(), '_', '-');
+  return f;
+}
+
+std::string type_mismatch(const OptionSpec& spec, const json& v) {
+  if (v.is_null()) return spec.nullable || spec.type == OptionType::Path ? "" : "not null";
+  switch (spec.type) {
+    case OptionType::Bool: return v.is_boolean() ? "" : "true or false";
+    case OptionType::MaybeBool: return v.is_boolean() ? "" : "true, false or null";
+    case OptionType::Integer:
+      if (!v.is_number_integer()) return "an integer";
+      return fits_int(v) ? "" : "an integer from " + std::to_string(std::numeric_limits<int>::min()) +
+                                    " to " + std::to_string(std::numeric_limits<int>::max());
+    case OptionType::Number: return v.is_number() ? "" : "a number";
+    case OptionType::Text:
+    case OptionType::Path: return v.is_string() ? "" : "a string";
+    case OptionType::Name:
+      return v.is_string() && std::find(spec.names.begin(), spec.names.end(),
+                                        v.get<std::string>()) != spec.names.end()
+                 ? ""
+                 : or_list(spec.names);
+    case OptionType::Integers: return is_list_of(v, spec.count, fits_int) ? "" : list_of(spec.count, "integers");
+    case OptionType::Numbers:
+      return is_list_of(v, spec.count, [](const json& e) { return e.is_number(); })
+                 ? ""
+                 : list_of(spec.count, "numbers");
+    case OptionType::Texts:
+      return is_list_of(v, 0, [](const json& e) { return e.is_string(); }) ? "" : "a list of strings";
+  }
+  return "a value of another type";
+}
+
+}  // namespace diastereo::io
