@@ -44,7 +44,8 @@ int run_failures(const pipeline::RunReport& report) {
   for (const pipeline::UnitReport& u : report.units)
     if (u.status == "failed" && shown++ < 3)
       std::cerr << "error: unit " << u.index << " (" << u.dir << "): " << u.error << '\n';
-  if (failed.size() < report.units.size() || report.units.size() > 1) report_failures(failed, nullptr);
+  if (failed.size() < report.units.size() || report.units.size() > 1)
+    report_failures(failed, nullptr);
   return report.exit_code();
 }
 

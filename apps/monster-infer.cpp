@@ -6,8 +6,8 @@
 
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
-#include "diastereo/stereo/options.hpp"
 #include "diastereo/stereo/monster_infer.hpp"
+#include "diastereo/stereo/options.hpp"
 
 namespace {
 

@@ -3,8 +3,8 @@
 namespace diastereo::cli {
 namespace {
 
-using nlohmann::json;
 using io::OptionType;
+using nlohmann::json;
 
 std::string flag_names(const io::OptionSpec& spec) {
   std::string names = spec.flag();
@@ -74,7 +74,8 @@ std::string default_text(const json& current) {
   if (current.is_string()) return current.get<std::string>();
   if (current.is_array()) {
     std::string text;
-    for (const json& v : current) text += (text.empty() ? "" : " ") + (v.is_string() ? v.get<std::string>() : v.dump());
+    for (const json& v : current)
+      text += (text.empty() ? "" : " ") + (v.is_string() ? v.get<std::string>() : v.dump());
     return text;
   }
   return current.dump();
@@ -90,11 +91,13 @@ void add_option_row(CLI::App& app, const io::OptionSpec& spec, const json& curre
     if (!wrong.empty() && !what_it_must_be(spec).empty()) wrong = what_it_must_be(spec);
     if (wrong.empty()) wrong = assign(value);
     if (!wrong.empty())
-      throw CLI::ValidationError(flag, "must be " + wrong + ", got " +
-                                           (value.is_string() ? value.get<std::string>() : value.dump()));
+      throw CLI::ValidationError(flag,
+                                 "must be " + wrong + ", got " +
+                                     (value.is_string() ? value.get<std::string>() : value.dump()));
   };
   if (spec.type == OptionType::Bool) {
-    const std::string on = current == json(true) ? " (default: on; --no-" + flag.substr(2) + " turns it off)" : "";
+    const std::string on =
+        current == json(true) ? " (default: on; --no-" + flag.substr(2) + " turns it off)" : "";
     app.add_flag_function(
         flag_names(spec), [take](std::int64_t count) { take(json(count > 0)); },
         help_of(spec) + on);

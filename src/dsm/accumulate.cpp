@@ -15,11 +15,10 @@ constexpr int kMaxRadius = 100;
 }  // namespace
 
 const NameTable<Aggregation>& aggregation_names() {
-  static const NameTable<Aggregation> names(
-      "aggregation", {{Aggregation::Max, "max"},
-                      {Aggregation::Mean, "mean"},
-                      {Aggregation::Median, "median"},
-                      {Aggregation::Min, "min"}});
+  static const NameTable<Aggregation> names("aggregation", {{Aggregation::Max, "max"},
+                                                            {Aggregation::Mean, "mean"},
+                                                            {Aggregation::Median, "median"},
+                                                            {Aggregation::Min, "min"}});
   return names;
 }
 

@@ -11,7 +11,8 @@ using nlohmann::json;
 
 bool fits_int(const json& v) {
   if (!v.is_number_integer()) return false;
-  if (v.is_number_unsigned()) return v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<int>::max());
+  if (v.is_number_unsigned())
+    return v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<int>::max());
   const std::int64_t i = v.get<std::int64_t>();
   return i >= std::numeric_limits<int>::min() && i <= std::numeric_limits<int>::max();
 }
@@ -41,8 +42,9 @@ std::string type_mismatch(const OptionSpec& spec, const json& v) {
     case OptionType::MaybeBool: return v.is_boolean() ? "" : "true, false or null";
     case OptionType::Integer:
       if (!v.is_number_integer()) return "an integer";
-      return fits_int(v) ? "" : "an integer from " + std::to_string(std::numeric_limits<int>::min()) +
-                                    " to " + std::to_string(std::numeric_limits<int>::max());
+      return fits_int(v) ? ""
+                         : "an integer from " + std::to_string(std::numeric_limits<int>::min()) +
+                               " to " + std::to_string(std::numeric_limits<int>::max());
     case OptionType::Number: return v.is_number() ? "" : "a number";
     case OptionType::Text:
     case OptionType::Path: return v.is_string() ? "" : "a string";
@@ -51,13 +53,15 @@ std::string type_mismatch(const OptionSpec& spec, const json& v) {
                                         v.get<std::string>()) != spec.names.end()
                  ? ""
                  : or_list(spec.names);
-    case OptionType::Integers: return is_list_of(v, spec.count, fits_int) ? "" : list_of(spec.count, "integers");
+    case OptionType::Integers:
+      return is_list_of(v, spec.count, fits_int) ? "" : list_of(spec.count, "integers");
     case OptionType::Numbers:
       return is_list_of(v, spec.count, [](const json& e) { return e.is_number(); })
                  ? ""
                  : list_of(spec.count, "numbers");
     case OptionType::Texts:
-      return is_list_of(v, 0, [](const json& e) { return e.is_string(); }) ? "" : "a list of strings";
+      return is_list_of(v, 0, [](const json& e) { return e.is_string(); }) ? ""
+                                                                           : "a list of strings";
   }
   return "a value of another type";
 }

@@ -104,10 +104,10 @@ Features in_deterministic_order(Features raw, int max_keypoints) {
 }  // namespace
 
 const NameTable<FeatureMethod>& feature_method_names() {
-  static const NameTable<FeatureMethod> names("matcher", {{FeatureMethod::Sift, "sift"},
-                                                          {FeatureMethod::Akaze, "akaze"},
-                                                          {FeatureMethod::DiskLightGlue,
-                                                           "disk-lightglue"}});
+  static const NameTable<FeatureMethod> names("matcher",
+                                              {{FeatureMethod::Sift, "sift"},
+                                               {FeatureMethod::Akaze, "akaze"},
+                                               {FeatureMethod::DiskLightGlue, "disk-lightglue"}});
   return names;
 }
 

@@ -21,13 +21,14 @@ void check_job(const MatchJob& job) {
   match_options().validate(job);
   const bool csv_name = match_format_for(job.output) == MatchFormat::Csv;
   if (job.csv && !csv_name)
-    throw_usage_error("csv writes CSV, but the output ", job.output.string(), " does not end in .csv");
+    throw_usage_error("csv writes CSV, but the output ", job.output.string(),
+                      " does not end in .csv");
   if (!job.features.empty() && job.options.features.method != FeatureMethod::DiskLightGlue)
     throw_usage_error(
         "features writes the learned method's keypoints: it needs method disk-lightglue");
   if (job.roi && (job.roi->width <= 0 || job.roi->height <= 0))
-    throw_usage_error("roi X Y W H needs a positive width and height, got ", job.roi->width,
-                      " x ", job.roi->height);
+    throw_usage_error("roi X Y W H needs a positive width and height, got ", job.roi->width, " x ",
+                      job.roi->height);
 }
 
 // The right window that sees the left ROI: from the RPCs when both images have one (over the

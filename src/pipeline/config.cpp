@@ -92,7 +92,6 @@ void parse_matcher(Section s, Config::Matcher& m, const fs::path& base) {
   s.check_no_unknown_keys();
 }
 
-
 void parse_dsm(Section s, Config::Dsm& d, const fs::path& base) {
   dsm::rasterize_options().read(s, d.raster, base);
   s.get("quicklook", d.quicklook);
@@ -125,54 +124,69 @@ void parse_section(Section s, Read read) {
 
 io::OptionTable<Config> make_config_options() {
   io::OptionTable<Config> t;
-  t.field({.key = "synchronic_days",
-           .help = "Pairs whose dates are at most this many days apart (day of year) are "
-                   "synchronic",
-           .unit = "days",
-           .expected = "from 0 to 182"},
-          [](auto& c) -> auto& { return c.synchronic_days; },
-          [](double d) { return d >= 0 && d <= 182; });
-  t.field({.key = "dem_anchoring", .help = "Move the heights onto the DEM (with dem)"},
-          [](auto& c) -> auto& { return c.dem_anchoring; });
-  t.field({.key = "dem_sigma_m", .help = "The DEM's height accuracy (1 sigma)", .unit = "m",
-           .expected = "positive (m)"},
-          [](auto& c) -> auto& { return c.dem_sigma_m; },
-          [](double m) { return m > 0 && std::isfinite(m); });
-  t.custom({.key = "dem_tolerance_m",
-            .type = io::OptionType::Number,
-            .help = "A pair further than this from the DEM fails (null: 3 dem_sigma_m)",
-            .unit = "m",
-            .expected = "positive (m)",
-            .nullable = true},
-           [](const Config& c) { return c.dem_tolerance_m ? json(*c.dem_tolerance_m) : json(); },
-           [](Config& c, const json& v) {
-             c.dem_tolerance_m = v.is_null() ? std::nullopt : std::optional(v.get<double>());
-           },
-           [](const Config& c) {
-             return !c.dem_tolerance_m ||
-                    (*c.dem_tolerance_m > 0 && std::isfinite(*c.dem_tolerance_m));
-           });
-  t.field({.key = "bundle_adjust",
-           .help = "Tie the images' RPCs first (null: with 3+ images, or 2 and a DEM)"},
-          [](auto& c) -> auto& { return c.bundle_adjust; });
-  t.field({.key = "bundle_adjusted",
-           .help = "The images' RPCs are already tied (by bundle-adjust): skip the stage"},
-          [](auto& c) -> auto& { return c.bundle_adjusted; });
-  t.field({.key = "threads", .help = "Worker threads (0: all cores)", .expected = ">= 0"},
-          [](auto& c) -> auto& { return c.threads; }, [](int n) { return n >= 0; });
-  t.field({.key = "parallel_units", .help = "Units run at the same time", .expected = ">= 1"},
-          [](auto& c) -> auto& { return c.parallel_units; }, [](int n) { return n >= 1; });
+  t.field(
+      {.key = "synchronic_days",
+       .help = "Pairs whose dates are at most this many days apart (day of year) are "
+               "synchronic",
+       .unit = "days",
+       .expected = "from 0 to 182"},
+      [](auto& c) -> auto& { return c.synchronic_days; },
+      [](double d) { return d >= 0 && d <= 182; });
+  t.field(
+      {.key = "dem_anchoring", .help = "Move the heights onto the DEM (with dem)"},
+      [](auto& c) -> auto& { return c.dem_anchoring; });
+  t.field(
+      {.key = "dem_sigma_m",
+       .help = "The DEM's height accuracy (1 sigma)",
+       .unit = "m",
+       .expected = "positive (m)"},
+      [](auto& c) -> auto& { return c.dem_sigma_m; },
+      [](double m) { return m > 0 && std::isfinite(m); });
+  t.custom(
+      {.key = "dem_tolerance_m",
+       .type = io::OptionType::Number,
+       .help = "A pair further than this from the DEM fails (null: 3 dem_sigma_m)",
+       .unit = "m",
+       .expected = "positive (m)",
+       .nullable = true},
+      [](const Config& c) { return c.dem_tolerance_m ? json(*c.dem_tolerance_m) : json(); },
+      [](Config& c, const json& v) {
+        c.dem_tolerance_m = v.is_null() ? std::nullopt : std::optional(v.get<double>());
+      },
+      [](const Config& c) {
+        return !c.dem_tolerance_m || (*c.dem_tolerance_m > 0 && std::isfinite(*c.dem_tolerance_m));
+      });
+  t.field(
+      {.key = "bundle_adjust",
+       .help = "Tie the images' RPCs first (null: with 3+ images, or 2 and a DEM)"},
+      [](auto& c) -> auto& { return c.bundle_adjust; });
+  t.field(
+      {.key = "bundle_adjusted",
+       .help = "The images' RPCs are already tied (by bundle-adjust): skip the stage"},
+      [](auto& c) -> auto& { return c.bundle_adjusted; });
+  t.field(
+      {.key = "threads", .help = "Worker threads (0: all cores)", .expected = ">= 0"},
+      [](auto& c) -> auto& { return c.threads; }, [](int n) { return n >= 0; });
+  t.field(
+      {.key = "parallel_units", .help = "Units run at the same time", .expected = ">= 1"},
+      [](auto& c) -> auto& { return c.parallel_units; }, [](int n) { return n >= 1; });
   return t;
 }
 
 io::OptionTable<Config::Tiles> make_tiles_options() {
   io::OptionTable<Config::Tiles> t;
-  t.field({.key = "size", .help = "Target tile size in reference pixels", .unit = "px",
-           .expected = "at least 64 px"},
-          [](auto& t) -> auto& { return t.size; }, [](int s) { return s >= 64; });
-  t.field({.key = "margin", .help = "Extra context rectified and matched around each tile",
-           .unit = "px", .expected = ">= 0"},
-          [](auto& t) -> auto& { return t.margin; }, [](int m) { return m >= 0; });
+  t.field(
+      {.key = "size",
+       .help = "Target tile size in reference pixels",
+       .unit = "px",
+       .expected = "at least 64 px"},
+      [](auto& t) -> auto& { return t.size; }, [](int s) { return s >= 64; });
+  t.field(
+      {.key = "margin",
+       .help = "Extra context rectified and matched around each tile",
+       .unit = "px",
+       .expected = ">= 0"},
+      [](auto& t) -> auto& { return t.margin; }, [](int m) { return m >= 0; });
   return t;
 }
 
@@ -210,8 +224,7 @@ Config parse_config(const json& doc, const fs::path& base_dir, const std::string
   parse_section(top.child("rectification"),
                 [&](Section& s) { rectify::rectify_options().read(s, c.rectification, base); });
   parse_matcher(top.child("matcher"), c.matcher, base);
-  parse_section(top.child("tiles"),
-                [&](Section& s) { tiles_options().read(s, c.tiles); });
+  parse_section(top.child("tiles"), [&](Section& s) { tiles_options().read(s, c.tiles); });
   parse_section(top.child("triangulation"),
                 [&](Section& s) { triangulate::triangulate_options().read(s, c.triangulation); });
   parse_dsm(top.child("dsm"), c.dsm, base);

@@ -217,7 +217,8 @@ RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenanc
                   job.raster_format);
   write_rectified(result.right_image, warp_file(job.right, r.h_right, r.width, r.height, mode),
                   mode, job.raster_format);
-  write_rectification(job.out_dir / "rect.json", result, params_json(resolved, options), provenance);
+  write_rectification(job.out_dir / "rect.json", result, params_json(resolved, options),
+                      provenance);
   return result;
 }
 

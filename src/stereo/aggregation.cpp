@@ -911,7 +911,8 @@ bool plan_is_narrow(const AggregationOptions& o, int max_cost) {
 }
 
 // Whether every group's line totals fit a byte: each of its passes adds at most max cost + P2.
-// The fused kernel then adds in bytes, without widening each L to 16 bits (docs/design/sgm-speed.md).
+// The fused kernel then adds in bytes, without widening each L to 16 bits
+// (docs/design/sgm-speed.md).
 bool byte_line_totals(const std::vector<SweepPlan>& groups, const AggregationOptions& o,
                       int max_cost) {
   return std::all_of(groups.begin(), groups.end(), [&](const SweepPlan& g) {

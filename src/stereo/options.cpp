@@ -14,73 +14,98 @@ bool supported_census(const CensusWindow& w) {
 
 io::OptionTable<SgmOptions> make_sgm_options() {
   io::OptionTable<SgmOptions> t;
-  t.custom({.key = "census",
-            .type = OptionType::Integers,
-            .help = "Census window W H",
-            .expected = "odd sizes W H, width 3 to 9 and height 3 to 7 (e.g. 5 5, 7 5, 9 7)",
-            .count = 2},
-           [](const SgmOptions& o) { return json{o.census.width, o.census.height}; },
-           [](SgmOptions& o, const json& v) { o.census = {v[0].get<int>(), v[1].get<int>()}; },
-           [](const SgmOptions& o) { return supported_census(o.census); });
-  t.field({.key = "paths",
-           .help = "Aggregation paths (MGM: 4 or 8)",
-           .expected = "4, 5, 8 or 16"},
-          [](auto& o) -> auto& { return o.paths; },
-          [](int p) { return p == 4 || p == 5 || p == 8 || p == 16; });
-  t.field({.key = "mgm", .help = "MGM: each recursion averages several neighbours (s2p's 'mgm')"},
-          [](auto& o) -> auto& { return o.mgm; });
-  t.field({.key = "mgm_neighbours", .help = "Neighbours per MGM recursion", .expected = "2 to 4"},
-          [](auto& o) -> auto& { return o.mgm_neighbours; },
-          [](int n) { return n >= 2 && n <= 4; });
-  t.field({.key = "p1", .help = "Penalty of a 1-px disparity step (5x5 census scale)",
-           .expected = ">= 0"},
-          [](auto& o) -> auto& { return o.p1; }, [](double p) { return p >= 0; });
-  t.field({.key = "p2", .help = "Penalty of a larger step (5x5 census scale)", .expected = ">= p1"},
-          [](auto& o) -> auto& { return o.p2; }, [](double p) { return p >= 0; });
-  t.name({.key = "subpixel", .help = "Sub-pixel refinement"},
-         [](auto& o) -> auto& { return o.subpixel; }, subpixel_names());
-  t.name({.key = "subpixel_from",
-          .help = "Fit on the 3x3 census costs (costs) or on the aggregated S (aggregate, as s2p)"},
-         [](auto& o) -> auto& { return o.subpixel_from_costs; }, subpixel_source_names());
-  t.field({.key = "uniqueness",
-           .help = "Keep a pixel when best < R x the best cost 2+ px away (1: off)",
-           .expected = "in (0, 1]"},
-          [](auto& o) -> auto& { return o.uniqueness; },
-          [](double u) { return u > 0 && u <= 1; });
-  t.field({.key = "left_right",
-           .help = "Left-right consistency check",
-           .former_flags = {"!--no-lr-check"}},
-          [](auto& o) -> auto& { return o.left_right; });
-  t.field({.key = "left_right_tau",
-           .help = "Left-right tolerance",
-           .unit = "px",
-           .expected = ">= 0",
-           .former_flags = {"--lr-tau"}},
-          [](auto& o) -> auto& { return o.left_right_tau; }, [](double t) { return t >= 0; });
-  t.field({.key = "median", .help = "3x3 median of the disparity"},
-          [](auto& o) -> auto& { return o.median; });
-  t.field({.key = "speckle_size", .help = "Remove regions up to this many px (0: off)",
-           .expected = ">= 0"},
-          [](auto& o) -> auto& { return o.speckle_size; }, [](int s) { return s >= 0; });
-  t.field({.key = "speckle_range", .help = "Disparity step inside a region", .unit = "px",
-           .expected = ">= 0"},
-          [](auto& o) -> auto& { return o.speckle_range; }, [](double r) { return r >= 0; });
-  t.field({.key = "rim_jump",
-           .help = "Drop pixels this many px above the nearest valid pixel of a row or column "
-                   "(foreground rims; 0: off)",
-           .unit = "px",
-           .expected = ">= 0"},
-          [](auto& o) -> auto& { return o.rim_jump; }, [](double j) { return j >= 0; });
-  t.field({.key = "rim_reach", .help = "How far across a hole the rim test looks", .unit = "px",
-           .expected = ">= 0"},
-          [](auto& o) -> auto& { return o.rim_reach; }, [](int r) { return r >= 0; });
-  t.field({.key = "overcount_fix",
-           .help = "Choose on S - (paths - 1) C instead of S (null / auto: on with mgm)"},
-          [](auto& o) -> auto& { return o.overcount_fix; });
-  t.field({.key = "memory_limit_mb", .help = "Refuse to run above this", .unit = "MiB",
-           .expected = "positive"},
-          [](auto& o) -> auto& { return o.memory_limit_mb; },
-          [](std::int64_t m) { return m > 0; });
+  t.custom(
+      {.key = "census",
+       .type = OptionType::Integers,
+       .help = "Census window W H",
+       .expected = "odd sizes W H, width 3 to 9 and height 3 to 7 (e.g. 5 5, 7 5, 9 7)",
+       .count = 2},
+      [](const SgmOptions& o) {
+        return json{o.census.width, o.census.height};
+      },
+      [](SgmOptions& o, const json& v) {
+        o.census = {v[0].get<int>(), v[1].get<int>()};
+      },
+      [](const SgmOptions& o) { return supported_census(o.census); });
+  t.field(
+      {.key = "paths", .help = "Aggregation paths (MGM: 4 or 8)", .expected = "4, 5, 8 or 16"},
+      [](auto& o) -> auto& { return o.paths; },
+      [](int p) { return p == 4 || p == 5 || p == 8 || p == 16; });
+  t.field(
+      {.key = "mgm", .help = "MGM: each recursion averages several neighbours (s2p's 'mgm')"},
+      [](auto& o) -> auto& { return o.mgm; });
+  t.field(
+      {.key = "mgm_neighbours", .help = "Neighbours per MGM recursion", .expected = "2 to 4"},
+      [](auto& o) -> auto& { return o.mgm_neighbours; }, [](int n) { return n >= 2 && n <= 4; });
+  t.field(
+      {.key = "p1",
+       .help = "Penalty of a 1-px disparity step (5x5 census scale)",
+       .expected = ">= 0"},
+      [](auto& o) -> auto& { return o.p1; }, [](double p) { return p >= 0; });
+  t.field(
+      {.key = "p2", .help = "Penalty of a larger step (5x5 census scale)", .expected = ">= p1"},
+      [](auto& o) -> auto& { return o.p2; }, [](double p) { return p >= 0; });
+  t.name(
+      {.key = "subpixel", .help = "Sub-pixel refinement"},
+      [](auto& o) -> auto& { return o.subpixel; }, subpixel_names());
+  t.name(
+      {.key = "subpixel_from",
+       .help = "Fit on the 3x3 census costs (costs) or on the aggregated S (aggregate, as s2p)"},
+      [](auto& o) -> auto& { return o.subpixel_from_costs; }, subpixel_source_names());
+  t.field(
+      {.key = "uniqueness",
+       .help = "Keep a pixel when best < R x the best cost 2+ px away (1: off)",
+       .expected = "in (0, 1]"},
+      [](auto& o) -> auto& { return o.uniqueness; }, [](double u) { return u > 0 && u <= 1; });
+  t.field(
+      {.key = "left_right",
+       .help = "Left-right consistency check",
+       .former_flags = {"!--no-lr-check"}},
+      [](auto& o) -> auto& { return o.left_right; });
+  t.field(
+      {.key = "left_right_tau",
+       .help = "Left-right tolerance",
+       .unit = "px",
+       .expected = ">= 0",
+       .former_flags = {"--lr-tau"}},
+      [](auto& o) -> auto& { return o.left_right_tau; }, [](double t) { return t >= 0; });
+  t.field(
+      {.key = "median", .help = "3x3 median of the disparity"},
+      [](auto& o) -> auto& { return o.median; });
+  t.field(
+      {.key = "speckle_size",
+       .help = "Remove regions up to this many px (0: off)",
+       .expected = ">= 0"},
+      [](auto& o) -> auto& { return o.speckle_size; }, [](int s) { return s >= 0; });
+  t.field(
+      {.key = "speckle_range",
+       .help = "Disparity step inside a region",
+       .unit = "px",
+       .expected = ">= 0"},
+      [](auto& o) -> auto& { return o.speckle_range; }, [](double r) { return r >= 0; });
+  t.field(
+      {.key = "rim_jump",
+       .help = "Drop pixels this many px above the nearest valid pixel of a row or column "
+               "(foreground rims; 0: off)",
+       .unit = "px",
+       .expected = ">= 0"},
+      [](auto& o) -> auto& { return o.rim_jump; }, [](double j) { return j >= 0; });
+  t.field(
+      {.key = "rim_reach",
+       .help = "How far across a hole the rim test looks",
+       .unit = "px",
+       .expected = ">= 0"},
+      [](auto& o) -> auto& { return o.rim_reach; }, [](int r) { return r >= 0; });
+  t.field(
+      {.key = "overcount_fix",
+       .help = "Choose on S - (paths - 1) C instead of S (null / auto: on with mgm)"},
+      [](auto& o) -> auto& { return o.overcount_fix; });
+  t.field(
+      {.key = "memory_limit_mb",
+       .help = "Refuse to run above this",
+       .unit = "MiB",
+       .expected = "positive"},
+      [](auto& o) -> auto& { return o.memory_limit_mb; }, [](std::int64_t m) { return m > 0; });
   t.check([](const SgmOptions& o) {
     if (!(o.p2 >= o.p1))
       throw_usage_error("the penalties need 0 <= p1 <= p2, got p1 ", o.p1, " and p2 ", o.p2);
@@ -91,44 +116,61 @@ io::OptionTable<SgmOptions> make_sgm_options() {
 
 io::OptionTable<MonsterInferJob> make_monster_options() {
   io::OptionTable<MonsterInferJob> t;
-  t.field({.key = "model", .help = "TorchScript export of scripts/export_monster.py"},
-          [](auto& j) -> auto& { return j.model; });
-  t.field({.key = "device", .help = "auto, cpu, cuda or cuda:N"},
-          [](auto& j) -> auto& { return j.device; });
-  t.field({.key = "precision",
-           .help = "fp32 (paper), fp16 or bf16 (autocast)",
-           .names = {"fp32", "fp16", "bf16"}},
-          [](auto& j) -> auto& { return j.precision; });
-  t.field({.key = "overlap", .help = "Overlap of neighbouring tiles", .unit = "px",
-           .expected = ">= 0", .in_config = false},
-          [](auto& j) -> auto& { return j.overlap; }, [](int o) { return o >= 0; });
-  t.field({.key = "centre_crop",
-           .help = "Centre-crop sides longer than N (paper: 1024; 0: none); NaN outside the crop",
-           .unit = "px",
-           .expected = ">= 0",
-           .in_config = false,
-           .former_flags = {"--center-crop"}},
-          [](auto& j) -> auto& { return j.centre_crop; }, [](int c) { return c >= 0; });
-  t.field({.key = "normalize", .help = "paper, or percentile:P1,P2 (e.g. percentile:1,99)",
-           .in_config = false},
-          [](auto& j) -> auto& { return j.normalize; });
-  t.field({.key = "iterations",
-           .help = "Refuse an export whose GRU iteration count is not N (paper: 32; 0: any)",
-           .expected = ">= 0",
-           .in_config = false,
-           .former_flags = {"--iters-check"}},
-          [](auto& j) -> auto& { return j.iterations; }, [](int n) { return n >= 0; });
-  t.field({.key = "batch", .help = "Pairs per forward call; must equal the export's (0: the export's)",
-           .expected = ">= 0", .in_config = false},
-          [](auto& j) -> auto& { return j.batch; }, [](int b) { return b >= 0; });
-  t.field({.key = "architecture", .help = "Required diastereo.json architecture (empty: any)",
-           .in_config = false},
-          [](auto& j) -> auto& { return j.architecture; });
-  t.field({.key = "strict_range",
-           .help = "Refuse a disparity range outside [0, max_disp] instead of shifting the right "
-                   "image into it",
-           .in_config = false},
-          [](auto& j) -> auto& { return j.strict_range; });
+  t.field(
+      {.key = "model", .help = "TorchScript export of scripts/export_monster.py"},
+      [](auto& j) -> auto& { return j.model; });
+  t.field(
+      {.key = "device", .help = "auto, cpu, cuda or cuda:N"},
+      [](auto& j) -> auto& { return j.device; });
+  t.field(
+      {.key = "precision",
+       .help = "fp32 (paper), fp16 or bf16 (autocast)",
+       .names = {"fp32", "fp16", "bf16"}},
+      [](auto& j) -> auto& { return j.precision; });
+  t.field(
+      {.key = "overlap",
+       .help = "Overlap of neighbouring tiles",
+       .unit = "px",
+       .expected = ">= 0",
+       .in_config = false},
+      [](auto& j) -> auto& { return j.overlap; }, [](int o) { return o >= 0; });
+  t.field(
+      {.key = "centre_crop",
+       .help = "Centre-crop sides longer than N (paper: 1024; 0: none); NaN outside the crop",
+       .unit = "px",
+       .expected = ">= 0",
+       .in_config = false,
+       .former_flags = {"--center-crop"}},
+      [](auto& j) -> auto& { return j.centre_crop; }, [](int c) { return c >= 0; });
+  t.field(
+      {.key = "normalize",
+       .help = "paper, or percentile:P1,P2 (e.g. percentile:1,99)",
+       .in_config = false},
+      [](auto& j) -> auto& { return j.normalize; });
+  t.field(
+      {.key = "iterations",
+       .help = "Refuse an export whose GRU iteration count is not N (paper: 32; 0: any)",
+       .expected = ">= 0",
+       .in_config = false,
+       .former_flags = {"--iters-check"}},
+      [](auto& j) -> auto& { return j.iterations; }, [](int n) { return n >= 0; });
+  t.field(
+      {.key = "batch",
+       .help = "Pairs per forward call; must equal the export's (0: the export's)",
+       .expected = ">= 0",
+       .in_config = false},
+      [](auto& j) -> auto& { return j.batch; }, [](int b) { return b >= 0; });
+  t.field(
+      {.key = "architecture",
+       .help = "Required diastereo.json architecture (empty: any)",
+       .in_config = false},
+      [](auto& j) -> auto& { return j.architecture; });
+  t.field(
+      {.key = "strict_range",
+       .help = "Refuse a disparity range outside [0, max_disp] instead of shifting the right "
+               "image into it",
+       .in_config = false},
+      [](auto& j) -> auto& { return j.strict_range; });
   return t;
 }
 

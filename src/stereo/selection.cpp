@@ -12,9 +12,9 @@
 namespace diastereo::stereo {
 
 const NameTable<Subpixel>& subpixel_names() {
-  static const NameTable<Subpixel> names("sub-pixel method", {{Subpixel::None, "none"},
-                                                              {Subpixel::VFit, "vfit"},
-                                                              {Subpixel::Parabola, "parabola"}});
+  static const NameTable<Subpixel> names(
+      "sub-pixel method",
+      {{Subpixel::None, "none"}, {Subpixel::VFit, "vfit"}, {Subpixel::Parabola, "parabola"}});
   return names;
 }
 

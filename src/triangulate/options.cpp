@@ -10,18 +10,20 @@ using nlohmann::json;
 
 io::OptionTable<TriangulateJob> make_triangulate_options() {
   io::OptionTable<TriangulateJob> t;
-  t.field({.key = "max_epipolar_error_px",
-           .help = "Drop points farther than this from their epipolar curve (right-image px)",
-           .unit = "px",
-           .expected = "positive",
-           .former_flags = {"--max-epipolar-error"}},
-          [](auto& j) -> auto& { return j.options.max_epipolar_error_px; },
-          [](double e) { return e > 0; });
-  t.field({.key = "border_trim",
-           .help = "Drop N px at every border of the disparity (the paper: 32)",
-           .unit = "px",
-           .expected = ">= 0"},
-          [](auto& j) -> auto& { return j.options.border_trim; }, [](int b) { return b >= 0; });
+  t.field(
+      {.key = "max_epipolar_error_px",
+       .help = "Drop points farther than this from their epipolar curve (right-image px)",
+       .unit = "px",
+       .expected = "positive",
+       .former_flags = {"--max-epipolar-error"}},
+      [](auto& j) -> auto& { return j.options.max_epipolar_error_px; },
+      [](double e) { return e > 0; });
+  t.field(
+      {.key = "border_trim",
+       .help = "Drop N px at every border of the disparity (the paper: 32)",
+       .unit = "px",
+       .expected = ">= 0"},
+      [](auto& j) -> auto& { return j.options.border_trim; }, [](int b) { return b >= 0; });
   // [radius, count], or null for none: the isolated-point filter (s2p's 5 50).
   t.custom(
       {.key = "filter_3d",
@@ -41,40 +43,43 @@ io::OptionTable<TriangulateJob> make_triangulate_options() {
         j.filter.radius_m = v[0].get<double>();
         const double count = v[1].get<double>();
         // A count that is no whole number >= 1 is left at 0, which the check refuses.
-        j.filter.min_count = count >= 1 && count <= 1e9 && count == std::floor(count)
-                                 ? static_cast<int>(count)
-                                 : 0;
+        j.filter.min_count =
+            count >= 1 && count <= 1e9 && count == std::floor(count) ? static_cast<int>(count) : 0;
       },
       [](const TriangulateJob& j) {
         return (j.filter.radius_m == 0 && j.filter.min_count == 0) ||
                (j.filter.radius_m > 0 && j.filter.min_count >= 1);
       });
-  t.field({.key = "gsd_m",
-           .help = "Ground distance between grid neighbours for filter_3d (0: measured)",
-           .unit = "m",
-           .expected = ">= 0",
-           .in_config = false,
-           .former_flags = {"--gsd"}},
-          [](auto& j) -> auto& { return j.filter.gsd_m; }, [](double g) { return g >= 0; });
-  t.field({.key = "height_tolerance_m",
-           .help = "Stop the height iteration below this update",
-           .unit = "m",
-           .expected = "positive",
-           .in_config = false,
-           .former_flags = {"--height-tolerance"}},
-          [](auto& j) -> auto& { return j.options.solver.tolerance_m; },
-          [](double t) { return t > 0; });
-  t.field({.key = "max_iterations",
-           .help = "Height iterations per point at most",
-           .expected = ">= 1",
-           .in_config = false},
-          [](auto& j) -> auto& { return j.options.solver.max_iterations; },
-          [](int n) { return n >= 1; });
-  t.field({.key = "exact",
-           .help = "Solve every pixel through the RPCs (default: interpolate exact epipolar "
-                   "curves of a 16-px lattice, ~30x faster, same heights to ~1e-4 m)",
-           .in_config = false},
-          [](auto& j) -> auto& { return j.options.exact; });
+  t.field(
+      {.key = "gsd_m",
+       .help = "Ground distance between grid neighbours for filter_3d (0: measured)",
+       .unit = "m",
+       .expected = ">= 0",
+       .in_config = false,
+       .former_flags = {"--gsd"}},
+      [](auto& j) -> auto& { return j.filter.gsd_m; }, [](double g) { return g >= 0; });
+  t.field(
+      {.key = "height_tolerance_m",
+       .help = "Stop the height iteration below this update",
+       .unit = "m",
+       .expected = "positive",
+       .in_config = false,
+       .former_flags = {"--height-tolerance"}},
+      [](auto& j) -> auto& { return j.options.solver.tolerance_m; },
+      [](double t) { return t > 0; });
+  t.field(
+      {.key = "max_iterations",
+       .help = "Height iterations per point at most",
+       .expected = ">= 1",
+       .in_config = false},
+      [](auto& j) -> auto& { return j.options.solver.max_iterations; },
+      [](int n) { return n >= 1; });
+  t.field(
+      {.key = "exact",
+       .help = "Solve every pixel through the RPCs (default: interpolate exact epipolar "
+               "curves of a 16-px lattice, ~30x faster, same heights to ~1e-4 m)",
+       .in_config = false},
+      [](auto& j) -> auto& { return j.options.exact; });
   return t;
 }
 

@@ -105,8 +105,8 @@ nlohmann::json params_json(const TriangulateJob& job, int epsg, double gsd) {
   nlohmann::json params = triangulate_options().params(job);
   params["crs"] = "EPSG:" + std::to_string(epsg);
   if (!std::isfinite(o.max_epipolar_error_px)) params["max_epipolar_error_px"] = "inf";
-  params["left_roi"] = o.left_roi ? nlohmann::json{o.left_roi->x, o.left_roi->y,
-                                                   o.left_roi->width, o.left_roi->height}
+  params["left_roi"] = o.left_roi ? nlohmann::json{o.left_roi->x, o.left_roi->y, o.left_roi->width,
+                                                   o.left_roi->height}
                                   : nlohmann::json(nullptr);
   params["gsd_m"] = gsd;
   params["colours"] = job.colours;

@@ -1,9 +1,9 @@
 // A table's rows as a tool's flags (cli/options.hpp): spelled from the key, with --no-KEY for a
 // Bool and the former spellings, checked as the config's reader checks, refused as usage errors.
 
-#include <gtest/gtest.h>
-
 #include "diastereo/cli/options.hpp"
+
+#include <gtest/gtest.h>
 
 namespace diastereo::cli {
 namespace {
@@ -19,15 +19,23 @@ struct Settings {
 const io::OptionTable<Settings>& table() {
   static const io::OptionTable<Settings> t = [] {
     io::OptionTable<Settings> t;
-    t.field({.key = "left_right_tau", .help = "Tolerance", .unit = "px", .expected = ">= 0",
-             .former_flags = {"--lr-tau"}},
-            [](auto& s) -> auto& { return s.left_right_tau; }, [](int v) { return v >= 0; });
-    t.field({.key = "median", .help = "Median", .former_flags = {"!--no-filter"}},
-            [](auto& s) -> auto& { return s.median; });
-    t.field({.key = "fix", .help = "Fix"}, [](auto& s) -> auto& { return s.fix; });
-    t.field({.key = "notes", .help = "Notes"}, [](auto& s) -> auto& { return s.notes; });
-    t.field({.key = "band", .help = "Band", .on_command_line = false},
-            [](auto& s) -> auto& { return s.band; });
+    t.field(
+        {.key = "left_right_tau",
+         .help = "Tolerance",
+         .unit = "px",
+         .expected = ">= 0",
+         .former_flags = {"--lr-tau"}},
+        [](auto& s) -> auto& { return s.left_right_tau; }, [](int v) { return v >= 0; });
+    t.field(
+        {.key = "median", .help = "Median", .former_flags = {"!--no-filter"}},
+        [](auto& s) -> auto& { return s.median; });
+    t.field(
+        {.key = "fix", .help = "Fix"}, [](auto& s) -> auto& { return s.fix; });
+    t.field(
+        {.key = "notes", .help = "Notes"}, [](auto& s) -> auto& { return s.notes; });
+    t.field(
+        {.key = "band", .help = "Band", .on_command_line = false},
+        [](auto& s) -> auto& { return s.band; });
     return t;
   }();
   return t;

@@ -156,7 +156,8 @@ TEST(Accumulate, BadOptionsAreUsageErrors) {
               check_options({Aggregation::Mean, 0, 0.0});
             }).kind(),
             ErrorKind::Usage);
-  EXPECT_EQ(test::error_from([] { aggregation_names().parse("average"); }).kind(), ErrorKind::Usage);
+  EXPECT_EQ(test::error_from([] { aggregation_names().parse("average"); }).kind(),
+            ErrorKind::Usage);
   EXPECT_EQ(aggregation_names().parse("median"), Aggregation::Median);
 }
 

@@ -1,9 +1,10 @@
 // The option table (io/options.hpp): one row gives the config's reader and writer, the params
 // and the checks, and a value is refused with what it must be, at its key.
 
+#include "diastereo/io/options.hpp"
+
 #include <gtest/gtest.h>
 
-#include "diastereo/io/options.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::io {
@@ -31,17 +32,24 @@ struct Settings {
 const OptionTable<Settings>& settings_table() {
   static const OptionTable<Settings> table = [] {
     OptionTable<Settings> t;
-    t.field({.key = "count", .help = "How many", .expected = "from 1 to 9"},
-            [](auto& s) -> auto& { return s.count; }, [](int n) { return n >= 1 && n <= 9; });
-    t.field({.key = "scale", .help = "How much", .expected = "positive"},
-            [](auto& s) -> auto& { return s.scale; }, [](double v) { return v > 0; });
-    t.field({.key = "fast", .help = "Quickly"}, [](auto& s) -> auto& { return s.fast; });
-    t.field({.key = "fix", .help = "Fix (null: the rule)"}, [](auto& s) -> auto& { return s.fix; });
-    t.name({.key = "colour", .help = "Which"}, [](auto& s) -> auto& { return s.colour; },
-           colour_names());
-    t.field({.key = "model", .help = "A file"}, [](auto& s) -> auto& { return s.model; });
-    t.field({.key = "hidden", .help = "Not in a config", .in_config = false},
-            [](auto& s) -> auto& { return s.hidden; });
+    t.field(
+        {.key = "count", .help = "How many", .expected = "from 1 to 9"},
+        [](auto& s) -> auto& { return s.count; }, [](int n) { return n >= 1 && n <= 9; });
+    t.field(
+        {.key = "scale", .help = "How much", .expected = "positive"},
+        [](auto& s) -> auto& { return s.scale; }, [](double v) { return v > 0; });
+    t.field(
+        {.key = "fast", .help = "Quickly"}, [](auto& s) -> auto& { return s.fast; });
+    t.field(
+        {.key = "fix", .help = "Fix (null: the rule)"}, [](auto& s) -> auto& { return s.fix; });
+    t.name(
+        {.key = "colour", .help = "Which"}, [](auto& s) -> auto& { return s.colour; },
+        colour_names());
+    t.field(
+        {.key = "model", .help = "A file"}, [](auto& s) -> auto& { return s.model; });
+    t.field(
+        {.key = "hidden", .help = "Not in a config", .in_config = false},
+        [](auto& s) -> auto& { return s.hidden; });
     t.check([](const Settings& s) {
       if (s.fast && s.count > 5) throw_usage_error("fast needs count <= 5, got ", s.count);
     });
@@ -71,7 +79,7 @@ TEST(OptionTable, ReadsTheKeysPresentAndKeepsTheDefaultsOfTheOthers) {
   ASSERT_TRUE(s.fix.has_value());
   EXPECT_FALSE(*s.fix);
   EXPECT_EQ(s.model, std::filesystem::path("/base/m.pt"));  // relative to the config
-  EXPECT_FALSE(read({{"fix", nullptr}}).fix.has_value());     // null is a value of its own
+  EXPECT_FALSE(read({{"fix", nullptr}}).fix.has_value());   // null is a value of its own
 }
 
 TEST(OptionTable, RefusesAValueAtItsKeyWithWhatItMustBe) {

@@ -163,7 +163,8 @@ TEST(PipelineConfig, NamesAreCheckedByTheStageThatOwnsThem) {
                          {"dsm", {{"aggregation", "median"}, {"fusion", "none"}}}}));
 }
 
-// Each stage's own keys (its option table, options.hpp) are checked at load and reported at their pointer.
+// Each stage's own keys (its option table, options.hpp) are checked at load and reported at their
+// pointer.
 TEST(PipelineConfig, StagesCheckTheirOwnKeysAtLoad) {
   const auto error_at = [](const char* section, json keys) {
     return error_of({{"images", {"a", "b"}}, {section, std::move(keys)}});

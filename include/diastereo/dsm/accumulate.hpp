@@ -18,7 +18,9 @@ namespace diastereo::dsm {
 // (Gaussian-weighted when sigma is finite); median and min: unweighted, like max.
 enum class Aggregation { Max, Mean, Median, Min };
 const NameTable<Aggregation>& aggregation_names();  // max, mean, median, min
-inline const char* to_string(Aggregation a) { return aggregation_names().name(a).c_str(); }
+inline const char* to_string(Aggregation a) {
+  return aggregation_names().name(a).c_str();
+}
 
 struct AccumulateOptions {
   Aggregation aggregation = Aggregation::Max;

@@ -17,14 +17,18 @@ namespace diastereo::dsm {
 // `close_m`, else no data (s2p's fusion_operator).
 enum class Fusion { None, Median, AverageIfClose };
 const NameTable<Fusion>& fusion_names();  // none, median, average_if_close
-inline const char* to_string(Fusion f) { return fusion_names().name(f).c_str(); }
+inline const char* to_string(Fusion f) {
+  return fusion_names().name(f).c_str();
+}
 // The level of the fused DSM (docs/design/multi-pair-fusion.md §2): the median of the pairs'
 // levels (Consensus, the default: no pair is privileged, listing the images in another order
 // does not move it, and one odd pair of three or more cannot drag it), pair 0's (First) or the
 // pairs' mean (Mean: s2p adds the mean offset back).
 enum class Level { Consensus, First, Mean };
 const NameTable<Level>& level_names();  // consensus, first, mean
-inline const char* to_string(Level l) { return level_names().name(l).c_str(); }
+inline const char* to_string(Level l) {
+  return level_names().name(l).c_str();
+}
 
 struct FusionOptions {
   Fusion method = Fusion::None;

@@ -7,8 +7,8 @@
 // values whoever set them, so that an option is added with one row (PDAL's Stage::addArgs and
 // COLMAP's OptionManager are the models).
 
-#include <filesystem>
 #include <cstdint>
+#include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -38,14 +38,14 @@ enum class OptionType {
 struct OptionSpec {
   std::string key{};  // the JSON key, e.g. "left_right_tau"; the flag is --left-right-tau
   OptionType type = OptionType::Number;
-  std::string help{};              // one line for --help and docs
-  std::string unit{};              // "px", "m", "MiB" ... ("" for none), said in --help
-  std::string expected{};          // what an accepted value is ("positive", "2 to 4")
+  std::string help{};                // one line for --help and docs
+  std::string unit{};                // "px", "m", "MiB" ... ("" for none), said in --help
+  std::string expected{};            // what an accepted value is ("positive", "2 to 4")
   std::vector<std::string> names{};  // Name: the accepted names (a NameTable's)
-  int count = 0;                   // Integers / Numbers: how many values
-  bool nullable = false;           // null is a value of its own (and no value on the command line)
-  bool in_config = true;           // a key of the stage's config section
-  bool on_command_line = true;     // a flag of the stage's tool
+  int count = 0;                     // Integers / Numbers: how many values
+  bool nullable = false;        // null is a value of its own (and no value on the command line)
+  bool in_config = true;        // a key of the stage's config section
+  bool on_command_line = true;  // a flag of the stage's tool
   // Older command-line spellings still accepted ("--lr-tau"; "!--no-lr-check" negates a Bool).
   std::vector<std::string> former_flags{};
 
@@ -58,8 +58,8 @@ std::string type_mismatch(const OptionSpec& spec, const nlohmann::json& value);
 template <class O>
 struct OptionRow {
   OptionSpec spec;
-  std::function<nlohmann::json(const O&)> get;            // the current value
-  std::function<void(O&, const nlohmann::json&)> set;     // from a value of the row's type
+  std::function<nlohmann::json(const O&)> get;         // the current value
+  std::function<void(O&, const nlohmann::json&)> set;  // from a value of the row's type
   std::function<bool(const O&)> valid = [](const O&) { return true; };  // the value's check
 };
 
@@ -99,7 +99,8 @@ T from_json(const nlohmann::json& value) {
   if constexpr (std::is_same_v<T, std::optional<bool>>)
     return value.is_null() ? std::nullopt : std::optional<bool>(value.get<bool>());
   else if constexpr (std::is_same_v<T, std::filesystem::path>)
-    return value.is_null() ? std::filesystem::path() : std::filesystem::path(value.get<std::string>());
+    return value.is_null() ? std::filesystem::path()
+                           : std::filesystem::path(value.get<std::string>());
   else
     return value.get<T>();
 }
@@ -118,12 +119,10 @@ class OptionTable {
     // A string field with names is a Name (a NameTable's names, kept as text by the stage).
     if (spec.type == OptionType::Text && !spec.names.empty()) spec.type = OptionType::Name;
     if constexpr (std::is_same_v<T, std::optional<bool>>) spec.nullable = true;
-    OptionRow<O> row{std::move(spec),
-                     [access](const O& o) { return options_detail::to_json<T>(access(o)); },
-                     [access](O& o, const nlohmann::json& v) {
-                       access(o) = options_detail::from_json<T>(v);
-                     },
-                     [access, valid](const O& o) { return valid(access(o)); }};
+    OptionRow<O> row{
+        std::move(spec), [access](const O& o) { return options_detail::to_json<T>(access(o)); },
+        [access](O& o, const nlohmann::json& v) { access(o) = options_detail::from_json<T>(v); },
+        [access, valid](const O& o) { return valid(access(o)); }};
     rows_.push_back(std::move(row));
     return *this;
   }
@@ -144,9 +143,10 @@ class OptionTable {
     return *this;
   }
   // A row with its own conversion: a value that is no single field ([w, h], [radius, count]).
-  OptionTable& custom(OptionSpec spec, std::function<nlohmann::json(const O&)> get,
-                      std::function<void(O&, const nlohmann::json&)> set,
-                      std::function<bool(const O&)> valid = [](const O&) { return true; }) {
+  OptionTable& custom(
+      OptionSpec spec, std::function<nlohmann::json(const O&)> get,
+      std::function<void(O&, const nlohmann::json&)> set,
+      std::function<bool(const O&)> valid = [](const O&) { return true; }) {
     rows_.push_back({std::move(spec), std::move(get), std::move(set), std::move(valid)});
     return *this;
   }
@@ -168,7 +168,8 @@ class OptionTable {
   void validate(const O& o) const {
     for (const OptionRow<O>& row : rows_)
       if (!row.valid(o))
-        throw_usage_error(row.spec.key, " must be ", row.spec.expected, ", got ", row.get(o).dump());
+        throw_usage_error(row.spec.key, " must be ", row.spec.expected, ", got ",
+                          row.get(o).dump());
     for (const auto& c : checks_) c(o);
   }
 

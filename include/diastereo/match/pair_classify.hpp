@@ -23,11 +23,15 @@ enum class ScreenRule {
   None,   // dates only; the count is still reported
 };
 const NameTable<ScreenRule>& screen_rule_names();  // test, train, none
-inline const char* to_string(ScreenRule rule) { return screen_rule_names().name(rule).c_str(); }
+inline const char* to_string(ScreenRule rule) {
+  return screen_rule_names().name(rule).c_str();
+}
 
 enum class PairLabel { Synchronic, Diachronic, Discarded };
 const NameTable<PairLabel>& pair_label_names();  // synchronic, diachronic, discarded
-inline const char* to_string(PairLabel label) { return pair_label_names().name(label).c_str(); }
+inline const char* to_string(PairLabel label) {
+  return pair_label_names().name(label).c_str();
+}
 
 // The paper's count: OpenCV SIFT at its defaults, FLANN KD-tree (5 trees, 50 checks), ratio 0.6,
 // no mutual check, F-RANSAC at 0.3 px (the count is 0 when RANSAC cannot run, < 8 matches).

@@ -21,7 +21,9 @@ enum class Subpixel {
   Parabola,  // parabola through the same three values (libSGM, OpenCV)
 };
 const NameTable<Subpixel>& subpixel_names();  // none, vfit, parabola
-inline const std::string& to_string(Subpixel mode) { return subpixel_names().name(mode); }
+inline const std::string& to_string(Subpixel mode) {
+  return subpixel_names().name(mode);
+}
 
 // The offset in [−0.5, 0.5] of the minimum from the middle sample, given the costs at d − 1,
 // d and d + 1 with `centre` the lowest. 0 when the three are flat.
