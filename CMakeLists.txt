@@ -51,7 +51,12 @@ endif()
 # objects, so the compilers' notes on their calling convention do not apply (GCC and clang).
 target_compile_options(diastereo_stereo PRIVATE -Wno-psabi)
 diastereo_add_module(dsm DEPS diastereo_io diastereo_core Eigen3::Eigen nlohmann_json::nlohmann_json)
-diastereo_add_module(eval DEPS diastereo_rectify diastereo_rpc diastereo_io Eigen3::Eigen)
+# DSM scoring against ground truth (eval-mae, eval-table, eval-disparity): rasters alone.
+diastereo_add_module(eval DEPS diastereo_io diastereo_core ${OpenCV_LIBS} Eigen3::Eigen)
+target_include_directories(diastereo_eval SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
+# Ground-truth disparities of a rectified pair from a LiDAR DSM (dsm-to-disparity): the DSM
+# through the pair's RPCs and rectification.
+diastereo_add_module(gt DEPS diastereo_eval diastereo_rectify diastereo_match diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(triangulate DEPS diastereo_rectify diastereo_rpc diastereo_io)
 diastereo_add_module(pipeline DEPS diastereo_triangulate diastereo_dsm diastereo_stereo diastereo_rectify diastereo_bundle diastereo_match)
 # The command-line layer every executable shares (not a pipeline stage).

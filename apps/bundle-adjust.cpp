@@ -5,7 +5,7 @@
 #include <iostream>
 
 #include "diastereo/bundle/options.hpp"
-#include "diastereo/bundle/run.hpp"
+#include "diastereo/bundle/bundle_adjust.hpp"
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
 
@@ -67,10 +67,8 @@ int main(int argc, char** argv) {
        "  bundle-adjust a.tif b.tif --rpc a_RPC.TXT b_RPC.TXT -o ba --roi 0 0 2000 2000"});
   Options opt;
   CLI::App& app = tool.app();
-  app.add_option("IMAGES", opt.images, "The images; the first is the reference")
-      ->required()
-      ->check(CLI::ExistingFile);
-  app.add_option("-o,--out", opt.job.output_dir, "Output folder")->required();
+  tool.add_input("IMAGES", opt.images, "The images; the first is the reference");
+  tool.add_output(opt.job.output_dir, "Output folder");
   app.add_option("--rpc", opt.rpcs, "One RPC file per image ('-': the image's own metadata)");
   app.add_option("--roi", opt.roi, "X Y W H: the area of the first image to tie (default: all)")
       ->expected(4);

@@ -6,7 +6,7 @@
 
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/core/error.hpp"
-#include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 #include "diastereo/pipeline/survey.hpp"
 
 namespace {

@@ -4,16 +4,16 @@
 #include <iostream>
 
 #include "diastereo/cli/tool.hpp"
-#include "diastereo/eval/dsm_to_disparity.hpp"
+#include "diastereo/gt/dsm_to_disparity.hpp"
 
 namespace {
 
 using namespace diastereo;
 
 struct Options {
-  eval::DsmToDisparityJob job;
+  gt::DsmToDisparityJob job;
   std::string format = "tif";
-  eval::NpyExport npy;
+  gt::NpyExport npy;
   std::vector<double> sentinels;
   int epsg = 0;
 };
@@ -28,7 +28,7 @@ int run(Options& o, const cli::Context& ctx) {
   }
   const auto progress = ctx.progress("dsm-to-disparity");
   const nlohmann::json doc =
-      eval::run_dsm_to_disparity(o.job, ctx.provenance(), ctx.execution(progress.get()));
+      gt::run_dsm_to_disparity(o.job, ctx.provenance(), ctx.execution(progress.get()));
   if (!ctx.quiet()) {
     const nlohmann::json& qa = doc["qa"];
     std::cerr << std::fixed << std::setprecision(1) << "GT disparity " << doc["size"][0] << "x"
@@ -60,9 +60,7 @@ int main(int argc, char** argv) {
        "train"});
   Options o;
   CLI::App& app = tool.app();
-  app.add_option("RECT_JSON", o.job.rectification, "rect.json written by rpc-rectify")
-      ->required()
-      ->check(CLI::ExistingFile);
+  tool.add_input("RECT_JSON", o.job.rectification, "rect.json written by rpc-rectify");
   app.add_option("--dsm", o.job.dsm, "DSM GeoTIFF (heights above the ellipsoid, as the RPCs)")
       ->required()
       ->check(CLI::ExistingFile);
@@ -71,7 +69,7 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--dsm-epsg", o.epsg, "CRS of a DSM without one");
   app.add_option("--dsm-nodata", o.sentinels, "DSM values meaning no data (default -999)");
-  app.add_option("-o,--out", o.job.output, "Output GT disparity GeoTIFF")->required();
+  tool.add_output(o.job.output, "Output GT disparity GeoTIFF");
   app.add_option("--dv", o.job.dv_output, "Output Dv GeoTIFF (default X.dv.tif)");
   app.add_option("--upsample", o.job.upsample, "DSM upsampling factor before projection")
       ->check(CLI::Range(1, 16))

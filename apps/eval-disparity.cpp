@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "diastereo/cli/tool.hpp"
-#include "diastereo/eval/disparity_metrics.hpp"
+#include "diastereo/eval/eval_disparity.hpp"
 
 namespace {
 
@@ -65,8 +65,7 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--gt", o.gts, "GT disparity, in the order of --pred")->check(CLI::ExistingFile);
   app.add_option("--list", o.list, "CSV with header pred,gt[,name]")->check(CLI::ExistingFile);
-  app.add_option("-o,--out", o.job.output, "Metrics JSON (sidecar kind disparity_evaluation)")
-      ->required();
+  tool.add_output(o.job.output, "Metrics JSON (sidecar kind disparity_evaluation)");
   app.add_option("--pairs-csv", o.job.pairs_csv,
                  "Per-pair CSV file,epe,rmse,good1,good3,good5,...");
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(o, ctx); });

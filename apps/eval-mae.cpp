@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
       ->check(CLI::ExistingFile);
   app.add_option("--gt-epsg", epsg, "CRS of a GT without one (default: from the JAX/OMA prefix)");
   app.add_option("--gt-nodata", sentinels, "GT values meaning no data (default -999)");
-  app.add_option("-o,--out", job.output, "Output report.json")->required();
+  tool.add_output(job.output, "Output report.json");
   app.add_flag("--no-align", no_align, "Compare without registration (no shift, no offset)");
   app.add_option("--search-radius", job.registration.radius, "NCC search radius per level (px)")
       ->capture_default_str();

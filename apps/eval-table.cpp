@@ -3,30 +3,17 @@
 #include <iostream>
 
 #include "diastereo/cli/tool.hpp"
-#include "diastereo/eval/table.hpp"
-#include "diastereo/io/atomic_file.hpp"
+#include "diastereo/eval/eval_table.hpp"
 
 namespace {
 
 using namespace diastereo;
 
-struct Options {
-  std::vector<std::filesystem::path> inputs;
-  std::filesystem::path markdown, csv, aoi_csv;
-  eval::TableOptions table;
-};
+using Options = eval::EvalTableJob;
 
 int run(const Options& o) {
-  const std::vector<eval::PairRecord> records = eval::read_pair_records(o.inputs);
-  if (records.empty()) throw_input_error("no evaluation reports found in the inputs");
-  const std::vector<eval::Table> tables = eval::aggregate(records, o.table);
-  const std::string markdown = eval::tables_markdown(tables, o.table);
-  if (o.markdown.empty())
-    std::cout << markdown;
-  else
-    io::write_file_atomically(o.markdown, markdown);
-  if (!o.csv.empty()) io::write_file_atomically(o.csv, eval::tables_csv(tables));
-  if (!o.aoi_csv.empty()) io::write_file_atomically(o.aoi_csv, eval::aoi_medians_csv(tables));
+  const std::string markdown = eval::run_eval_table(o);
+  if (o.markdown.empty()) std::cout << markdown;
   return 0;
 }
 
@@ -45,9 +32,7 @@ int main(int argc, char** argv) {
        "  eval-table summary.csv"});
   Options o;
   CLI::App& app = tool.app();
-  app.add_option("INPUTS", o.inputs, "report.json files, folders of them, or CSV tables")
-      ->required()
-      ->check(CLI::ExistingPath);
+  tool.add_input("INPUTS", o.inputs, "report.json files, folders of them, or CSV tables", true);
   app.add_option("--markdown", o.markdown, "Write the Markdown tables here (default: stdout)");
   app.add_option("--csv", o.csv, "Write the tables as CSV");
   app.add_option("--aoi-csv", o.aoi_csv, "Write the per-AOI medians as CSV");

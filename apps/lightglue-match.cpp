@@ -5,7 +5,7 @@
 
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
-#include "diastereo/match/match_job.hpp"
+#include "diastereo/match/lightglue_match.hpp"
 #include "diastereo/match/options.hpp"
 
 namespace {
@@ -40,7 +40,7 @@ void print_stats(const match::MatchStats& s, std::ostream& out) {
 int run(const Options& opt, const cli::Context& ctx) {
   const auto progress = ctx.progress();
   const match::MatchResult result =
-      match::run_match(match_job(opt), ctx.provenance(), ctx.execution(progress.get()));
+      match::run_lightglue_match(match_job(opt), ctx.provenance(), ctx.execution(progress.get()));
   if (!ctx.quiet()) print_stats(result.stats, std::cerr);
   return 0;
 }

@@ -52,10 +52,8 @@ int main(int argc, char** argv) {
   Options opt;
   stereo::MonsterInferJob& job = opt.job;
   CLI::App& app = tool.app();
-  app.add_option("RECT_JSON", job.rectification, "rect.json written by rpc-rectify")
-      ->required()
-      ->check(CLI::ExistingFile);
-  app.add_option("-o,--out", job.output, "Output disparity GeoTIFF")->required();
+  tool.add_input("RECT_JSON", job.rectification, "rect.json written by rpc-rectify");
+  tool.add_output(job.output, "Output disparity GeoTIFF");
   cli::add_options(app, stereo::monster_options(), job);
   app.get_option("--model")->required();
   app.add_option("--tile", opt.tile, "Tile W H: one of the export's shapes (default: the largest)")

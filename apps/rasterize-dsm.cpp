@@ -52,7 +52,7 @@ int run(Options& opt, const cli::Context& ctx) {
   if (!opt.t_srs.empty()) job.t_srs_epsg = dsm::parse_epsg(opt.t_srs, "--t-srs");
   const auto progress = ctx.progress("rasterize-dsm");
   const nlohmann::json doc =
-      dsm::run_rasterize(job, ctx.provenance(), ctx.execution(progress.get()));
+      dsm::run_rasterize_dsm(job, ctx.provenance(), ctx.execution(progress.get()));
   if (!ctx.quiet())
     std::cerr << "dsm " << doc["grid"]["size"][0] << "x" << doc["grid"]["size"][1] << " in "
               << doc["crs"].get<std::string>().substr(0, 40) << ", "
@@ -92,7 +92,7 @@ int main(int argc, char** argv) {
                  "PLY clouds or pointcloud sidecars; one argument per pair, tiles of a pair "
                  "separated by commas")
       ->required();
-  app.add_option("-o,--out", job.output, "Output DSM GeoTIFF")->required();
+  tool.add_output(job.output, "Output DSM GeoTIFF");
   cli::add_options(app, dsm::rasterize_options(), job);
   app.add_option("--sigma", opt.sigma,
                  "Gaussian weight of the mean, in CRS units (inf: equal weights)")

@@ -8,13 +8,10 @@
 
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/core/error.hpp"
-#include "diastereo/rpc/json.hpp"
-#include "diastereo/rpc/read.hpp"
-#include "diastereo/rpc/summary.hpp"
+#include "diastereo/rpc/rpc_info.hpp"
 
 namespace {
 
-using diastereo::rpc::RpcModel;
 using nlohmann::json;
 
 struct Options {
@@ -59,19 +56,11 @@ void print_summary(const json& s, std::ostream& out) {
 }
 
 int run(const Options& opt) {
-  diastereo::rpc::ReadOptions read_options;
-  read_options.model_index = opt.model_index;
-  const RpcModel model = diastereo::rpc::read_rpc(opt.input, read_options);
-  const bool only_queries = opt.footprint_height || !opt.project.empty() || !opt.localize.empty();
-
-  namespace rpc = diastereo::rpc;
-  json out = only_queries ? json::object() : rpc::summary_json(model, opt.input);
-  if (opt.footprint_height) out["footprint"] = rpc::footprint_geojson(model, *opt.footprint_height);
-  if (!opt.project.empty())
-    out["projection"] = rpc::projection_json(model, opt.project[0], opt.project[1], opt.project[2]);
-  if (!opt.localize.empty())
-    out["localization"] =
-        rpc::localization_json(model, opt.localize[0], opt.localize[1], opt.localize[2]);
+  diastereo::rpc::RpcInfoJob job{opt.input, opt.model_index, opt.footprint_height, {}, {}};
+  if (opt.project.size() == 3) job.project = {opt.project[0], opt.project[1], opt.project[2]};
+  if (opt.localize.size() == 3) job.localize = {opt.localize[0], opt.localize[1], opt.localize[2]};
+  const bool only_queries = job.footprint_height || job.project || job.localize;
+  const json out = diastereo::rpc::run_rpc_info(job);
 
   std::cout << std::setprecision(15);
   if (opt.as_json) {
@@ -90,7 +79,7 @@ int run(const Options& opt) {
     if (!g["converged"].get<bool>())
       std::cout << " (did not converge: residual " << g["residual_px"].get<double>() << " px)";
     std::cout << '\n';
-    if (!g["converged"].get<bool>()) return 1;
+    if (!g["converged"].get<bool>()) return diastereo::kExitOther;
   }
   return 0;
 }

@@ -5,7 +5,7 @@
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/rectify/options.hpp"
-#include "diastereo/rectify/run.hpp"
+#include "diastereo/rectify/rpc_rectify.hpp"
 
 namespace {
 
@@ -25,7 +25,7 @@ int run(Options& opt, const cli::Context& ctx) {
     std::cerr << "warning: " << w << '\n';
   const auto progress = ctx.progress();
   const rectify::RectifiedPair pair =
-      rectify::run_rectify(job, ctx.provenance(), ctx.execution(progress.get()));
+      rectify::run_rpc_rectify(job, ctx.provenance(), ctx.execution(progress.get()));
   const rectify::Rectification& r = pair.rectification;
   if (!r.fallback.empty())
     std::cerr << "warning: " << job.left.string() << " / " << job.right.string() << ": "
@@ -65,11 +65,9 @@ int main(int argc, char** argv) {
        "  rpc-rectify winter.tif summer.tif -o pair --alt-range -40 60 --warp paper"});
   Options opt;
   CLI::App& app = tool.app();
-  app.add_option("LEFT", opt.job.left, "Left (reference) image")
-      ->required()
-      ->check(CLI::ExistingFile);
-  app.add_option("RIGHT", opt.job.right, "Right image")->required()->check(CLI::ExistingFile);
-  app.add_option("-o,--out", opt.job.out_dir, "Output folder (created)")->required();
+  tool.add_input("LEFT", opt.job.left, "Left (reference) image");
+  tool.add_input("RIGHT", opt.job.right, "Right image");
+  tool.add_output(opt.job.out_dir, "Output folder (created)");
   app.add_option("--left-rpc", opt.job.left_rpc,
                  "RPC file of the left image (default: its RPC metadata)");
   app.add_option("--right-rpc", opt.job.right_rpc, "RPC file of the right image");

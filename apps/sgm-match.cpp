@@ -50,10 +50,8 @@ int main(int argc, char** argv) {
   Options opt;
   stereo::SgmOptions& s = opt.job.options;
   CLI::App& app = tool.app();
-  app.add_option("RECT_JSON", opt.job.rectification, "rect.json written by rpc-rectify")
-      ->required()
-      ->check(CLI::ExistingFile);
-  app.add_option("-o,--out", opt.job.output, "Output disparity GeoTIFF")->required();
+  tool.add_input("RECT_JSON", opt.job.rectification, "rect.json written by rpc-rectify");
+  tool.add_output(opt.job.output, "Output disparity GeoTIFF");
   CLI::Option* confidence =
       app.add_option("--confidence", opt.job.confidence, "Confidence raster (default: X.conf.tif)");
   app.add_flag("--no-confidence", opt.no_confidence,

@@ -8,7 +8,7 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 
 namespace {
 
@@ -131,7 +131,7 @@ int main(int argc, char** argv) {
   app.add_option("--scene", opt.scene_file,
                  "JSON file overriding the preset: {\"scene\": {...}, \"views\": [...]}")
       ->check(CLI::ExistingFile);
-  app.add_option("-o,--out", opt.out_dir, "Output folder (created)")->required();
+  tool.add_output(opt.out_dir, "Output folder (created)");
   app.add_option("--views", opt.views, "Number of views of the multidate preset")
       ->capture_default_str();
   app.add_option("--seed", opt.seed, "Scene seed");

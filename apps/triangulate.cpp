@@ -8,7 +8,7 @@
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/triangulate/options.hpp"
-#include "diastereo/triangulate/run.hpp"
+#include "diastereo/triangulate/triangulate.hpp"
 
 namespace {
 
@@ -61,13 +61,9 @@ int main(int argc, char** argv) {
   Options opt;
   triangulate::TriangulateJob& job = opt.job;
   CLI::App& app = tool.app();
-  app.add_option("DISPARITY", job.disparity,
-                 "disp.json (or disp.tif with its sidecar beside it) from sgm-match / "
-                 "monster-infer")
-      ->required()
-      ->check(CLI::ExistingFile);
-  app.add_option("-o,--out", job.output, "Output heights GeoTIFF (rectified-left grid)")
-      ->required();
+  tool.add_input("DISPARITY", job.disparity, "disp.json (or disp.tif with its sidecar beside it) from sgm-match / "
+                 "monster-infer");
+  tool.add_output(job.output, "Output heights GeoTIFF (rectified-left grid)");
   app.add_option("--rect", job.rectification, "rect.json (default: the disparity sidecar's)")
       ->check(CLI::ExistingFile);
   app.add_option("--cloud", job.cloud, "Output PLY (default: cloud.ply beside the heights)");

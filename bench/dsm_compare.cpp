@@ -9,7 +9,7 @@
 #include <string>
 
 #include "diastereo/io/raster.hpp"
-#include "support/dsm_comparison.hpp"
+#include "diastereo/eval/dsm_comparison.hpp"
 
 int main(int argc, char** argv) {
   if (argc < 3 || argc > 4) {
@@ -25,7 +25,7 @@ int main(int argc, char** argv) {
       return 3;
     }
     const double far_m = argc == 4 ? std::stod(argv[3]) : 1.0;
-    const diastereo::test::Comparison c = diastereo::test::compare_dsms(a, b, far_m);
+    const diastereo::eval::DsmComparison c = diastereo::eval::compare_dsms(a, b, far_m);
     std::printf(
         "cells %zu  mean %+.3f  mae %.3f  median %.3f  p90 %.3f  p99 %.3f  covered %.1f%%  "
         "valid %.1f%%  far %.2f%%\n",

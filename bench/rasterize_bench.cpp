@@ -6,7 +6,7 @@
 // N random points (default 20 M) uniform over an M × M metre square (default 2000 m) at R m
 // (default 0.5: a 4000 × 4000 grid), heights 0–50 m. Rows: the in-memory Accumulator (add +
 // finish) for max, mean, median and mean with radius 1, σ = R, then max and mean on points in
-// scan order (as triangulate writes them); then PLY writing and reading, and run_rasterize from
+// scan order (as triangulate writes them); then PLY writing and reading, and run_rasterize_dsm from
 // a PLY file (header, reading, the bounds pass and the GeoTIFF) for max and mean.
 
 #include <omp.h>
@@ -130,8 +130,8 @@ int main(int argc, char** argv) {
     job.resolution = resolution;
     job.accumulate.aggregation = dsm::aggregation_names().parse(aggregation);
     start = Clock::now();
-    dsm::run_rasterize(job, {"rasterize_bench", "", "", ""});
-    row((std::string("run_rasterize ") + aggregation + " (PLY->GeoTIFF)").c_str(), n,
+    dsm::run_rasterize_dsm(job, {"rasterize_bench", "", "", ""});
+    row((std::string("run_rasterize_dsm ") + aggregation + " (PLY->GeoTIFF)").c_str(), n,
         seconds_since(start));
   }
   std::filesystem::remove_all(dir);

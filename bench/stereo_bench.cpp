@@ -37,8 +37,8 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/stereo/sgm.hpp"
-#include "diastereo/synth/dataset.hpp"
-#include "stereo/disparity_truth.hpp"
+#include "diastereo/synth/synth_scene.hpp"
+#include "diastereo/gt/synthetic_truth.hpp"
 
 namespace {
 
@@ -55,7 +55,7 @@ struct Pair {
   cv::Mat left8, right8;
   int d_min = 0, d_max = 0;  // a whole number of 16 disparities (OpenCV's constraint)
   bool has_truth = false;
-  stereo::test::DisparityTruth truth;
+  gt::DisparityTruth truth;
 };
 
 // Linear stretch of the 1st–99th percentile of the finite values of both images to 0–255.
@@ -129,7 +129,7 @@ Pair synthetic_pair(const std::string& preset, int size, const fs::path& dir) {
                  preset == "hard" ? "--alt-range -40 100" : "--alt-range -40 60");
   Pair p = load_pair(preset, dir / "rect" / "rect.json");
   const rectify::RectifiedPair rp = rectify::read_rectification(dir / "rect" / "rect.json");
-  p.truth = stereo::test::disparity_truth(dir, l, r, doc["epsg"].get<int>(), rp.rectification);
+  p.truth = gt::disparity_truth(dir, l, r, doc["epsg"].get<int>(), rp.rectification);
   p.has_truth = true;
   return p;
 }
@@ -306,7 +306,7 @@ struct Row {
   int threads = 1;
   double median_s = 0, mpds = 0, computed_mpds = 0, computed_share = 1, peak_mb = 0;
   ImageF disparity;
-  stereo::test::Accuracy accuracy;
+  gt::Accuracy accuracy;
   double bias = 0, occluded_nan = 0;
   std::map<std::string, std::vector<double>> stage_times;  // ours: per stage, per run
 };
@@ -316,11 +316,11 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-double signed_bias(const ImageF& d, const std::vector<stereo::test::TruthSample>& truth) {
+double signed_bias(const ImageF& d, const std::vector<gt::TruthSample>& truth) {
   double sum = 0;
   int n = 0;
   for (const auto& s : truth) {
-    const double e = stereo::test::sample_bilinear(d, s.u, s.v) - s.d;
+    const double e = gt::sample_bilinear(d, s.u, s.v) - s.d;
     if (std::isfinite(e) && std::abs(e) <= 1) sum += e, ++n;
   }
   return n ? sum / n : NAN;
@@ -386,9 +386,9 @@ void bench_pair(const Pair& p, const fs::path& self, const fs::path& work, int r
     row.computed_mpds = row.mpds * row.computed_share;
     row.peak_mb = child_peak_mb(self, pair_dir, row.method, row.threads);
     if (p.has_truth) {
-      row.accuracy = stereo::test::accuracy(row.disparity, p.truth.visible);
+      row.accuracy = gt::accuracy(row.disparity, p.truth.visible);
       row.bias = signed_bias(row.disparity, p.truth.visible);
-      row.occluded_nan = stereo::test::occluded_nan_fraction(row.disparity, p.truth.occluded);
+      row.occluded_nan = gt::occluded_nan_fraction(row.disparity, p.truth.occluded);
     }
   }
   std::printf(

@@ -11,8 +11,8 @@ using nlohmann::json;
 io::OptionTable<BundleJob> make_bundle_options() {
   io::OptionTable<BundleJob> t;
   t.field(
-      {.key = "max_keypoints", .help = "Strongest SIFT keypoints per image", .expected = ">= 16"},
-      [](auto& j) -> auto& { return j.max_keypoints; }, [](int n) { return n >= 16; });
+      {.key = "max_keypoints", .help = "Strongest SIFT keypoints per image"},
+      [](auto& j) -> auto& { return j.max_keypoints; }, io::at_least(16));
   t.field(
       {.key = "ratio", .help = "Lowe's ratio test", .expected = "in (0, 1]"},
       [](auto& j) -> auto& { return j.ratio; }, [](double r) { return r > 0 && r <= 1; });
@@ -20,9 +20,8 @@ io::OptionTable<BundleJob> make_bundle_options() {
       {.key = "epipolar_band_px",
        .help = "Keep tie points within this many pixels of the RPC epipolar lines",
        .unit = "px",
-       .expected = "positive",
        .former_flags = {"--epipolar-band"}},
-      [](auto& j) -> auto& { return j.epipolar_band_px; }, [](double b) { return b > 0; });
+      [](auto& j) -> auto& { return j.epipolar_band_px; }, io::positive());
   t.field(
       {.key = "refine", .help = "Refine the tie points by correlation (off: the SIFT positions)"},
       [](auto& j) -> auto& { return j.refine; });
@@ -30,9 +29,8 @@ io::OptionTable<BundleJob> make_bundle_options() {
       {.key = "min_outlier_px",
        .help = "The outlier threshold of a round is at least this",
        .unit = "px",
-       .expected = "positive",
        .on_command_line = false},
-      [](auto& j) -> auto& { return j.solve.min_outlier_px; }, [](double m) { return m > 0; });
+      [](auto& j) -> auto& { return j.solve.min_outlier_px; }, io::positive());
   t.custom(
       {.key = "min_tracks",
        .type = OptionType::Integer,
@@ -48,9 +46,6 @@ io::OptionTable<BundleJob> make_bundle_options() {
 
 }  // namespace
 
-const io::OptionTable<BundleJob>& bundle_options() {
-  static const io::OptionTable<BundleJob> table = make_bundle_options();
-  return table;
-}
+const io::OptionTable<BundleJob>& bundle_options() { return io::table_of<make_bundle_options>(); }
 
 }  // namespace diastereo::bundle

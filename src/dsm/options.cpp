@@ -20,7 +20,7 @@ io::OptionTable<RasterizeJob> make_rasterize_options() {
        .help = "Cell size in CRS units (ignored with like)",
        .expected = "positive (metres)"},
       [](auto& j) -> auto& { return j.resolution; },
-      [](double r) { return r > 0 && std::isfinite(r); });
+      io::positive());
   // An EPSG code or null (the UTM zone of the scene); the tool's --t-srs also takes EPSG:<code>.
   t.custom(
       {.key = "epsg",
@@ -47,7 +47,7 @@ io::OptionTable<RasterizeJob> make_rasterize_options() {
        .unit = "m",
        .expected = "positive (metres)"},
       [](auto& j) -> auto& { return j.fusion.close_m; },
-      [](double m) { return m > 0 && std::isfinite(m); });
+      io::positive());
   t.field(
       {.key = "register_heights",
        .help = "Remove the pairs' height offsets before fusing them",
@@ -88,7 +88,7 @@ io::OptionTable<RasterizeJob> make_rasterize_options() {
       {.key = "fill_holes",
        .help = "Fill NaN holes of at most N cells from their lower rim (0: off)",
        .expected = ">= 0 (0: off)"},
-      [](auto& j) -> auto& { return j.fill_holes; }, [](int n) { return n >= 0; });
+      [](auto& j) -> auto& { return j.fill_holes; }, io::at_least(0));
   t.field(
       {.key = "format",
        .help = "Output raster format (GDAL's driver names)",
@@ -110,22 +110,18 @@ io::OptionTable<RasterizeJob> make_rasterize_options() {
        .expected = "from 0 to 100 cells",
        .in_config = false},
       [](auto& j) -> auto& { return j.accumulate.radius; },
-      [](int r) { return r >= 0 && r <= 100; });
+      io::from_to(0, 100));
   t.field(
       {.key = "memory_limit_mb",
        .help = "Refuse to run above this",
        .unit = "MiB",
-       .expected = "positive",
        .in_config = false},
-      [](auto& j) -> auto& { return j.memory_limit_mb; }, [](double m) { return m > 0; });
+      [](auto& j) -> auto& { return j.memory_limit_mb; }, io::positive());
   return t;
 }
 
 }  // namespace
 
-const io::OptionTable<RasterizeJob>& rasterize_options() {
-  static const io::OptionTable<RasterizeJob> table = make_rasterize_options();
-  return table;
-}
+const io::OptionTable<RasterizeJob>& rasterize_options() { return io::table_of<make_rasterize_options>(); }
 
 }  // namespace diastereo::dsm

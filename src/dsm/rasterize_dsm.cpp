@@ -66,7 +66,6 @@ void check_job(const RasterizeJob& job) {
   if (job.chunk_points == 0) throw_usage_error("the chunk size must be at least one point");
   check_options(job.accumulate);
   check_options(job.fusion);
-  if (job.fill_holes < 0) throw_usage_error("--fill-holes must be >= 0, got ", job.fill_holes);
 }
 
 std::vector<std::vector<CloudSource>> open_sources(const RasterizeJob& job) {
@@ -283,7 +282,7 @@ void write_outputs(const RasterizeJob& job, const Grid& grid, const GroupResult&
 
 }  // namespace
 
-json run_rasterize(const RasterizeJob& job, const io::Provenance& provenance,
+json run_rasterize_dsm(const RasterizeJob& job, const io::Provenance& provenance,
                    const Execution& execution) {
   const auto start = std::chrono::steady_clock::now();
   check_job(job);

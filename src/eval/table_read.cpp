@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/eval/table.hpp"
+#include "diastereo/eval/eval_table.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"
 #include "text.hpp"

@@ -1,8 +1,10 @@
 #include "diastereo/io/options.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <limits>
+#include <sstream>
 
 namespace diastereo::io {
 namespace {
@@ -27,7 +29,27 @@ std::string list_of(int count, const char* what) {
                    : std::string("a list of ") + what;
 }
 
+std::string number_text(double v) {
+  if (v == std::floor(v) && std::abs(v) < 1e15) return std::to_string(static_cast<long long>(v));
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
 }  // namespace
+
+NumberCheck at_least(double low) {
+  return {[low](double v) { return v >= low; }, ">= " + number_text(low)};
+}
+
+NumberCheck positive() {
+  return {[](double v) { return v > 0 && std::isfinite(v); }, "positive"};
+}
+
+NumberCheck from_to(double low, double high) {
+  return {[low, high](double v) { return v >= low && v <= high; },
+          "from " + number_text(low) + " to " + number_text(high)};
+}
 
 std::string OptionSpec::flag() const {
   std::string f = "--" + key;

@@ -30,8 +30,8 @@ io::OptionTable<MatchJob> make_match_options() {
       },
       [](const MatchJob& j) { return j.options.features.max_keypoints >= 0; });
   t.field(
-      {.key = "ratio", .help = "Lowe ratio test threshold (>= 1: off)", .expected = "positive"},
-      [](auto& j) -> auto& { return j.options.matching.ratio; }, [](double r) { return r > 0; });
+      {.key = "ratio", .help = "Lowe ratio test threshold (>= 1: off)"},
+      [](auto& j) -> auto& { return j.options.matching.ratio; }, io::positive());
   t.field(
       {.key = "mutual", .help = "Require mutual nearest neighbours"},
       [](auto& j) -> auto& { return j.options.matching.mutual; });
@@ -46,9 +46,8 @@ io::OptionTable<MatchJob> make_match_options() {
       {.key = "rpc_band_px",
        .help = "Epipolar band of the RPC filter",
        .unit = "px",
-       .expected = "positive",
        .former_flags = {"--rpc-band"}},
-      [](auto& j) -> auto& { return j.options.rpc.band_px; }, [](double b) { return b > 0; });
+      [](auto& j) -> auto& { return j.options.rpc.band_px; }, io::positive());
   // The F-RANSAC threshold; 0 (or null) runs no RANSAC.
   t.custom(
       {.key = "ransac_px",
@@ -92,21 +91,19 @@ io::OptionTable<PairScreenOptions> make_pair_screen_options() {
   t.field(
       {.key = "max_days",
        .help = "Circular day-of-year distance above which a pair is diachronic",
-       .unit = "days",
-       .expected = "from 0 to 182"},
-      [](auto& o) -> auto& { return o.max_days; }, [](int d) { return d >= 0 && d <= 182; });
+       .unit = "days"},
+      [](auto& o) -> auto& { return o.max_days; }, io::from_to(0, 182));
   t.field(
       {.key = "min_matches",
-       .help = "SIFT match count of the hard-pair screen",
-       .expected = ">= 0"},
-      [](auto& o) -> auto& { return o.min_matches; }, [](int m) { return m >= 0; });
+       .help = "SIFT match count of the hard-pair screen"},
+      [](auto& o) -> auto& { return o.min_matches; }, io::at_least(0));
   t.name(
       {.key = "screen",
        .help = "test: synchronic >= min, diachronic < min; train: only diachronic < min; none"},
       [](auto& o) -> auto& { return o.rule; }, screen_rule_names());
   t.field(
-      {.key = "ratio", .help = "Lowe ratio of the match count", .expected = "positive"},
-      [](auto& o) -> auto& { return o.matching.matching.ratio; }, [](double r) { return r > 0; });
+      {.key = "ratio", .help = "Lowe ratio of the match count"},
+      [](auto& o) -> auto& { return o.matching.matching.ratio; }, io::positive());
   t.custom(
       {.key = "ransac_px",
        .type = OptionType::Number,
@@ -124,14 +121,8 @@ io::OptionTable<PairScreenOptions> make_pair_screen_options() {
 
 }  // namespace
 
-const io::OptionTable<PairScreenOptions>& pair_screen_options() {
-  static const io::OptionTable<PairScreenOptions> table = make_pair_screen_options();
-  return table;
-}
+const io::OptionTable<PairScreenOptions>& pair_screen_options() { return io::table_of<make_pair_screen_options>(); }
 
-const io::OptionTable<MatchJob>& match_options() {
-  static const io::OptionTable<MatchJob> table = make_match_options();
-  return table;
-}
+const io::OptionTable<MatchJob>& match_options() { return io::table_of<make_match_options>(); }
 
 }  // namespace diastereo::match

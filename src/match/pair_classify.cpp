@@ -1,17 +1,20 @@
 #include "diastereo/match/pair_classify.hpp"
 
 #include <map>
+#include <optional>
 #include <memory>
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"
+#include "diastereo/match/options.hpp"
 
 namespace diastereo::match {
 namespace {
 
 namespace fs = std::filesystem;
+using nlohmann::json;
 using IndexPairs = std::vector<std::pair<std::size_t, std::size_t>>;
 
 std::string csv_field(const std::string& value) {
@@ -113,7 +116,7 @@ IndexPairs consecutive_pairs(std::size_t count) {
 }
 
 std::vector<PairRow> classify_pairs(const std::vector<std::string>& images,
-                                    const std::vector<CalendarDate>& dates, const IndexPairs& pairs,
+                                    const std::vector<io::CalendarDate>& dates, const IndexPairs& pairs,
                                     const PairScreenOptions& options, const Execution& execution) {
   if (dates.size() != images.size())
     throw_usage_error(images.size(), " images but ", dates.size(), " dates");
@@ -134,7 +137,7 @@ std::vector<PairRow> classify_pairs(const std::vector<std::string>& images,
   std::vector<PairRow> rows;
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const auto [a, b] = pairs[p];
-    PairRow row{images[a], images[b], circular_day_distance(dates[a], dates[b]), 0,
+    PairRow row{images[a], images[b], io::circular_day_distance(dates[a], dates[b]), 0,
                 PairLabel::Discarded};
     row.sift_matches = screening_count(features(a), features(b), options.matching);
     row.label = label_pair(row.days, row.sift_matches, options);
@@ -184,6 +187,84 @@ IndexPairs read_pairs_csv(const fs::path& path, std::vector<std::string>& images
   }
   if (!header_seen) throw_input_error(path.string(), ": empty (expected the header 'left,right')");
   return out;
+}
+
+
+namespace {
+
+std::vector<io::AcquisitionDate> resolve_dates(const std::vector<std::string>& images,
+                                                  const PairClassifyJob& opt) {
+  std::optional<io::DateTable> table;
+  if (!opt.dates_file.empty()) table = io::DateTable::read_csv(opt.dates_file);
+  std::vector<io::AcquisitionDate> dates;
+  for (const std::string& image : images) {
+    std::optional<io::AcquisitionDate> found;
+    if (table) found = table->find(image);
+    if (!found) found = io::acquisition_date_from_image(image);
+    if (!found)
+      throw_input_error(image,
+                        ": no acquisition date (no .IMD with firstLineTime beside it, no "
+                        "NITF_IDATIM or TIFFTAG_DATETIME metadata",
+                        table ? ", not in " : "", opt.dates_file,
+                        "); give it in --dates CSV (image,datetime)");
+    dates.push_back(*found);
+  }
+  return dates;
+}
+
+std::vector<std::pair<std::size_t, std::size_t>> resolve_pairs(std::vector<std::string>& images,
+                                                               const PairClassifyJob& opt) {
+  if (!opt.pair_file.empty()) return read_pairs_csv(opt.pair_file, images);
+  if (images.size() < 2)
+    throw_usage_error("need at least 2 images (or --pair-file), got ", images.size());
+  return opt.pairs == "all" ? all_pairs(images.size()) : consecutive_pairs(images.size());
+}
+
+json sidecar_json(const fs::path& sidecar, const std::vector<std::string>& images,
+                  const std::vector<io::AcquisitionDate>& dates,
+                  const std::vector<PairRow>& rows, const PairScreenOptions& o,
+                  const PairClassifyJob& opt, const io::Provenance& provenance) {
+  json listed = json::array();
+  for (std::size_t i = 0; i < images.size(); ++i)
+    listed.push_back({{"path", io::path_for_sidecar(sidecar, images[i])},
+                      {"date", io::to_iso(dates[i].date)},
+                      {"date_source", dates[i].source}});
+  const auto stored = [&](const fs::path& f) {
+    return f.empty() ? json() : json(io::path_for_sidecar(sidecar, f));
+  };
+  const json inputs = {{"images", listed},
+                       {"dates_file", stored(opt.dates_file)},
+                       {"pair_file", stored(opt.pair_file)}};
+  json params = pair_screen_options().params(o);
+  params["pairs"] = opt.pair_file.empty() ? opt.pairs : "given";
+  params["detector"] = "sift";
+  params["flann"] = {{"trees", 5}, {"checks", 50}};
+  params["mutual"] = o.matching.matching.mutual;
+  json doc = io::make_sidecar("pair_labels", provenance, inputs, params);
+  json counts = {{"synchronic", 0}, {"diachronic", 0}, {"discarded", 0}};
+  for (const PairRow& r : rows)
+    counts[to_string(r.label)] = counts[to_string(r.label)].get<int>() + 1;
+  doc["pairs_file"] = io::path_for_sidecar(sidecar, opt.output);
+  doc["counts"] = counts;
+  return doc;
+}
+
+}  // namespace
+
+json run_pair_classify(const PairClassifyJob& job, const io::Provenance& provenance,
+                       const Execution& execution) {
+  pair_screen_options().validate(job.screen);
+  std::vector<std::string> images = job.images;
+  const auto pairs = resolve_pairs(images, job);
+  const std::vector<io::AcquisitionDate> dates = resolve_dates(images, job);
+  std::vector<io::CalendarDate> days;
+  for (const io::AcquisitionDate& d : dates) days.push_back(d.date);
+  const std::vector<PairRow> rows = classify_pairs(images, days, pairs, job.screen, execution);
+  io::write_file_atomically(job.output, pair_rows_csv(rows));
+  const fs::path sidecar = io::sidecar_path_for(job.output);
+  const json doc = sidecar_json(sidecar, images, dates, rows, job.screen, job, provenance);
+  io::write_sidecar(sidecar, doc);
+  return doc;
 }
 
 }  // namespace diastereo::match

@@ -6,9 +6,9 @@
 #include <cstdlib>
 #include <map>
 
-#include "diastereo/match/dates.hpp"
+#include "diastereo/io/dates.hpp"
 #include "diastereo/pipeline/images.hpp"
-#include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 #include "diastereo/pipeline/survey.hpp"
 #include "diastereo/rpc/summary.hpp"
 
@@ -18,7 +18,7 @@ namespace {
 using nlohmann::json;
 
 // Days since 1970-01-01 of a calendar date (the proleptic Gregorian calendar).
-long days_from_civil(const match::CalendarDate& d) {
+long days_from_civil(const io::CalendarDate& d) {
   const int y = d.year - (d.month <= 2);
   const int era = (y >= 0 ? y : y - 399) / 400;
   const unsigned yoe = static_cast<unsigned>(y - era * 400);
@@ -27,10 +27,10 @@ long days_from_civil(const match::CalendarDate& d) {
   return era * 146097L + static_cast<long>(doe) - 719468L;
 }
 
-std::optional<match::CalendarDate> date_if_known(const ImageEntry& e) {
+std::optional<io::CalendarDate> date_if_known(const ImageEntry& e) {
   try {
-    if (!e.date.empty()) return match::parse_acquisition_date(e.date, "date");
-    if (const auto found = match::acquisition_date_from_image(e.image)) return found->date;
+    if (!e.date.empty()) return io::parse_acquisition_date(e.date, "date");
+    if (const auto found = io::acquisition_date_from_image(e.image)) return found->date;
   } catch (const Error&) {
   }
   return std::nullopt;
@@ -79,7 +79,7 @@ std::string unchecked_heights_warning(const Config& c) {
   const long days = std::labs(days_from_civil(*a) - days_from_civil(*b));
   if (days <= 1) return "";
   return cat("absolute heights unchecked: the two images are ", days, " days apart (",
-             match::to_iso(*a), ", ", match::to_iso(*b),
+             io::to_iso(*a), ", ", io::to_iso(*b),
              "), so each carries its own pointing error and the DSM may be metres off; give a "
              "reference DEM (\"dem\") to check and anchor it");
 }

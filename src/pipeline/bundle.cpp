@@ -4,10 +4,10 @@
 
 #include <iostream>
 
-#include "diastereo/bundle/run.hpp"
+#include "diastereo/bundle/bundle_adjust.hpp"
 #include "diastereo/core/error.hpp"
 #include "diastereo/pipeline/images.hpp"
-#include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 
 namespace diastereo::pipeline {
 

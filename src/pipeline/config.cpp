@@ -128,10 +128,9 @@ io::OptionTable<Config> make_config_options() {
       {.key = "synchronic_days",
        .help = "Pairs whose dates are at most this many days apart (day of year) are "
                "synchronic",
-       .unit = "days",
-       .expected = "from 0 to 182"},
+       .unit = "days"},
       [](auto& c) -> auto& { return c.synchronic_days; },
-      [](double d) { return d >= 0 && d <= 182; });
+      io::from_to(0, 182));
   t.field(
       {.key = "dem_anchoring", .help = "Move the heights onto the DEM (with dem)"},
       [](auto& c) -> auto& { return c.dem_anchoring; });
@@ -141,7 +140,7 @@ io::OptionTable<Config> make_config_options() {
        .unit = "m",
        .expected = "positive (m)"},
       [](auto& c) -> auto& { return c.dem_sigma_m; },
-      [](double m) { return m > 0 && std::isfinite(m); });
+      io::positive());
   t.custom(
       {.key = "dem_tolerance_m",
        .type = io::OptionType::Number,
@@ -165,11 +164,11 @@ io::OptionTable<Config> make_config_options() {
        .help = "The images' RPCs are already tied (by bundle-adjust): skip the stage"},
       [](auto& c) -> auto& { return c.bundle_adjusted; });
   t.field(
-      {.key = "threads", .help = "Worker threads (0: all cores)", .expected = ">= 0"},
-      [](auto& c) -> auto& { return c.threads; }, [](int n) { return n >= 0; });
+      {.key = "threads", .help = "Worker threads (0: all cores)"},
+      [](auto& c) -> auto& { return c.threads; }, io::at_least(0));
   t.field(
-      {.key = "parallel_units", .help = "Units run at the same time", .expected = ">= 1"},
-      [](auto& c) -> auto& { return c.parallel_units; }, [](int n) { return n >= 1; });
+      {.key = "parallel_units", .help = "Units run at the same time"},
+      [](auto& c) -> auto& { return c.parallel_units; }, io::at_least(1));
   return t;
 }
 
@@ -180,27 +179,20 @@ io::OptionTable<Config::Tiles> make_tiles_options() {
        .help = "Target tile size in reference pixels",
        .unit = "px",
        .expected = "at least 64 px"},
-      [](auto& t) -> auto& { return t.size; }, [](int s) { return s >= 64; });
+      [](auto& t) -> auto& { return t.size; }, io::at_least(64));
   t.field(
       {.key = "margin",
        .help = "Extra context rectified and matched around each tile",
-       .unit = "px",
-       .expected = ">= 0"},
-      [](auto& t) -> auto& { return t.margin; }, [](int m) { return m >= 0; });
+       .unit = "px"},
+      [](auto& t) -> auto& { return t.margin; }, io::at_least(0));
   return t;
 }
 
 }  // namespace
 
-const io::OptionTable<Config>& config_options() {
-  static const io::OptionTable<Config> table = make_config_options();
-  return table;
-}
+const io::OptionTable<Config>& config_options() { return io::table_of<make_config_options>(); }
 
-const io::OptionTable<Config::Tiles>& tiles_options() {
-  static const io::OptionTable<Config::Tiles> table = make_tiles_options();
-  return table;
-}
+const io::OptionTable<Config::Tiles>& tiles_options() { return io::table_of<make_tiles_options>(); }
 
 Config parse_config(const json& doc, const fs::path& base_dir, const std::string& source) {
   Config c;

@@ -2,7 +2,7 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/dsm/rasterize_dsm.hpp"
-#include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 
 namespace diastereo::pipeline {
 namespace {
@@ -57,7 +57,7 @@ MergeReport merge_plan(const Plan& plan, bool partial, const io::Provenance& pro
   if (clouds.empty())
     throw_input_error("merge: no unit of the plan is complete; nothing to rasterize");
   for (const auto& [pair, files] : clouds) report.pairs.push_back(pair);
-  report.dsm = dsm::run_rasterize(rasterize_job(plan, clouds), provenance, execution);
+  report.dsm = dsm::run_rasterize_dsm(rasterize_job(plan, clouds), provenance, execution);
   return report;
 }
 

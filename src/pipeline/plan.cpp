@@ -8,9 +8,9 @@
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
-#include "diastereo/match/dates.hpp"
+#include "diastereo/io/dates.hpp"
 #include "diastereo/pipeline/images.hpp"
-#include "diastereo/triangulate/triangulate.hpp"
+#include "diastereo/triangulate/heights.hpp"
 
 namespace diastereo::pipeline {
 namespace {
@@ -30,12 +30,12 @@ std::vector<int> axis_tiles(int start, int length, int size, std::vector<int>& l
   return starts;
 }
 
-match::CalendarDate date_of(const Config& c, int i) {
+io::CalendarDate date_of(const Config& c, int i) {
   const ImageEntry& e = c.images[i];
   if (!e.date.empty())
-    return match::parse_acquisition_date(e.date,
+    return io::parse_acquisition_date(e.date,
                                          c.source + ": /images/" + std::to_string(i) + "/date");
-  const auto found = match::acquisition_date_from_image(e.image);
+  const auto found = io::acquisition_date_from_image(e.image);
   if (!found)
     throw_input_error(c.source, ": pairs \"", c.pairs, "\" needs dates: image ", i, " (",
                       e.image.string(), ") has none; add \"date\" to /images/", i);
@@ -110,7 +110,7 @@ std::vector<std::array<int, 2>> select_pairs(const Config& c) {
         continue;
       }
       const bool synchronic =
-          match::circular_day_distance(date_of(c, i), date_of(c, j)) <= c.synchronic_days;
+          io::circular_day_distance(date_of(c, i), date_of(c, j)) <= c.synchronic_days;
       if (synchronic == (c.pairs == "synchronic")) pairs.push_back(oriented(c, i, j));
     }
   if (pairs.empty())

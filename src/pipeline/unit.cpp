@@ -7,12 +7,12 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/pipeline/guard.hpp"
 #include "diastereo/pipeline/images.hpp"
-#include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 #include "diastereo/pipeline/survey.hpp"
-#include "diastereo/rectify/run.hpp"
+#include "diastereo/rectify/rpc_rectify.hpp"
 #include "diastereo/stereo/monster_infer.hpp"
 #include "diastereo/stereo/sgm_match.hpp"
-#include "diastereo/triangulate/run.hpp"
+#include "diastereo/triangulate/triangulate.hpp"
 
 namespace diastereo::pipeline {
 namespace {
@@ -43,7 +43,7 @@ bool stage_needed(Stage stage, const RunOptions& o, const std::vector<fs::path>&
                      [](const fs::path& p) { return !fs::exists(p); });
 }
 
-// The tile checks' test hook (rectify/run.hpp): DIASTEREO_TEST_TILE_SHIFT_PX=N shifts the first
+// The tile checks' test hook (rectify/rpc_rectify.hpp): DIASTEREO_TEST_TILE_SHIFT_PX=N shifts the first
 // attempt of every tile by N px, "N:all" its retry too.
 double test_shift_px(rectify::TileRange mode) {
   const char* hook = std::getenv("DIASTEREO_TEST_TILE_SHIFT_PX");
@@ -70,7 +70,7 @@ void rectify_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
   const int y1 = std::min(info.height, u.tile.y + u.tile.h + m);
   job.options.roi = Box{double(x0), double(y0), double(x1 - x0), double(y1 - y0)};
   job.options.extend_left = true;  // every tile pixel's match inside the canvas: no strip lost
-  rectify::run_rectify(job, provenance, execution);
+  rectify::run_rpc_rectify(job, provenance, execution);
 }
 
 void match_unit(const Plan& plan, const UnitPaths& p, const io::Provenance& provenance,

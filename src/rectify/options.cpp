@@ -37,14 +37,12 @@ io::OptionTable<RectifyJob> make_rectify_options() {
       {.key = "vertical_gate_px",
        .help = "Drop matches this far from the median vL - vR",
        .unit = "px",
-       .expected = "positive",
        .former_flags = {"--vertical-gate"}},
-      [](auto& j) -> auto& { return j.options.vertical_gate_px; }, [](double g) { return g > 0; });
+      [](auto& j) -> auto& { return j.options.vertical_gate_px; }, io::positive());
   t.field(
       {.key = "min_matches",
-       .help = "Fewer usable matches: altitude-range fallback",
-       .expected = ">= 0"},
-      [](auto& j) -> auto& { return j.options.min_matches; }, [](int m) { return m >= 0; });
+       .help = "Fewer usable matches: altitude-range fallback"},
+      [](auto& j) -> auto& { return j.options.min_matches; }, io::at_least(0));
   t.field(
       {.key = "survey_max_pixels",
        .help = "Match the survey on an overview of at most this many pixels",
@@ -56,21 +54,20 @@ io::OptionTable<RectifyJob> make_rectify_options() {
                "canvas (0: anywhere)",
        .unit = "px",
        .expected = "a number >= 0 (0: no band)"},
-      [](auto& j) -> auto& { return j.row_band_px; }, [](double b) { return b >= 0; });
+      [](auto& j) -> auto& { return j.row_band_px; }, io::at_least(0));
   t.field(
       {.key = "roi_margin_px",
        .help = "Grow the ROI by this many pixels",
        .unit = "px",
-       .expected = ">= 0",
        .in_config = false,
        .former_flags = {"--roi-margin"}},
-      [](auto& j) -> auto& { return j.options.roi_margin_px; }, [](double m) { return m >= 0; });
+      [](auto& j) -> auto& { return j.options.roi_margin_px; }, io::at_least(0));
   t.field(
       {.key = "virtual_grid",
        .help = "Virtual RPC matches per axis",
        .expected = "at least 2",
        .in_config = false},
-      [](auto& j) -> auto& { return j.options.virtual_grid; }, [](int n) { return n >= 2; });
+      [](auto& j) -> auto& { return j.options.virtual_grid; }, io::at_least(2));
   t.field(
       {.key = "extend_left",
        .help = "Widen the canvas to the left by d_max so every ROI pixel can be matched",
@@ -88,9 +85,6 @@ io::OptionTable<RectifyJob> make_rectify_options() {
 
 }  // namespace
 
-const io::OptionTable<RectifyJob>& rectify_options() {
-  static const io::OptionTable<RectifyJob> table = make_rectify_options();
-  return table;
-}
+const io::OptionTable<RectifyJob>& rectify_options() { return io::table_of<make_rectify_options>(); }
 
 }  // namespace diastereo::rectify

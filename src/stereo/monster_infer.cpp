@@ -1,6 +1,7 @@
 #include "diastereo/stereo/monster_infer.hpp"
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/stereo/options.hpp"
 
 #if defined(DIASTEREO_WITH_TORCH)
 #include <chrono>
@@ -204,9 +205,8 @@ bool monster_available() {
 nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenance& provenance,
                                  const Execution& execution) {
   const auto start = Clock::now();
-  if (job.model.empty()) throw_usage_error("monster-infer needs a model file (--model)");
-  if (job.centre_crop < 0)
-    throw_usage_error("--center-crop must be positive, not ", job.centre_crop);
+  if (job.model.empty()) throw_usage_error("monster-infer needs a model file (model)");
+  monster_options().validate(job);
   const rectify::RectifiedPair pair = rectify::read_rectification(job.rectification);
   io::refuse_output_over_inputs({job.output},
                                 {job.rectification, pair.left_image, pair.right_image, job.model});

@@ -36,12 +36,11 @@ io::OptionTable<SgmOptions> make_sgm_options() {
       [](auto& o) -> auto& { return o.mgm; });
   t.field(
       {.key = "mgm_neighbours", .help = "Neighbours per MGM recursion", .expected = "2 to 4"},
-      [](auto& o) -> auto& { return o.mgm_neighbours; }, [](int n) { return n >= 2 && n <= 4; });
+      [](auto& o) -> auto& { return o.mgm_neighbours; }, io::from_to(2, 4));
   t.field(
       {.key = "p1",
-       .help = "Penalty of a 1-px disparity step (5x5 census scale)",
-       .expected = ">= 0"},
-      [](auto& o) -> auto& { return o.p1; }, [](double p) { return p >= 0; });
+       .help = "Penalty of a 1-px disparity step (5x5 census scale)"},
+      [](auto& o) -> auto& { return o.p1; }, io::at_least(0));
   t.field(
       {.key = "p2", .help = "Penalty of a larger step (5x5 census scale)", .expected = ">= p1"},
       [](auto& o) -> auto& { return o.p2; }, [](double p) { return p >= 0; });
@@ -66,36 +65,31 @@ io::OptionTable<SgmOptions> make_sgm_options() {
       {.key = "left_right_tau",
        .help = "Left-right tolerance",
        .unit = "px",
-       .expected = ">= 0",
        .former_flags = {"--lr-tau"}},
-      [](auto& o) -> auto& { return o.left_right_tau; }, [](double t) { return t >= 0; });
+      [](auto& o) -> auto& { return o.left_right_tau; }, io::at_least(0));
   t.field(
       {.key = "median", .help = "3x3 median of the disparity"},
       [](auto& o) -> auto& { return o.median; });
   t.field(
       {.key = "speckle_size",
-       .help = "Remove regions up to this many px (0: off)",
-       .expected = ">= 0"},
-      [](auto& o) -> auto& { return o.speckle_size; }, [](int s) { return s >= 0; });
+       .help = "Remove regions up to this many px (0: off)"},
+      [](auto& o) -> auto& { return o.speckle_size; }, io::at_least(0));
   t.field(
       {.key = "speckle_range",
        .help = "Disparity step inside a region",
-       .unit = "px",
-       .expected = ">= 0"},
-      [](auto& o) -> auto& { return o.speckle_range; }, [](double r) { return r >= 0; });
+       .unit = "px"},
+      [](auto& o) -> auto& { return o.speckle_range; }, io::at_least(0));
   t.field(
       {.key = "rim_jump",
        .help = "Drop pixels this many px above the nearest valid pixel of a row or column "
                "(foreground rims; 0: off)",
-       .unit = "px",
-       .expected = ">= 0"},
-      [](auto& o) -> auto& { return o.rim_jump; }, [](double j) { return j >= 0; });
+       .unit = "px"},
+      [](auto& o) -> auto& { return o.rim_jump; }, io::at_least(0));
   t.field(
       {.key = "rim_reach",
        .help = "How far across a hole the rim test looks",
-       .unit = "px",
-       .expected = ">= 0"},
-      [](auto& o) -> auto& { return o.rim_reach; }, [](int r) { return r >= 0; });
+       .unit = "px"},
+      [](auto& o) -> auto& { return o.rim_reach; }, io::at_least(0));
   t.field(
       {.key = "overcount_fix",
        .help = "Choose on S - (paths - 1) C instead of S (null / auto: on with mgm)"},
@@ -103,9 +97,8 @@ io::OptionTable<SgmOptions> make_sgm_options() {
   t.field(
       {.key = "memory_limit_mb",
        .help = "Refuse to run above this",
-       .unit = "MiB",
-       .expected = "positive"},
-      [](auto& o) -> auto& { return o.memory_limit_mb; }, [](std::int64_t m) { return m > 0; });
+       .unit = "MiB"},
+      [](auto& o) -> auto& { return o.memory_limit_mb; }, io::positive());
   t.check([](const SgmOptions& o) {
     if (!(o.p2 >= o.p1))
       throw_usage_error("the penalties need 0 <= p1 <= p2, got p1 ", o.p1, " and p2 ", o.p2);
@@ -131,17 +124,15 @@ io::OptionTable<MonsterInferJob> make_monster_options() {
       {.key = "overlap",
        .help = "Overlap of neighbouring tiles",
        .unit = "px",
-       .expected = ">= 0",
        .in_config = false},
-      [](auto& j) -> auto& { return j.overlap; }, [](int o) { return o >= 0; });
+      [](auto& j) -> auto& { return j.overlap; }, io::at_least(0));
   t.field(
       {.key = "centre_crop",
        .help = "Centre-crop sides longer than N (paper: 1024; 0: none); NaN outside the crop",
        .unit = "px",
-       .expected = ">= 0",
        .in_config = false,
        .former_flags = {"--center-crop"}},
-      [](auto& j) -> auto& { return j.centre_crop; }, [](int c) { return c >= 0; });
+      [](auto& j) -> auto& { return j.centre_crop; }, io::at_least(0));
   t.field(
       {.key = "normalize",
        .help = "paper, or percentile:P1,P2 (e.g. percentile:1,99)",
@@ -150,16 +141,14 @@ io::OptionTable<MonsterInferJob> make_monster_options() {
   t.field(
       {.key = "iterations",
        .help = "Refuse an export whose GRU iteration count is not N (paper: 32; 0: any)",
-       .expected = ">= 0",
        .in_config = false,
        .former_flags = {"--iters-check"}},
-      [](auto& j) -> auto& { return j.iterations; }, [](int n) { return n >= 0; });
+      [](auto& j) -> auto& { return j.iterations; }, io::at_least(0));
   t.field(
       {.key = "batch",
        .help = "Pairs per forward call; must equal the export's (0: the export's)",
-       .expected = ">= 0",
        .in_config = false},
-      [](auto& j) -> auto& { return j.batch; }, [](int b) { return b >= 0; });
+      [](auto& j) -> auto& { return j.batch; }, io::at_least(0));
   t.field(
       {.key = "architecture",
        .help = "Required diastereo.json architecture (empty: any)",
@@ -176,14 +165,8 @@ io::OptionTable<MonsterInferJob> make_monster_options() {
 
 }  // namespace
 
-const io::OptionTable<SgmOptions>& sgm_options() {
-  static const io::OptionTable<SgmOptions> table = make_sgm_options();
-  return table;
-}
+const io::OptionTable<SgmOptions>& sgm_options() { return io::table_of<make_sgm_options>(); }
 
-const io::OptionTable<MonsterInferJob>& monster_options() {
-  static const io::OptionTable<MonsterInferJob> table = make_monster_options();
-  return table;
-}
+const io::OptionTable<MonsterInferJob>& monster_options() { return io::table_of<make_monster_options>(); }
 
 }  // namespace diastereo::stereo

@@ -4,7 +4,7 @@
 #include <cstdio>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "diastereo/synth/noise.hpp"
 
 namespace diastereo::synth {

@@ -182,22 +182,12 @@ class ShadowMap {
 
 }  // namespace
 
-Season parse_season(const std::string& name) {
-  if (name == "summer") return Season::Summer;
-  if (name == "autumn") return Season::Autumn;
-  if (name == "leaf-off") return Season::LeafOff;
-  if (name == "snow") return Season::Snow;
-  throw_usage_error("season '", name, "': expected summer, autumn, leaf-off or snow");
-}
-
-const char* to_string(Season s) {
-  switch (s) {
-    case Season::Summer: return "summer";
-    case Season::Autumn: return "autumn";
-    case Season::LeafOff: return "leaf-off";
-    case Season::Snow: return "snow";
-  }
-  return "summer";
+const NameTable<Season>& season_names() {
+  static const NameTable<Season> names("season", {{Season::Summer, "summer"},
+                                                  {Season::Autumn, "autumn"},
+                                                  {Season::LeafOff, "leaf-off"},
+                                                  {Season::Snow, "snow"}});
+  return names;
 }
 
 Season season_for_month(int month, double latitude) {

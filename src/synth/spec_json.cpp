@@ -3,7 +3,7 @@
 #include <set>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 
 namespace diastereo::synth {
 namespace {

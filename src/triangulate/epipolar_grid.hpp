@@ -13,7 +13,7 @@
 
 #include "diastereo/core/homography.hpp"
 #include "diastereo/io/crs.hpp"
-#include "diastereo/triangulate/triangulate.hpp"
+#include "diastereo/triangulate/heights.hpp"
 
 namespace diastereo::triangulate::detail {
 

@@ -21,9 +21,8 @@ io::OptionTable<TriangulateJob> make_triangulate_options() {
   t.field(
       {.key = "border_trim",
        .help = "Drop N px at every border of the disparity (the paper: 32)",
-       .unit = "px",
-       .expected = ">= 0"},
-      [](auto& j) -> auto& { return j.options.border_trim; }, [](int b) { return b >= 0; });
+       .unit = "px"},
+      [](auto& j) -> auto& { return j.options.border_trim; }, io::at_least(0));
   // [radius, count], or null for none: the isolated-point filter (s2p's 5 50).
   t.custom(
       {.key = "filter_3d",
@@ -54,26 +53,23 @@ io::OptionTable<TriangulateJob> make_triangulate_options() {
       {.key = "gsd_m",
        .help = "Ground distance between grid neighbours for filter_3d (0: measured)",
        .unit = "m",
-       .expected = ">= 0",
        .in_config = false,
        .former_flags = {"--gsd"}},
-      [](auto& j) -> auto& { return j.filter.gsd_m; }, [](double g) { return g >= 0; });
+      [](auto& j) -> auto& { return j.filter.gsd_m; }, io::at_least(0));
   t.field(
       {.key = "height_tolerance_m",
        .help = "Stop the height iteration below this update",
        .unit = "m",
-       .expected = "positive",
        .in_config = false,
        .former_flags = {"--height-tolerance"}},
       [](auto& j) -> auto& { return j.options.solver.tolerance_m; },
-      [](double t) { return t > 0; });
+      io::positive());
   t.field(
       {.key = "max_iterations",
        .help = "Height iterations per point at most",
-       .expected = ">= 1",
        .in_config = false},
       [](auto& j) -> auto& { return j.options.solver.max_iterations; },
-      [](int n) { return n >= 1; });
+      io::at_least(1));
   t.field(
       {.key = "exact",
        .help = "Solve every pixel through the RPCs (default: interpolate exact epipolar "
@@ -85,9 +81,6 @@ io::OptionTable<TriangulateJob> make_triangulate_options() {
 
 }  // namespace
 
-const io::OptionTable<TriangulateJob>& triangulate_options() {
-  static const io::OptionTable<TriangulateJob> table = make_triangulate_options();
-  return table;
-}
+const io::OptionTable<TriangulateJob>& triangulate_options() { return io::table_of<make_triangulate_options>(); }
 
 }  // namespace diastereo::triangulate

@@ -1,234 +1,249 @@
 #include "diastereo/triangulate/triangulate.hpp"
 
-#include <array>
-#include <atomic>
+#include <algorithm>
+#include <charconv>
 #include <chrono>
 #include <cmath>
-#include <exception>
-#include <limits>
-#include <optional>
-#include <string>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/io/crs.hpp"
+#include "diastereo/io/ply.hpp"
+#include "diastereo/io/raster.hpp"
+#include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/triangulate/options.hpp"
-#include "epipolar_grid.hpp"
+#include "diastereo/triangulate/products.hpp"
 
 namespace diastereo::triangulate {
 namespace {
 
-using rpc::HeightSolution;
-using rpc::HeightStart;
-using rpc::solve_height;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-enum class Outcome { None, Trimmed, OutsideRoi, NotConverged, EpipolarRejected, OutsideCrs, Kept };
-
-struct RowCounts {
-  std::int64_t by_outcome[7] = {};
-  std::int64_t exact = 0;  // pixels the lattice sent to the exact solver
-};
-
-// A homography as plain numbers: applied to every pixel, without the checks of
-// Homography::apply (a point on the line sent to infinity gives NaN, which fails later tests).
-struct PlainHomography {
-  explicit PlainHomography(const Homography& h) : m(h.row_major()) {}
-  Point2 operator()(double x, double y) const {
-    const double w = m[6] * x + m[7] * y + m[8];
-    return {(m[0] * x + m[1] * y + m[2]) / w, (m[3] * x + m[4] * y + m[5]) / w};
-  }
-  std::array<double, 9> m;
-};
-
-bool inside_roi(const Point2& p, const Box& roi) {
-  const double x = std::round(p.x), y = std::round(p.y);
-  return x >= roi.x && y >= roi.y && x <= roi.x + roi.width && y <= roi.y + roi.height;
+double seconds_since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
-class RowTriangulator {
- public:
-  RowTriangulator(const ImageF& disparity, const PairGeometry& g, const TriangulationOptions& o,
-                  RectifiedPoints& out, const detail::EpipolarGrid* grid)
-      : grid_(grid),
-        disparity_(disparity),
-        geometry_(g),
-        options_(o),
-        out_(out),
-        left_inverse_(g.h_left.inverse()),
-        right_inverse_(g.h_right.inverse()),
-        epsg_(out.epsg) {}
-
-  // Each row starts from the RPC's altitude offset and then from its previous point, so the
-  // result depends on the row only, not on the thread that ran it.
-  void run(int v, RowCounts& counts) {
-    HeightStart start{geometry_.left_rpc.alt_offset};
-    for (int u = 0; u < disparity_.width(); ++u) {
-      const Outcome outcome = triangulate_pixel(u, v, start, counts);
-      ++counts.by_outcome[static_cast<int>(outcome)];
-    }
-  }
-
- private:
-  Outcome keep(int u, int v, double h, double x, double y, double error) {
-    out_.epipolar_error(u, v) = static_cast<float>(error);
-    if (!(error <= options_.max_epipolar_error_px)) return Outcome::EpipolarRejected;
-    out_.height(u, v) = static_cast<float>(h);
-    out_.x(u, v) = x;
-    out_.y(u, v) = y;
-    return Outcome::Kept;
-  }
-
-  Outcome triangulate_pixel(int u, int v, HeightStart& start, RowCounts& counts) {
-    const float d = disparity_(u, v);
-    if (!std::isfinite(d)) return Outcome::None;
-    const int trim = options_.border_trim;
-    if (u < trim || v < trim || u >= disparity_.width() - trim || v >= disparity_.height() - trim)
-      return Outcome::Trimmed;
-    const Point2 p = left_inverse_(u, v);
-    if (options_.left_roi && !inside_roi(p, *options_.left_roi)) return Outcome::OutsideRoi;
-    const Point2 q = right_inverse_(u - double(d), v);
-    if (!std::isfinite(p.x + p.y + q.x + q.y)) return Outcome::NotConverged;
-    if (grid_) {
-      if (const auto c = grid_->solve(u, v, q, options_.solver.tolerance_m))
-        return keep(u, v, c->h, c->x, c->y, c->epipolar_error_px);
-      ++counts.exact;
-    }
-    const HeightSolution s =
-        solve_height(geometry_.left_rpc, geometry_.right_rpc, p, q, start, options_.solver);
-    if (!s.converged) return Outcome::NotConverged;
-    start = {s.h, s.lon, s.lat};
-    double x = s.lon, y = s.lat;
-    // Made on first use: with the lattice most rows never need it, and PROJ takes milliseconds
-    // to set one up.
-    if (!to_crs_) to_crs_.emplace("EPSG:4326", "EPSG:" + std::to_string(epsg_));
-    if (!to_crs_->forward(x, y)) {
-      out_.epipolar_error(u, v) = static_cast<float>(s.epipolar_error_px);
-      return Outcome::OutsideCrs;
-    }
-    return keep(u, v, s.h, x, y, s.epipolar_error_px);
-  }
-
-  const detail::EpipolarGrid* grid_;
-  const ImageF& disparity_;
-  const PairGeometry& geometry_;
-  const TriangulationOptions& options_;
-  RectifiedPoints& out_;
-  PlainHomography left_inverse_, right_inverse_;
-  int epsg_;
-  std::optional<io::CrsTransform> to_crs_;  // PROJ objects are not shared between threads
+struct Inputs {
+  fs::path disparity_raster, disparity_sidecar, rectification;
 };
 
-// The checks of the option table (triangulate/options.hpp), for callers that hold the options
-// alone.
-void check_options(const TriangulationOptions& o) {
-  TriangulateJob job;
-  job.options = o;
-  triangulate_options().validate(job);
+Inputs locate_inputs(const TriangulateJob& job) {
+  Inputs in;
+  const bool given_sidecar = job.disparity.extension() == ".json";
+  in.disparity_sidecar = given_sidecar ? job.disparity : io::sidecar_path_for(job.disparity);
+  in.disparity_raster =
+      given_sidecar ? fs::path(job.disparity).replace_extension(".tif") : job.disparity;
+  if (!fs::exists(in.disparity_raster))
+    throw_input_error(in.disparity_raster.string(), ": no such disparity raster");
+  in.rectification = job.rectification;
+  if (in.rectification.empty()) {
+    if (!fs::exists(in.disparity_sidecar))
+      throw_input_error(in.disparity_raster.string(), ": its sidecar ",
+                        in.disparity_sidecar.string(),
+                        " is missing; give the rectification with --rect rect.json");
+    const nlohmann::json doc = io::read_sidecar(in.disparity_sidecar, "disparity");
+    in.rectification = io::resolve_from_sidecar(
+        in.disparity_sidecar,
+        io::sidecar_field<std::string>(doc, "/inputs/rectification", in.disparity_sidecar));
+  }
+  return in;
 }
 
-// The heights the lattice must span: exact solutions on a sparse sample of the pixels, widened
-// (pixels beyond still get the exact solver). Nothing when no sample converges.
-std::optional<std::array<double, 2>> sampled_height_range(const ImageF& disparity,
-                                                          const PairGeometry& g,
-                                                          const TriangulationOptions& o,
-                                                          int threads) {
-  const PlainHomography left_inverse(g.h_left.inverse()), right_inverse(g.h_right.inverse());
-  double lo = INFINITY, hi = -INFINITY;
-  const int step = 16;
-#pragma omp parallel for schedule(dynamic) reduction(min                 \
-                                                     : lo) reduction(max \
-                                                                     : hi) num_threads(threads)
-  for (int v = 0; v < disparity.height(); v += step)
-    for (int u = 0; u < disparity.width(); u += step) {
-      const float d = disparity(u, v);
-      if (!std::isfinite(d)) continue;
-      const Point2 p = left_inverse(u, v), q = right_inverse(u - double(d), v);
-      if (!std::isfinite(p.x + p.y + q.x + q.y)) continue;
-      const HeightSolution s =
-          solve_height(g.left_rpc, g.right_rpc, p, q, {g.left_rpc.alt_offset}, o.solver);
-      if (s.converged) lo = std::min(lo, s.h), hi = std::max(hi, s.h);
-    }
-  if (!(lo <= hi)) return std::nullopt;
-  const double widen = std::max(20.0, 0.2 * (hi - lo));
-  return std::array<double, 2>{lo - widen, hi + widen};
+ImageF read_disparity(const fs::path& path, const rectify::Rectification& r) {
+  const io::RasterInfo info = io::raster_info(path);
+  if (info.bands.size() != 1)
+    throw_input_error(path.string(), ": a disparity has 1 band, not ", info.bands.size());
+  if (info.width != r.width || info.height != r.height)
+    throw_input_error(path.string(), ": the disparity is ", info.width, "x", info.height,
+                      " but its rect.json says the rectified pair is ", r.width, "x", r.height);
+  return io::read_raster(path);
+}
+
+void check_some_disparity(const ImageF& d, const fs::path& path) {
+  if (std::none_of(d.values().begin(), d.values().end(), [](float v) { return std::isfinite(v); }))
+    throw_input_error(path.string(),
+                      ": no valid disparity (every pixel is NaN); nothing to "
+                      "triangulate");
+}
+
+nlohmann::json quantiles(std::vector<float> values) {
+  if (values.empty()) return nullptr;
+  std::sort(values.begin(), values.end());
+  auto at = [&](double q) { return double(values[std::size_t(q * (values.size() - 1))]); };
+  double sum = 0;
+  for (float v : values) sum += v;
+  return {{"mean", sum / values.size()},
+          {"median", at(0.5)},
+          {"p90", at(0.9)},
+          {"p99", at(0.99)},
+          {"max", values.back()}};
+}
+
+std::vector<float> finite_values(const ImageF& image) {
+  std::vector<float> out;
+  for (float v : image.values())
+    if (std::isfinite(v)) out.push_back(v);
+  return out;
+}
+
+nlohmann::json counts_json(const TriangulationCounts& c, std::int64_t filtered) {
+  return {{"pixels", c.pixels},
+          {"with_disparity", c.with_disparity},
+          {"trimmed", c.trimmed},
+          {"outside_roi", c.outside_roi},
+          {"not_converged", c.not_converged},
+          {"epipolar_rejected", c.epipolar_rejected},
+          {"outside_crs", c.outside_crs},
+          {"isolated_removed", filtered},
+          {"solved_exactly", c.exact_fallbacks},
+          {"points", c.points - filtered}};
+}
+
+// The table's options as they ran (triangulate/options.hpp), with the CRS, the ROI, the GSD
+// measured for the filter and what the tool's other flags chose.
+nlohmann::json params_json(const TriangulateJob& job, int epsg, double gsd) {
+  const TriangulationOptions& o = job.options;
+  nlohmann::json params = triangulate_options().params(job);
+  params["crs"] = "EPSG:" + std::to_string(epsg);
+  if (!std::isfinite(o.max_epipolar_error_px)) params["max_epipolar_error_px"] = "inf";
+  params["left_roi"] = o.left_roi ? nlohmann::json{o.left_roi->x, o.left_roi->y, o.left_roi->width,
+                                                   o.left_roi->height}
+                                  : nlohmann::json(nullptr);
+  params["gsd_m"] = gsd;
+  params["colours"] = job.colours;
+  params["solver"] = o.exact ? "exact" : "lattice";
+  return params;
+}
+
+void write_float(const fs::path& path, const ImageF& image, const TriangulateJob& job,
+                 const std::string& description) {
+  io::WriteOptions w;
+  w.use(job.raster_format);
+  w.band_descriptions = {description};
+  io::write_raster(path, image, w);
+}
+
+void check_no_collision(const TriangulateJob& job, const fs::path& cloud) {
+  if (job.write_cloud && io::sidecar_path_for(cloud) == io::sidecar_path_for(job.output))
+    throw_usage_error("the heights ", job.output.string(), " and the cloud ", cloud.string(),
+                      " would share the sidecar ", io::sidecar_path_for(cloud).string(),
+                      "; give them different names");
 }
 
 }  // namespace
 
-int default_epsg(const rpc::RpcModel& left_rpc, const Box& roi) {
-  const rpc::Localization c =
-      rpc::localize(left_rpc, {roi.x + roi.width / 2, roi.y + roi.height / 2}, left_rpc.alt_offset);
-  if (!c.converged)
-    throw_input_error(
-        "left RPC: cannot localize the ROI centre to choose the UTM zone; give "
-        "the output CRS explicitly");
-  return io::utm_epsg_for(c.lon, c.lat);
+fs::path epipolar_error_path_for(const fs::path& heights) {
+  fs::path p = heights;
+  return p.replace_extension(".epipolar.tif");
 }
 
-RectifiedPoints triangulate_disparity(const ImageF& disparity, const PairGeometry& geometry,
-                                      const TriangulationOptions& options,
-                                      const Execution& execution) {
-  check_options(options);
-  if (options.epsg <= 0) throw_usage_error("triangulation: an output EPSG code is required");
-  const int w = disparity.width(), h = disparity.height();
-  RectifiedPoints out{ImageF(w, h, 1, NAN),
-                      ImageF(w, h, 1, NAN),
-                      Image<double>(w, h, 1, kNaN),
-                      Image<double>(w, h, 1, kNaN),
-                      {},
-                      options.epsg};
-  io::CrsTransform probe("EPSG:4326", "EPSG:" + std::to_string(options.epsg));  // fails early
+fs::path cloud_path_for(const fs::path& heights) {
+  return heights.parent_path() / "cloud.ply";
+}
 
-  const auto lattice_start = std::chrono::steady_clock::now();
-  std::optional<detail::EpipolarGrid> grid;
-  if (!options.exact)
-    if (const auto range =
-            sampled_height_range(disparity, geometry, options, execution.resolved_threads()))
-      grid.emplace(geometry, w, h, (*range)[0], (*range)[1], options.epsg,
-                   execution.resolved_threads());
+int parse_epsg(const std::string& crs) {
+  std::string_view s(crs);
+  if (s.size() > 5 && (s.substr(0, 5) == "EPSG:" || s.substr(0, 5) == "epsg:")) s.remove_prefix(5);
+  int code = 0;
+  const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), code);
+  if (ec != std::errc() || end != s.data() + s.size() || code <= 0)
+    throw_usage_error("--t-srs: expected EPSG:<code> (e.g. EPSG:32617), got '", crs, "'");
+  return code;
+}
 
-  const auto solve_start = std::chrono::steady_clock::now();
-  out.lattice_seconds = std::chrono::duration<double>(solve_start - lattice_start).count();
-  Progress& progress = execution.progress_sink();
-  std::atomic<int> rows_done{0};
-  std::int64_t exact_fallbacks = 0;
-  std::int64_t totals[7] = {};
-  std::exception_ptr failure;
-#pragma omp parallel num_threads(execution.resolved_threads())
-  {
-    RowTriangulator row(disparity, geometry, options, out, grid ? &*grid : nullptr);
-    RowCounts counts;
-#pragma omp for schedule(dynamic, 4)
-    for (int v = 0; v < h; ++v) {
-      try {
-        row.run(v, counts);
-      } catch (...) {  // an exception must not leave an OpenMP thread
-#pragma omp critical
-        if (!failure) failure = std::current_exception();
-      }
-      progress.update(double(++rows_done) / h);
-    }
-#pragma omp critical
-    {
-      for (int k = 0; k < 7; ++k) totals[k] += counts.by_outcome[k];
-      exact_fallbacks += counts.exact;
-    }
+nlohmann::json run_triangulate(const TriangulateJob& job, const io::Provenance& provenance,
+                               const Execution& execution) {
+  triangulate_options().validate(job);
+  const Clock::time_point start = Clock::now();
+  const fs::path cloud = job.cloud.empty() ? cloud_path_for(job.output) : job.cloud;
+  check_no_collision(job, cloud);
+  const Inputs in = locate_inputs(job);
+  const rectify::RectifiedPair pair = rectify::read_rectification(in.rectification);
+  const rectify::Rectification& r = pair.rectification;
+  const ImageF disparity = read_disparity(in.disparity_raster, r);
+  check_some_disparity(disparity, in.disparity_raster);
+
+  TriangulationOptions options = job.options;
+  options.epsg =
+      job.t_srs.empty() ? default_epsg(pair.inputs.left_rpc, r.roi) : parse_epsg(job.t_srs);
+  const PairGeometry geometry{pair.inputs.left_rpc, pair.inputs.right_rpc, r.h_left, r.h_right};
+  const Clock::time_point t0 = Clock::now();
+  RectifiedPoints points = triangulate_disparity(disparity, geometry, options, execution);
+  const double triangulation_s = seconds_since(t0);
+  IsolatedPointFilter filter = job.filter;
+  if (filter.radius_m > 0 && filter.gsd_m <= 0) filter.gsd_m = grid_gsd(points);
+  const std::int64_t filtered = remove_isolated_points(points, filter, execution);
+  const std::int64_t kept = points.counts.points - filtered;
+  if (kept == 0 && !job.allow_empty)
+    throw_input_error(
+        in.disparity_raster.string(), ": no point survived (", points.counts.not_converged,
+        " did not converge, ", points.counts.epipolar_rejected, " were farther than ",
+        options.max_epipolar_error_px, " px from their epipolar curve, ", filtered,
+        " isolated); check that the disparity belongs to ", in.rectification.string());
+
+  if (!job.output.parent_path().empty()) fs::create_directories(job.output.parent_path());
+  const fs::path error_path =
+      job.epipolar_error.empty() ? epipolar_error_path_for(job.output) : job.epipolar_error;
+  write_float(job.output, points.height, job, "height above the WGS84 ellipsoid (m)");
+  write_float(error_path, points.epipolar_error, job, "epipolar error (right-image px)");
+  if (!job.left_grid.empty())
+    write_float(job.left_grid, heights_on_left_grid(points.height, r.h_left, r.roi), job,
+                "height above the WGS84 ellipsoid (m), left image grid");
+
+  const fs::path sidecar = io::sidecar_path_for(job.output);
+  const nlohmann::json inputs = {
+      {"disparity", io::path_for_sidecar(sidecar, fs::absolute(in.disparity_raster))},
+      {"rectification", io::path_for_sidecar(sidecar, fs::absolute(in.rectification))}};
+  nlohmann::json common;
+  common["crs"] = "EPSG:" + std::to_string(options.epsg);
+  common["vertical"] = "metres above the WGS84 ellipsoid (EPSG:4979)";
+  common["counts"] = counts_json(points.counts, filtered);
+  common["epipolar_error_px"] = quantiles(finite_values(points.epipolar_error));
+  common["height_m"] = quantiles(finite_values(points.height));
+
+  if (job.write_cloud) {
+    const Clock::time_point tc = Clock::now();
+    const io::PlyCloud ply =
+        make_cloud(points, job.colours ? io::read_raster(pair.left_image) : ImageF());
+    io::write_ply(cloud, ply);
+    nlohmann::json doc = io::make_sidecar(
+        kPointCloudKind, provenance,
+        {{"disparity", inputs["disparity"]},
+         {"heights", io::path_for_sidecar(io::sidecar_path_for(cloud), fs::absolute(job.output))}},
+        params_json(job, options.epsg, filter.gsd_m));
+    doc.update(common);
+    doc["cloud"] = io::path_for_sidecar(io::sidecar_path_for(cloud), fs::absolute(cloud));
+    doc["count"] = ply.size();
+    doc["timings_s"] = {{"write", seconds_since(tc)}};
+    io::write_sidecar(io::sidecar_path_for(cloud), doc);
   }
-  out.solve_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - solve_start).count();
-  if (failure) std::rethrow_exception(failure);
-  TriangulationCounts& c = out.counts;
-  c.pixels = std::int64_t{w} * h;
-  c.trimmed = totals[int(Outcome::Trimmed)];
-  c.outside_roi = totals[int(Outcome::OutsideRoi)];
-  c.not_converged = totals[int(Outcome::NotConverged)];
-  c.epipolar_rejected = totals[int(Outcome::EpipolarRejected)];
-  c.outside_crs = totals[int(Outcome::OutsideCrs)];
-  c.points = totals[int(Outcome::Kept)];
-  c.with_disparity = c.pixels - totals[int(Outcome::None)];
-  c.exact_fallbacks = grid ? exact_fallbacks : c.with_disparity - c.trimmed - c.outside_roi;
-  return out;
+
+  nlohmann::json doc = io::make_sidecar(kHeightsKind, provenance, inputs,
+                                        params_json(job, options.epsg, filter.gsd_m));
+  doc.update(common);
+  doc["size"] = {disparity.width(), disparity.height()};
+  doc["grid"] = "rectified left (rect.json H_left); NaN where no point was kept";
+  doc["epipolar_error"] = io::path_for_sidecar(sidecar, fs::absolute(error_path));
+  doc["cloud"] = job.write_cloud
+                     ? nlohmann::json(io::path_for_sidecar(sidecar, fs::absolute(cloud)))
+                     : nlohmann::json(nullptr);
+  if (!job.left_grid.empty()) {
+    const int x0 = int(std::floor(r.roi.x)), y0 = int(std::floor(r.roi.y));
+    doc["left_grid"] = {{"file", io::path_for_sidecar(sidecar, fs::absolute(job.left_grid))},
+                        {"origin", {x0, y0}},
+                        {"meaning", "pixel (i, j) is left image pixel (origin + (i, j))"}};
+  }
+  const double total = seconds_since(start);
+  doc["timings_s"] = {{"triangulation", triangulation_s},
+                      {"lattice", points.lattice_seconds},
+                      {"per_pixel", points.solve_seconds},
+                      {"total", total}};
+  // Whole call (PROJ set-up and the lattice included), and the per-pixel loop alone.
+  doc["points_per_second"] =
+      triangulation_s > 0 ? points.counts.with_disparity / triangulation_s : 0.0;
+  doc["per_pixel_points_per_second"] =
+      points.solve_seconds > 0 ? points.counts.with_disparity / points.solve_seconds : 0.0;
+  io::write_sidecar(sidecar, doc);
+  return doc;
 }
 
 }  // namespace diastereo::triangulate

@@ -1,4 +1,4 @@
-// run_rasterize end to end in the library: exact DSMs from hand-made clouds, the GeoTIFF's CRS,
+// run_rasterize_dsm end to end in the library: exact DSMs from hand-made clouds, the GeoTIFF's CRS,
 // geotransform and nodata read back with GDAL, --like with clouds in another CRS, sidecar
 // inputs, fusion, and the refusals (no CRS, unknown EPSG, nothing in the grid, memory).
 
@@ -48,7 +48,7 @@ TEST(RasterizeDsm, WritesTheExactDsmWithCrsGeotransformAndSidecar) {
   io::write_ply(dir / "a.ply", cloud_at({{0, 0, 10}, {0, 0, 12}, {2, 1, 5}, {1, 1, 7}}));
   RasterizeJob job = job_for(dir, {{dir / "a.ply"}});
   job.count = dir / "count.tif";
-  const nlohmann::json doc = run_rasterize(job, kProvenance);
+  const nlohmann::json doc = run_rasterize_dsm(job, kProvenance);
 
   const io::RasterInfo info = io::raster_info(dir / "dsm.tif");
   EXPECT_EQ(info.epsg, 32631);
@@ -98,7 +98,7 @@ TEST(RasterizeDsm, LikeGridWithCloudsInAnotherCrsAndFromASidecar) {
   RasterizeJob job = job_for(dir, {{dir / "lonlat.ply", dir / "utm.json"}});
   job.like = dir / "gt.tif";
   job.resolution = 0.25;  // ignored: the --like grid decides
-  const nlohmann::json doc = run_rasterize(job, kProvenance);
+  const nlohmann::json doc = run_rasterize_dsm(job, kProvenance);
   const io::RasterInfo info = io::raster_info(dir / "dsm.tif");
   EXPECT_EQ(*info.geotransform, *gt.geotransform);
   EXPECT_EQ(info.epsg, 32631);
@@ -111,7 +111,7 @@ TEST(RasterizeDsm, LikeGridWithCloudsInAnotherCrsAndFromASidecar) {
   EXPECT_EQ(doc["sources"][1]["points_outside"], 1);
 
   job.t_srs_epsg = 32632;
-  EXPECT_EQ(error_from([&] { run_rasterize(job, kProvenance); }).kind(), ErrorKind::Usage);
+  EXPECT_EQ(error_from([&] { run_rasterize_dsm(job, kProvenance); }).kind(), ErrorKind::Usage);
 }
 
 TEST(RasterizeDsm, FusesPairsByTheMedianOfTheirDsms) {
@@ -125,7 +125,7 @@ TEST(RasterizeDsm, FusesPairsByTheMedianOfTheirDsms) {
   job.fusion.method = Fusion::Median;
   job.fusion.register_heights = false;
   job.count = dir / "count.tif";
-  const nlohmann::json doc = run_rasterize(job, kProvenance);
+  const nlohmann::json doc = run_rasterize_dsm(job, kProvenance);
   const ImageF dsm = io::read_raster(dir / "dsm.tif");
   EXPECT_EQ(dsm(0, 0), 8.f);  // pair DSMs (max): 1, 8, 10
   EXPECT_EQ(dsm(1, 0), 4.f);  // 3 and 5
@@ -134,7 +134,7 @@ TEST(RasterizeDsm, FusesPairsByTheMedianOfTheirDsms) {
   EXPECT_EQ(io::read_raster_as<std::uint32_t>(dir / "count.tif").values(),
             (std::vector<std::uint32_t>{4, 2, 0, 0}));
   job.fusion.method = Fusion::None;  // one raster of every point instead
-  run_rasterize(job, kProvenance);
+  run_rasterize_dsm(job, kProvenance);
   EXPECT_EQ(io::read_raster(dir / "dsm.tif")(0, 0), 10.f);
 }
 
@@ -145,7 +145,7 @@ TEST(RasterizeDsm, BoundsGiveTheGridAndMeanAggregates) {
   job.bounds = Bounds{kX0 - 1.2, kY0 - 2.5, kX0 + 2, kY0 + 0.3};
   job.accumulate.aggregation = Aggregation::Mean;
   job.raster_format.format = "COG";
-  run_rasterize(job, kProvenance);
+  run_rasterize_dsm(job, kProvenance);
   const io::RasterInfo info = io::raster_info(dir / "dsm.tif", {"IMAGE_STRUCTURE"});
   EXPECT_EQ(*info.geotransform, (std::array<double, 6>{kX0 - 2, 1, 0, kY0 + 1, 0, -1}));
   EXPECT_EQ(info.width, 4);
@@ -158,13 +158,13 @@ TEST(RasterizeDsm, CloudWithoutCrsNeedsTheCrsOption) {
   ScratchDir dir;
   io::write_ply(dir / "a.ply", cloud_at({{0, 0, 10}}, 0));
   RasterizeJob job = job_for(dir, {{dir / "a.ply"}});
-  const Error error = error_from([&] { run_rasterize(job, kProvenance); });
+  const Error error = error_from([&] { run_rasterize_dsm(job, kProvenance); });
   EXPECT_EQ(error.kind(), ErrorKind::Input);
   EXPECT_TRUE(contains(error.what(), "a.ply")) << error.what();
   EXPECT_TRUE(contains(error.what(), "--crs")) << error.what();
   EXPECT_FALSE(fs::exists(dir / "dsm.tif"));
   job.crs_epsg = 32631;
-  EXPECT_EQ(run_rasterize(job, kProvenance)["sources"][0]["crs_from_option"], true);
+  EXPECT_EQ(run_rasterize_dsm(job, kProvenance)["sources"][0]["crs_from_option"], true);
   EXPECT_EQ(io::raster_info(dir / "dsm.tif").epsg, 32631);
 }
 
@@ -172,7 +172,7 @@ TEST(RasterizeDsm, UnknownEpsgIsAnInputError) {
   ScratchDir dir;
   io::write_ply(dir / "a.ply", cloud_at({{0, 0, 10}}, 999999));
   const Error error =
-      error_from([&] { run_rasterize(job_for(dir, {{dir / "a.ply"}}), kProvenance); });
+      error_from([&] { run_rasterize_dsm(job_for(dir, {{dir / "a.ply"}}), kProvenance); });
   EXPECT_EQ(error.kind(), ErrorKind::Input);
   EXPECT_TRUE(contains(error.what(), "EPSG:999999")) << error.what();
   EXPECT_FALSE(fs::exists(dir / "dsm.tif"));
@@ -186,14 +186,14 @@ TEST(RasterizeDsm, NothingToRasterizeIsAnErrorAndWritesNothing) {
   io::write_ply(dir / "empty.ply", cloud_at({}));
   for (const char* name : {"nan.ply", "empty.ply"}) {
     const Error error =
-        error_from([&] { run_rasterize(job_for(dir, {{dir / name}}), kProvenance); });
+        error_from([&] { run_rasterize_dsm(job_for(dir, {{dir / name}}), kProvenance); });
     EXPECT_EQ(error.kind(), ErrorKind::Input) << name;
     EXPECT_TRUE(contains(error.what(), "no DSM written")) << error.what();
   }
   io::write_ply(dir / "far.ply", cloud_at({{100, 100, 3}}));
   RasterizeJob job = job_for(dir, {{dir / "far.ply"}});
   job.bounds = Bounds{kX0, kY0 - 10, kX0 + 10, kY0};
-  const Error outside = error_from([&] { run_rasterize(job, kProvenance); });
+  const Error outside = error_from([&] { run_rasterize_dsm(job, kProvenance); });
   EXPECT_EQ(outside.kind(), ErrorKind::Input);
   EXPECT_TRUE(contains(outside.what(), "inside the DSM grid")) << outside.what();
   EXPECT_FALSE(fs::exists(dir / "dsm.tif"));
@@ -206,7 +206,7 @@ TEST(RasterizeDsm, MemoryBudgetIsCheckedBeforeRasterizing) {
   RasterizeJob job = job_for(dir, {{dir / "a.ply"}});
   job.bounds = Bounds{0, 0, 20000, 20000};
   job.memory_limit_mb = 100;
-  const Error error = error_from([&] { run_rasterize(job, kProvenance); });
+  const Error error = error_from([&] { run_rasterize_dsm(job, kProvenance); });
   EXPECT_EQ(error.kind(), ErrorKind::Resource);
   EXPECT_TRUE(contains(error.what(), "--memory-limit-mb")) << error.what();
 }

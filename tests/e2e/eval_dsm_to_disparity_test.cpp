@@ -16,7 +16,7 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/rectify/sidecar.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "support/small_synthetic_pair.hpp"
 #include "support/synthetic_truth.hpp"
 #include "support/test_support.hpp"
@@ -41,24 +41,11 @@ double quantile(std::vector<double> v, double q) {
 }
 
 // The synchronic preset, small (128 m, 256×256 views, as the rpc-rectify and sgm-match tests).
-class DsmToDisparity : public ::testing::Test {
+class DsmToDisparity : public OnSmallPair<DsmToDisparity> {
  protected:
-  static void SetUpTestSuite() {
-    scratch_ = new ScratchDir;
-    const fs::path dir = scratch_->path();
-    const SmallSyntheticPair scene = make_small_synthetic_pair(dir);
-    ASSERT_EQ(scene.rectification.exit_code, 0) << scene.rectification.err;
-    epsg_ = scene.epsg;
-  }
-  static void TearDownTestSuite() { delete scratch_; }
   static fs::path dir() { return scratch_->path(); }
-  static fs::path rect() { return dir() / "rect" / "rect.json"; }
-
-  static ScratchDir* scratch_;
-  static int epsg_;
+  static fs::path rect() { return *rect_; }
 };
-ScratchDir* DsmToDisparity::scratch_ = nullptr;
-int DsmToDisparity::epsg_ = 0;
 
 // Non-edge: the left view's xyz heights vary by less than 1 m over the 5×5 pixels around.
 bool away_from_edges(const Image<double>& xyz, int x, int y) {

@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "diastereo/io/raster.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::test {

@@ -141,7 +141,7 @@ TEST_F(MatchCli, BadOptionsExitTwo) {
   // Keypoints are written for the learned method only: refused before any work or output.
   expect_error(run_tool("lightglue-match", pair + " -o " + shell_quoted(out("f.json")) +
                                                " --features " + shell_quoted(out("kp.json"))),
-               2, "--method disk-lightglue");
+               2, "method disk-lightglue");
   EXPECT_FALSE(fs::exists(out("f.json")));
   EXPECT_FALSE(fs::exists(out("kp.json")));
 }

@@ -19,7 +19,7 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/rectify/sidecar.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "stereo/disparity_truth.hpp"
 #include "support/small_synthetic_pair.hpp"
 #include "support/test_support.hpp"
@@ -59,24 +59,20 @@ std::string save_model(const fs::path& path, const std::string& meta) {
 }
 
 // The synchronic preset at 256×256 (as the sgm-match tests): range [35.5, 139.4] px.
-class MonsterInfer : public ::testing::Test {
+class MonsterInfer : public OnSmallPair<MonsterInfer> {
  protected:
   static void SetUpTestSuite() {
-    scratch_ = new ScratchDir;
-    const fs::path dir = scratch_->path();
-    const SmallSyntheticPair scene = make_small_synthetic_pair(dir);
-    ASSERT_EQ(scene.rectification.exit_code, 0) << scene.rectification.err;
-    rect_ = new fs::path(scene.rect);
+    OnSmallPair::SetUpTestSuite();
+    if (HasFatalFailure()) return;
     const rectify::RectifiedPair pair = rectify::read_rectification(*rect_);
-    truth_ = new stereo::test::DisparityTruth(
-        stereo::test::disparity_truth(dir, "left", "right", scene.epsg, pair.rectification));
-    model_ = new std::string(save_model(dir / "block.pt", metadata()));
+    truth_ = new stereo::test::DisparityTruth(stereo::test::disparity_truth(
+        scratch_->path(), "left", "right", epsg_, pair.rectification));
+    model_ = new std::string(save_model(scratch_->path() / "block.pt", metadata()));
   }
   static void TearDownTestSuite() {
     delete model_;
     delete truth_;
-    delete rect_;
-    delete scratch_;
+    OnSmallPair::TearDownTestSuite();
   }
 
   static CommandResult infer(const std::string& name, const std::string& options,
@@ -86,17 +82,10 @@ class MonsterInfer : public ::testing::Test {
                                          shell_quoted(output(name)) + " --device cpu --quiet " +
                                          options);
   }
-  static fs::path output(const std::string& name) { return scratch_->path() / (name + ".tif"); }
 
-  static ScratchDir* scratch_;
-  static fs::path* rect_;
-  static stereo::test::DisparityTruth* truth_;
-  static std::string* model_;
+  inline static stereo::test::DisparityTruth* truth_ = nullptr;
+  inline static std::string* model_ = nullptr;
 };
-ScratchDir* MonsterInfer::scratch_ = nullptr;
-fs::path* MonsterInfer::rect_ = nullptr;
-stereo::test::DisparityTruth* MonsterInfer::truth_ = nullptr;
-std::string* MonsterInfer::model_ = nullptr;
 
 std::string sha256sum(const fs::path& file, const fs::path& scratch) {
   const fs::path out = scratch / "sum.txt";

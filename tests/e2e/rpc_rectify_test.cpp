@@ -6,7 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "diastereo/rectify/sidecar.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "support/synthetic_truth.hpp"
 #include "support/test_support.hpp"
 

@@ -12,7 +12,7 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/rectify/sidecar.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "stereo/disparity_truth.hpp"
 #include "support/small_synthetic_pair.hpp"
 #include "support/test_support.hpp"
@@ -25,22 +25,18 @@ using stereo::test::Accuracy;
 
 // The synchronic preset, small (128 m, 256×256 views, as the rpc-rectify tests), rectified
 // once for all tests of the suite: its range is [35.5, 139.4] px.
-class SgmMatch : public ::testing::Test {
+class SgmMatch : public OnSmallPair<SgmMatch> {
  protected:
   static void SetUpTestSuite() {
-    scratch_ = new ScratchDir;
-    const fs::path dir = scratch_->path();
-    const SmallSyntheticPair scene = make_small_synthetic_pair(dir);
-    ASSERT_EQ(scene.rectification.exit_code, 0) << scene.rectification.err;
-    rect_ = new fs::path(scene.rect);
+    OnSmallPair::SetUpTestSuite();
+    if (HasFatalFailure()) return;
     const rectify::RectifiedPair pair = rectify::read_rectification(*rect_);
-    truth_ = new stereo::test::DisparityTruth(
-        stereo::test::disparity_truth(dir, "left", "right", scene.epsg, pair.rectification));
+    truth_ = new stereo::test::DisparityTruth(stereo::test::disparity_truth(
+        scratch_->path(), "left", "right", epsg_, pair.rectification));
   }
   static void TearDownTestSuite() {
     delete truth_;
-    delete rect_;
-    delete scratch_;
+    OnSmallPair::TearDownTestSuite();
   }
 
   // Runs sgm-match; the disparity it wrote (empty when it failed).
@@ -51,7 +47,6 @@ class SgmMatch : public ::testing::Test {
     EXPECT_EQ(run.exit_code, 0) << options << ": " << run.err;
     return run.exit_code == 0 ? io::read_raster(output(name)) : ImageF();
   }
-  static fs::path output(const std::string& name) { return scratch_->path() / (name + ".tif"); }
   static Accuracy score(const ImageF& disparity, const std::string& what) {
     const Accuracy a = stereo::test::accuracy(disparity, truth_->visible);
     std::printf(
@@ -65,13 +60,8 @@ class SgmMatch : public ::testing::Test {
     return a;
   }
 
-  static ScratchDir* scratch_;
-  static fs::path* rect_;
-  static stereo::test::DisparityTruth* truth_;
+  inline static stereo::test::DisparityTruth* truth_ = nullptr;
 };
-ScratchDir* SgmMatch::scratch_ = nullptr;
-fs::path* SgmMatch::rect_ = nullptr;
-stereo::test::DisparityTruth* SgmMatch::truth_ = nullptr;
 
 // Thresholds from measurement (GCC 12, x86-64; the run itself is deterministic): defaults give
 // 66.4% valid, bad-1px 1.5% of valid, mean |e| 0.33 px, median 0.18 px; MGM 69.7%, 3.2%,

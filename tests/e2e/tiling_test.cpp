@@ -14,7 +14,7 @@
 
 #include "diastereo/io/raster.hpp"
 #include "diastereo/io/sidecar.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "support/dsm_comparison.hpp"
 #include "support/test_support.hpp"
 

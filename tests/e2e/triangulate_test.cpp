@@ -13,7 +13,7 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/rectify/sidecar.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "support/small_synthetic_pair.hpp"
 #include "support/synthetic_truth.hpp"
 #include "support/test_support.hpp"
@@ -48,17 +48,18 @@ bool scene_point(const Image<double>& xyz, const Point2& p, double out[3]) {
 
 // The synchronic preset, small, rectified once; the exact disparity of every rectified pixel
 // whose scene point both views see, and that point.
-class Triangulate : public ::testing::Test {
+class Triangulate : public OnSmallPair<Triangulate> {
  protected:
   static void SetUpTestSuite() {
-    scratch_ = new ScratchDir;
-    const fs::path dir = scratch_->path();
-    const SmallSyntheticPair scene = make_small_synthetic_pair(dir);
-    ASSERT_EQ(scene.rectification.exit_code, 0) << scene.rectification.err;
-    epsg_ = scene.epsg;
-    make_exact_disparity(dir);
+    OnSmallPair::SetUpTestSuite();
+    if (HasFatalFailure()) return;
+    make_exact_disparity(scratch_->path());
   }
-  static void TearDownTestSuite() { delete scratch_; }
+  static void TearDownTestSuite() {
+    delete truth_;
+    delete disparity_;
+    OnSmallPair::TearDownTestSuite();
+  }
 
   static void make_exact_disparity(const fs::path& dir) {
     const fs::path rect = dir / "rect" / "rect.json";
@@ -93,10 +94,8 @@ class Triangulate : public ::testing::Test {
 
   static fs::path out(const std::string& name) { return scratch_->path() / "out" / name; }
 
-  static inline ScratchDir* scratch_ = nullptr;
   static inline fs::path* disparity_ = nullptr;
   static inline Image<double>* truth_ = nullptr;
-  static inline int epsg_ = 0;
 };
 
 TEST_F(Triangulate, HeightsAndPointsAreTheSceneOnes) {

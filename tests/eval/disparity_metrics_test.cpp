@@ -1,6 +1,6 @@
 // eval-disparity's metrics (docs/design/evaluation.md §8) and the NPY files of the training layout.
 
-#include "diastereo/eval/disparity_metrics.hpp"
+#include "diastereo/eval/eval_disparity.hpp"
 
 #include <gtest/gtest.h>
 

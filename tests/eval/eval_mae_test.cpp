@@ -10,7 +10,7 @@
 #include "diastereo/eval/resample.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/io/sidecar.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "eval/dsm_fixture.hpp"
 #include "support/test_support.hpp"
 

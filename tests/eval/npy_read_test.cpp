@@ -8,7 +8,7 @@
 #include <string>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/eval/disparity_metrics.hpp"
+#include "diastereo/eval/eval_disparity.hpp"
 #include "diastereo/eval/npy.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "support/test_support.hpp"

@@ -1,6 +1,6 @@
 // eval-table's aggregation on hand-made records: exact medians, means and stds, exclusions.
 
-#include "diastereo/eval/table.hpp"
+#include "diastereo/eval/eval_table.hpp"
 
 #include <gtest/gtest.h>
 

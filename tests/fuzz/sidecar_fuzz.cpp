@@ -3,11 +3,11 @@
 // unit), bundle.json (through the reuse check), and disp.json / height.json as the generic
 // sidecar reader and its typed fields see them.
 
-#include "diastereo/bundle/run.hpp"
+#include "diastereo/bundle/bundle_adjust.hpp"
 #include "diastereo/dsm/sources.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/pipeline/plan.hpp"
-#include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/rectify/survey.hpp"
 #include "fuzz_support.hpp"

@@ -10,7 +10,7 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/match/matcher.hpp"
 #include "diastereo/rpc/read.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "match/texture.hpp"
 #include "support/test_support.hpp"
 

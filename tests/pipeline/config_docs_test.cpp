@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "diastereo/pipeline/config.hpp"
-#include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 #include "diastereo/stereo/sgm.hpp"
 
 namespace diastereo::pipeline {

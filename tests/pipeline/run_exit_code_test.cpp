@@ -4,7 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 
 namespace diastereo::pipeline {
 namespace {

@@ -1,8 +1,8 @@
-// The stage list is defined once (pipeline/run.hpp kStages): names and order come from it.
+// The stage list is defined once (pipeline/diastereo.hpp kStages): names and order come from it.
 #include <gtest/gtest.h>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 
 namespace diastereo::pipeline {
 namespace {

@@ -12,7 +12,7 @@
 #include "diastereo/io/crs.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/rpc/read.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "support/rectify_pair.hpp"
 #include "support/synthetic_truth.hpp"
 #include "support/test_support.hpp"

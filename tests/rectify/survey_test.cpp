@@ -10,7 +10,7 @@
 #include <cmath>
 
 #include "diastereo/rpc/read.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "support/rectify_pair.hpp"
 #include "support/synthetic_truth.hpp"
 #include "support/test_support.hpp"

@@ -10,7 +10,7 @@
 
 #include "diastereo/rectify/rectify.hpp"
 #include "diastereo/rpc/read.hpp"
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "support/synthetic_truth.hpp"
 
 namespace diastereo::test {

@@ -3,11 +3,13 @@
 // rasters), rectified by the real rpc-rectify with the scene's altitude range: disparity range
 // about [50, 150] px.
 
+#include <gtest/gtest.h>
+
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::test {
@@ -33,5 +35,33 @@ inline SmallSyntheticPair make_small_synthetic_pair(const std::filesystem::path&
                          " -o " + shell_quoted(dir / "rect") + " --quiet --alt-range -40 60");
   return pair;
 }
+
+// A suite over the small pair, made once for all of its tests; each suite has its own (the
+// template argument is the suite). A suite that prepares more calls this set-up first:
+//   static void SetUpTestSuite() { OnSmallPair::SetUpTestSuite(); if (HasFatalFailure()) return; ... }
+template <class Suite>
+class OnSmallPair : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scratch_ = new ScratchDir;
+    const SmallSyntheticPair scene = make_small_synthetic_pair(scratch_->path());
+    ASSERT_EQ(scene.rectification.exit_code, 0) << scene.rectification.err;
+    rect_ = new std::filesystem::path(scene.rect);
+    epsg_ = scene.epsg;
+  }
+  static void TearDownTestSuite() {
+    delete rect_;
+    delete scratch_;
+    rect_ = nullptr, scratch_ = nullptr;
+  }
+  // <scratch>/<name>.tif: where a test writes its outputs.
+  static std::filesystem::path output(const std::string& name) {
+    return scratch_->path() / (name + ".tif");
+  }
+
+  inline static ScratchDir* scratch_ = nullptr;
+  inline static std::filesystem::path* rect_ = nullptr;  // <scratch>/rect/rect.json
+  inline static int epsg_ = 0;                          // the scene's UTM zone
+};
 
 }  // namespace diastereo::test

@@ -1,7 +1,7 @@
 // Synthetic datasets as written to disk: geometry exactness, radiometric change, layout,
 // determinism.
 
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 
 #include <gtest/gtest.h>
 #include <omp.h>

@@ -54,6 +54,19 @@ class Tool {
   // The shared `--of GTiff|COG` and `--co KEY=VALUE` options (GDAL's convention) of the rasters
   // a tool writes; `output`'s format is the default shown in --help.
   void add_output_format(io::OutputFormat& output);
+  // The inputs every tool names the same way: a required positional argument that must exist
+  // (a file, or with `any_path` a file or a folder), and the required output -o,--out.
+  template <class T>
+  CLI::Option* add_input(const std::string& name, T& value, const std::string& help,
+                         bool any_path = false) {
+    return app_.add_option(name, value, help)
+        ->required()
+        ->check(any_path ? CLI::Validator(CLI::ExistingPath) : CLI::Validator(CLI::ExistingFile));
+  }
+  template <class T>
+  CLI::Option* add_output(T& value, const std::string& help) {
+    return app_.add_option("-o,--out", value, help)->required();
+  }
   // --dem FILE (its use said by `use`) and --dem-vertical DATUM (checked), bound to `dem`.
   void add_dem(io::DemSource& dem, const std::string& use);
   // Parses argv, applies --threads, runs `body` and returns the process exit code.

@@ -55,6 +55,16 @@ struct OptionSpec {
 // "" when `value` has the row's type (and names, count); else what it must be.
 std::string type_mismatch(const OptionSpec& spec, const nlohmann::json& value);
 
+// The common checks of a number, each with what an accepted value is: a row's check and its
+// message come from one expression (`io::at_least(0)`: ">= 0").
+struct NumberCheck {
+  std::function<bool(double)> ok;
+  std::string expected;
+};
+NumberCheck at_least(double low);              // ">= low"
+NumberCheck positive();                        // "positive" (and finite)
+NumberCheck from_to(double low, double high);  // "from low to high"
+
 template <class O>
 struct OptionRow {
   OptionSpec spec;
@@ -125,6 +135,13 @@ class OptionTable {
         [access, valid](const O& o) { return valid(access(o)); }};
     rows_.push_back(std::move(row));
     return *this;
+  }
+  // A numeric field with one of the common checks; its `expected` unless the spec says it.
+  template <class Access>
+  OptionTable& field(OptionSpec spec, Access access, const NumberCheck& check) {
+    if (spec.expected.empty()) spec.expected = check.expected;
+    return field(std::move(spec), access,
+                 [ok = check.ok](const auto& v) { return ok(static_cast<double>(v)); });
   }
   template <class Access>
   OptionTable& field(OptionSpec spec, Access access) {
@@ -216,5 +233,13 @@ class OptionTable {
   std::vector<OptionRow<O>> rows_;
   std::vector<std::function<void(const O&)>> checks_;
 };
+
+// The one table `make` builds, made on first use: a stage's `x_options()` is
+// `return io::table_of<make_x_options>();`.
+template <auto make>
+const auto& table_of() {
+  static const auto table = make();
+  return table;
+}
 
 }  // namespace diastereo::io

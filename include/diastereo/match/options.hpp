@@ -3,7 +3,7 @@
 // pair-classify's flags and their outputs' params come from these tables.
 
 #include "diastereo/io/options.hpp"
-#include "diastereo/match/match_job.hpp"
+#include "diastereo/match/lightglue_match.hpp"
 #include "diastereo/match/pair_classify.hpp"
 
 namespace diastereo::match {

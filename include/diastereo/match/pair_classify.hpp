@@ -11,7 +11,8 @@
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
-#include "diastereo/match/dates.hpp"
+#include "diastereo/io/dates.hpp"
+#include "diastereo/io/sidecar.hpp"
 #include "diastereo/match/matcher.hpp"
 
 namespace diastereo::match {
@@ -62,7 +63,7 @@ struct PairRow {
 // Matches every pair once; each image's features are computed once and dropped after the last
 // pair that needs them. `dates[i]` belongs to `images[i]`.
 std::vector<PairRow> classify_pairs(const std::vector<std::string>& images,
-                                    const std::vector<CalendarDate>& dates,
+                                    const std::vector<io::CalendarDate>& dates,
                                     const std::vector<std::pair<std::size_t, std::size_t>>& pairs,
                                     const PairScreenOptions& options,
                                     const Execution& execution = {});
@@ -74,5 +75,22 @@ std::string pair_rows_csv(const std::vector<PairRow>& rows);
 // matched as written, then by file name). Images that are not yet in the list are appended.
 std::vector<std::pair<std::size_t, std::size_t>> read_pairs_csv(const std::filesystem::path& path,
                                                                 std::vector<std::string>& images);
+
+// pair-classify's job: the images (or a pair file), where their dates come from, the screen.
+struct PairClassifyJob {
+  std::vector<std::string> images;
+  std::filesystem::path output;      // the CSV; its sidecar is beside it
+  std::string pairs = "all";         // all: every unordered pair; given: two by two
+  std::filesystem::path pair_file;   // CSV left,right (implies given)
+  std::filesystem::path dates_file;  // CSV image,datetime, over the images' own dates
+  PairScreenOptions screen;
+};
+
+// Resolves the pairs and each image's date (the dates file, a DigitalGlobe .IMD beside it,
+// NITF_IDATIM or TIFFTAG_DATETIME), classifies the pairs and writes the CSV and its sidecar;
+// returns the sidecar. Errors: Usage (fewer than 2 images), Input (an image without a date, a
+// bad pair or dates file).
+nlohmann::json run_pair_classify(const PairClassifyJob& job, const io::Provenance& provenance,
+                                 const Execution& execution = {});
 
 }  // namespace diastereo::match

@@ -13,10 +13,10 @@
 #include "diastereo/dsm/rasterize_dsm.hpp"
 #include "diastereo/io/dem.hpp"
 #include "diastereo/io/options.hpp"
-#include "diastereo/rectify/run.hpp"
+#include "diastereo/rectify/rpc_rectify.hpp"
 #include "diastereo/stereo/monster_infer.hpp"
 #include "diastereo/stereo/sgm.hpp"
-#include "diastereo/triangulate/run.hpp"
+#include "diastereo/triangulate/triangulate.hpp"
 
 namespace diastereo::pipeline {
 
@@ -51,7 +51,7 @@ struct Config {
   double dem_sigma_m = 2;  // the DEM's height accuracy (1 σ): Copernicus GLO-30, SRTM-class
   std::optional<double> dem_tolerance_m;  // default: 3 · dem_sigma_m
   double dem_tolerance() const { return dem_tolerance_m.value_or(3 * dem_sigma_m); }
-  // Make the RPCs agree before anything else (bundle/run.hpp): one image-space shift per image
+  // Make the RPCs agree before anything else (bundle/bundle_adjust.hpp): one image-space shift per image
   // from tie points over the ROI, no image held fixed; every stage then reads the corrected
   // RPCs. Default (unset): on for three images or more, and for two with a DEM to anchor them.
   std::optional<bool> bundle_adjust;

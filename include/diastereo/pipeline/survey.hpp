@@ -11,7 +11,7 @@
 #include "diastereo/core/execution.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/pipeline/plan.hpp"
-#include "diastereo/rectify/run.hpp"
+#include "diastereo/rectify/rpc_rectify.hpp"
 
 namespace diastereo::pipeline {
 

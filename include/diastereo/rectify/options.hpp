@@ -5,7 +5,7 @@
 // survey_context_px) are the tool's alone: the pipeline sets them per tile.
 
 #include "diastereo/io/options.hpp"
-#include "diastereo/rectify/run.hpp"
+#include "diastereo/rectify/rpc_rectify.hpp"
 
 namespace diastereo::rectify {
 

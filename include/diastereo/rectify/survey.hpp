@@ -119,7 +119,7 @@ PairSurvey survey_from_json(const nlohmann::json& doc, const std::filesystem::pa
 enum class TileRange {
   Local,  // the heights of the survey's matches in and around the tile, with margin
   // The retry of a tile that failed its checks: the pair's whole range widened again, and (in
-  // run_rectify) the tile's own full-resolution matching for its vertical correction, in case
+  // run_rpc_rectify) the tile's own full-resolution matching for its vertical correction, in case
   // the survey's matches around it were too few or too coarse.
   Pair,
 };

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "diastereo/core/execution.hpp"
+#include "diastereo/core/names.hpp"
 #include "diastereo/core/image.hpp"
 #include "diastereo/synth/camera.hpp"
 #include "diastereo/synth/heightfield.hpp"
@@ -16,8 +17,8 @@
 namespace diastereo::synth {
 
 enum class Season { Summer, Autumn, LeafOff, Snow };
-Season parse_season(const std::string& name);  // "summer", "autumn", "leaf-off", "snow"
-const char* to_string(Season season);
+const NameTable<Season>& season_names();  // summer, autumn, leaf-off, snow
+inline const char* to_string(Season season) { return season_names().name(season).c_str(); }
 Season season_for_month(int month, double latitude);  // Dec–Feb leaf-off, Sep–Nov autumn (north)
 
 struct Radiometry {

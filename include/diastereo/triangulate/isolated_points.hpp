@@ -7,7 +7,7 @@
 #include <cstdint>
 
 #include "diastereo/core/execution.hpp"
-#include "diastereo/triangulate/triangulate.hpp"
+#include "diastereo/triangulate/heights.hpp"
 
 namespace diastereo::triangulate {
 

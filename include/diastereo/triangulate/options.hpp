@@ -5,7 +5,7 @@
 // tool's alone.
 
 #include "diastereo/io/options.hpp"
-#include "diastereo/triangulate/run.hpp"
+#include "diastereo/triangulate/triangulate.hpp"
 
 namespace diastereo::triangulate {
 

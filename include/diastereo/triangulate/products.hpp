@@ -6,7 +6,7 @@
 #include "diastereo/core/homography.hpp"
 #include "diastereo/core/image.hpp"
 #include "diastereo/io/ply.hpp"
-#include "diastereo/triangulate/triangulate.hpp"
+#include "diastereo/triangulate/heights.hpp"
 
 namespace diastereo::triangulate {
 

@@ -1,4 +1,4 @@
-#include "diastereo/match/dates.hpp"
+#include "diastereo/io/dates.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -13,7 +13,7 @@
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
 
-namespace diastereo::match {
+namespace diastereo::io {
 namespace {
 
 namespace fs = std::filesystem;
@@ -241,4 +241,4 @@ std::optional<AcquisitionDate> DateTable::find(const fs::path& image) const {
   return std::nullopt;
 }
 
-}  // namespace diastereo::match
+}  // namespace diastereo::io

@@ -65,4 +65,15 @@ std::string tables_csv(const std::vector<Table>& tables);
 // One row per (variant, method, column, AOI): the median and its pair count.
 std::string aoi_medians_csv(const std::vector<Table>& tables);
 
+// eval-table's job: the reports (files, folders, CSV tables) and where the tables go.
+struct EvalTableJob {
+  std::vector<std::filesystem::path> inputs;
+  std::filesystem::path markdown, csv, aoi_csv;  // empty: not written (markdown: returned only)
+  TableOptions table;
+};
+
+// Reads the records, aggregates them and writes the tables asked for; returns the markdown.
+// Error(Input) when the inputs hold no evaluation report.
+std::string run_eval_table(const EvalTableJob& job);
+
 }  // namespace diastereo::eval

@@ -1,7 +1,7 @@
 // Writes a synthetic dataset: GT rasters, one image (+ xyz, quicklook, sidecar) per view, and
 // scene.json.
 
-#include "diastereo/synth/dataset.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -42,7 +42,7 @@ void check_views(const DatasetSpec& spec) {
     if (v.sun_elevation_deg && !(*v.sun_elevation_deg > 0 && *v.sun_elevation_deg <= 90))
       throw_usage_error("view ", v.name, ": sun elevation ", *v.sun_elevation_deg,
                         "° is impossible (expected 0 to 90°)");
-    if (v.season) parse_season(*v.season);
+    if (v.season) season_names().parse(*v.season);
     parse_utc_seconds(v.datetime_utc);
   }
 }
@@ -74,7 +74,7 @@ ViewGeometry view_geometry(const Scene& scene, const ViewSpec& v) {
     throw_usage_error("view ", v.name, ": the sun is below the horizon at ", v.datetime_utc,
                       " (elevation ", sun.elevation_deg, "°); choose a daytime acquisition");
   const Season season = v.season
-                            ? parse_season(*v.season)
+                            ? season_names().parse(*v.season)
                             : season_for_month(month_of(v.datetime_utc), scene.spec.center_lat);
   return {view_camera(scene, v), sun, season};
 }

@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-namespace diastereo::match {
+namespace diastereo::io {
 
 // A UTC calendar date; the time of day is dropped, as the reference does.
 struct CalendarDate {
@@ -63,4 +63,4 @@ class DateTable {
   std::vector<Row> rows_;
 };
 
-}  // namespace diastereo::match
+}  // namespace diastereo::io

@@ -1,4 +1,4 @@
-#include "diastereo/match/match_job.hpp"
+#include "diastereo/match/lightglue_match.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -100,7 +100,7 @@ void write_learned_features(const fs::path& path, const MatchResult& result) {
 
 }  // namespace
 
-MatchResult run_match(const MatchJob& job, const io::Provenance& provenance,
+MatchResult run_lightglue_match(const MatchJob& job, const io::Provenance& provenance,
                       const Execution& execution) {
   check_job(job);
   const RpcNeed need = job.options.rpc_filter ? RpcNeed::Required

@@ -1,4 +1,4 @@
-#include "diastereo/rectify/run.hpp"
+#include "diastereo/rectify/rpc_rectify.hpp"
 
 #include <utility>
 #include <vector>
@@ -169,7 +169,7 @@ Rectification rematched_tile(const PairInputs& pair, RectifyOptions options,
 
 }  // namespace
 
-RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenance,
+RectifiedPair run_rpc_rectify(const RectifyJob& job, const io::Provenance& provenance,
                           const Execution& execution) {
   rectify_options().validate(job);
   std::error_code ec;

@@ -1,7 +1,7 @@
 // Images → tie point tracks → shifts → corrected RPC sidecars and bundle.json
 // (docs/bundle-adjust.md).
 
-#include "diastereo/bundle/run.hpp"
+#include "diastereo/bundle/bundle_adjust.hpp"
 
 #include <algorithm>
 #include <chrono>

@@ -67,7 +67,7 @@ CanvasWarp make_canvas_warp(const RectifyJob& job);
 // Runs the job; returns the rectified pair written (rect.json = out_dir / "rect.json").
 // Warnings (e.g. the altitude-range fallback) are in pair.rectification.fallback.
 // With a DEM, the altitude range of the job is the DEM's over the ROI (dem_range.hpp).
-RectifiedPair run_rectify(const RectifyJob& job, const io::Provenance& provenance,
+RectifiedPair run_rpc_rectify(const RectifyJob& job, const io::Provenance& provenance,
                           const Execution& execution = {});
 
 }  // namespace diastereo::rectify

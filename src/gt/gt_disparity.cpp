@@ -1,4 +1,4 @@
-#include "diastereo/eval/gt_disparity.hpp"
+#include "diastereo/gt/gt_disparity.hpp"
 
 #include <omp.h>
 
@@ -9,7 +9,9 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/crs.hpp"
 
-namespace diastereo::eval {
+namespace diastereo::gt {
+
+using eval::Grid;
 
 namespace {
 
@@ -180,4 +182,4 @@ GtDisparity gt_disparity(const ProjectedDsm& projected, const rectify::PairInput
   return gt;
 }
 
-}  // namespace diastereo::eval
+}  // namespace diastereo::gt

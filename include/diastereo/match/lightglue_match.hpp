@@ -2,7 +2,7 @@
 // lightglue-match as a library call: reads the two images (or a left window and the right
 // window that sees it), matches them with any method, learned ones included, and writes the
 // match file with its sidecar fields, the optional drawing and, for the learned method, the
-// keypoints. The executable is a thin shell over run_match.
+// keypoints. The executable is a thin shell over run_lightglue_match.
 
 #include <filesystem>
 #include <optional>
@@ -27,7 +27,7 @@ struct MatchJob {
 // Runs the job and returns what it found (the file is written last, atomically). Errors: Usage
 // (options, a window outside the images), Input (images, RPCs the filter needs, the model),
 // Resource (device).
-MatchResult run_match(const MatchJob& job, const io::Provenance& provenance,
+MatchResult run_lightglue_match(const MatchJob& job, const io::Provenance& provenance,
                       const Execution& execution = {});
 
 }  // namespace diastereo::match

@@ -1,4 +1,4 @@
-#include "diastereo/eval/disparity_metrics.hpp"
+#include "diastereo/eval/eval_disparity.hpp"
 
 #include <algorithm>
 #include <cmath>

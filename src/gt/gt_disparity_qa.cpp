@@ -4,9 +4,9 @@
 #include <cmath>
 #include <vector>
 
-#include "diastereo/eval/gt_disparity.hpp"
+#include "diastereo/gt/gt_disparity.hpp"
 
-namespace diastereo::eval {
+namespace diastereo::gt {
 using nlohmann::json;
 
 namespace {
@@ -98,4 +98,4 @@ json disparity_offset_qa(const ImageF& disparity, const GtDisparity& gt) {
   return out;
 }
 
-}  // namespace diastereo::eval
+}  // namespace diastereo::gt

@@ -16,7 +16,7 @@
 #include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 
-namespace diastereo::eval {
+namespace diastereo::gt {
 
 inline constexpr const char* kGtDisparityKind = "gt_disparity";
 
@@ -29,7 +29,7 @@ struct NpyExport {
 struct DsmToDisparityJob {
   std::filesystem::path rectification;  // rect.json
   std::filesystem::path dsm;
-  GroundTruthOptions dsm_options;   // nodata sentinels, DFC .txt, EPSG (classes unused)
+  eval::GroundTruthOptions dsm_options;   // nodata sentinels, DFC .txt, EPSG (classes unused)
   std::filesystem::path output;     // gt_disp.tif; sidecar gt_disp.json
   std::filesystem::path dv_output;  // empty: X.dv.tif
   int upsample = 4;
@@ -47,4 +47,4 @@ std::string npy_pair_name(const std::filesystem::path& left, const std::filesyst
 nlohmann::json run_dsm_to_disparity(const DsmToDisparityJob& job, const io::Provenance& provenance,
                                     const Execution& execution = {});
 
-}  // namespace diastereo::eval
+}  // namespace diastereo::gt

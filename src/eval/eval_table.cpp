@@ -1,4 +1,4 @@
-#include "diastereo/eval/table.hpp"
+#include "diastereo/eval/eval_table.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/atomic_file.hpp"
 #include "diastereo/core/statistics.hpp"
 
 namespace diastereo::eval {
@@ -167,6 +168,17 @@ std::string aoi_medians_csv(const std::vector<Table>& tables) {
         out << t.variant << "," << csv_field(key.first) << "," << csv_field(key.second) << ","
             << csv_field(a.aoi) << "," << number(a.median) << "," << a.pairs << "\n";
   return out.str();
+}
+
+std::string run_eval_table(const EvalTableJob& job) {
+  const std::vector<PairRecord> records = read_pair_records(job.inputs);
+  if (records.empty()) throw_input_error("no evaluation reports found in the inputs");
+  const std::vector<Table> tables = aggregate(records, job.table);
+  const std::string markdown = tables_markdown(tables, job.table);
+  if (!job.markdown.empty()) io::write_file_atomically(job.markdown, markdown);
+  if (!job.csv.empty()) io::write_file_atomically(job.csv, tables_csv(tables));
+  if (!job.aoi_csv.empty()) io::write_file_atomically(job.aoi_csv, aoi_medians_csv(tables));
+  return markdown;
 }
 
 }  // namespace diastereo::eval

@@ -1,4 +1,4 @@
-#include "diastereo/pipeline/run.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 
 #include <sys/resource.h>
 

@@ -20,7 +20,7 @@
 #include "diastereo/rectify/rectify.hpp"
 #include "diastereo/rpc/model.hpp"
 
-namespace diastereo::eval {
+namespace diastereo::gt {
 
 struct ProjectedDsm {
   ImageF height;  // heights seen at the pixels of `window` of the raw left image, NaN = none
@@ -29,7 +29,7 @@ struct ProjectedDsm {
 };
 
 // Only the DSM cells whose ground can appear in `window` (at the DSM's height range) are used.
-ProjectedDsm project_dsm(const ImageF& dsm, const Grid& grid, const rpc::RpcModel& left_rpc,
+ProjectedDsm project_dsm(const ImageF& dsm, const eval::Grid& grid, const rpc::RpcModel& left_rpc,
                          const Window& window, int upsample, const Execution& execution = {});
 
 // The raw left window a canvas needs: bbox of H_L⁻¹(canvas) plus `margin` px, clipped.
@@ -57,4 +57,4 @@ nlohmann::json match_offset_qa(const match::Matches& matches, const GtDisparity&
 // QA (c) with a dense disparity map of the same canvas: statistics of d_match − D.
 nlohmann::json disparity_offset_qa(const ImageF& disparity, const GtDisparity& gt);
 
-}  // namespace diastereo::eval
+}  // namespace diastereo::gt

@@ -1,9 +1,9 @@
-#include "diastereo/eval/dsm_to_disparity.hpp"
+#include "diastereo/gt/dsm_to_disparity.hpp"
 
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/eval/gt_disparity.hpp"
+#include "diastereo/gt/gt_disparity.hpp"
 #include "diastereo/eval/npy.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"
@@ -12,7 +12,14 @@
 #include "diastereo/match/match_io.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 
-namespace diastereo::eval {
+namespace diastereo::gt {
+
+using eval::GroundTruth;
+using eval::GroundTruthOptions;
+using eval::npy_matrix3;
+using eval::read_ground_truth;
+using eval::write_npy_image;
+using eval::write_npz;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
@@ -158,4 +165,4 @@ json run_dsm_to_disparity(const DsmToDisparityJob& job, const io::Provenance& pr
   return doc;
 }
 
-}  // namespace diastereo::eval
+}  // namespace diastereo::gt
