@@ -4,8 +4,8 @@
 #include <iomanip>
 #include <iostream>
 
-#include "diastereo/bundle/options.hpp"
 #include "diastereo/bundle/bundle_adjust.hpp"
+#include "diastereo/bundle/options.hpp"
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
 

@@ -1,12 +1,13 @@
 // diastereo: the whole pipeline from one JSON config (docs/config.md) — locally (`run`), or as
 // independent units for a scheduler (`plan`, `run-unit`, `merge`; scripts/slurm/submit.sh).
 
+#include "diastereo/pipeline/diastereo.hpp"
+
 #include <cstdlib>
 #include <iostream>
 
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/core/error.hpp"
-#include "diastereo/pipeline/diastereo.hpp"
 #include "diastereo/pipeline/survey.hpp"
 
 namespace {

@@ -1,6 +1,8 @@
 // triangulate: disparity (sgm-match, monster-infer) → heights, epipolar errors and a coloured
 // PLY point cloud, through the two RPCs of its rect.json.
 
+#include "diastereo/triangulate/triangulate.hpp"
+
 #include <iomanip>
 #include <iostream>
 #include <limits>
@@ -8,7 +10,6 @@
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/triangulate/options.hpp"
-#include "diastereo/triangulate/triangulate.hpp"
 
 namespace {
 
@@ -61,7 +62,8 @@ int main(int argc, char** argv) {
   Options opt;
   triangulate::TriangulateJob& job = opt.job;
   CLI::App& app = tool.app();
-  tool.add_input("DISPARITY", job.disparity, "disp.json (or disp.tif with its sidecar beside it) from sgm-match / "
+  tool.add_input("DISPARITY", job.disparity,
+                 "disp.json (or disp.tif with its sidecar beside it) from sgm-match / "
                  "monster-infer");
   tool.add_output(job.output, "Output heights GeoTIFF (rectified-left grid)");
   app.add_option("--rect", job.rectification, "rect.json (default: the disparity sidecar's)")

@@ -8,8 +8,8 @@
 #include <exception>
 #include <string>
 
-#include "diastereo/io/raster.hpp"
 #include "diastereo/eval/dsm_comparison.hpp"
+#include "diastereo/io/raster.hpp"
 
 int main(int argc, char** argv) {
   if (argc < 3 || argc > 4) {

@@ -34,11 +34,11 @@
 #include <vector>
 
 #include "diastereo/core/simd.hpp"
+#include "diastereo/gt/synthetic_truth.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/stereo/sgm.hpp"
 #include "diastereo/synth/synth_scene.hpp"
-#include "diastereo/gt/synthetic_truth.hpp"
 
 namespace {
 

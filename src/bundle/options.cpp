@@ -46,6 +46,8 @@ io::OptionTable<BundleJob> make_bundle_options() {
 
 }  // namespace
 
-const io::OptionTable<BundleJob>& bundle_options() { return io::table_of<make_bundle_options>(); }
+const io::OptionTable<BundleJob>& bundle_options() {
+  return io::table_of<make_bundle_options>();
+}
 
 }  // namespace diastereo::bundle

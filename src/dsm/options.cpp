@@ -19,8 +19,7 @@ io::OptionTable<RasterizeJob> make_rasterize_options() {
       {.key = "resolution",
        .help = "Cell size in CRS units (ignored with like)",
        .expected = "positive (metres)"},
-      [](auto& j) -> auto& { return j.resolution; },
-      io::positive());
+      [](auto& j) -> auto& { return j.resolution; }, io::positive());
   // An EPSG code or null (the UTM zone of the scene); the tool's --t-srs also takes EPSG:<code>.
   t.custom(
       {.key = "epsg",
@@ -46,8 +45,7 @@ io::OptionTable<RasterizeJob> make_rasterize_options() {
        .help = "average_if_close: the largest spread of the pairs kept",
        .unit = "m",
        .expected = "positive (metres)"},
-      [](auto& j) -> auto& { return j.fusion.close_m; },
-      io::positive());
+      [](auto& j) -> auto& { return j.fusion.close_m; }, io::positive());
   t.field(
       {.key = "register_heights",
        .help = "Remove the pairs' height offsets before fusing them",
@@ -109,8 +107,7 @@ io::OptionTable<RasterizeJob> make_rasterize_options() {
        .help = "Also put each point in the (2R+1)^2 cells around its own",
        .expected = "from 0 to 100 cells",
        .in_config = false},
-      [](auto& j) -> auto& { return j.accumulate.radius; },
-      io::from_to(0, 100));
+      [](auto& j) -> auto& { return j.accumulate.radius; }, io::from_to(0, 100));
   t.field(
       {.key = "memory_limit_mb",
        .help = "Refuse to run above this",
@@ -122,6 +119,8 @@ io::OptionTable<RasterizeJob> make_rasterize_options() {
 
 }  // namespace
 
-const io::OptionTable<RasterizeJob>& rasterize_options() { return io::table_of<make_rasterize_options>(); }
+const io::OptionTable<RasterizeJob>& rasterize_options() {
+  return io::table_of<make_rasterize_options>();
+}
 
 }  // namespace diastereo::dsm

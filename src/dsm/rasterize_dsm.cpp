@@ -283,7 +283,7 @@ void write_outputs(const RasterizeJob& job, const Grid& grid, const GroupResult&
 }  // namespace
 
 json run_rasterize_dsm(const RasterizeJob& job, const io::Provenance& provenance,
-                   const Execution& execution) {
+                       const Execution& execution) {
   const auto start = std::chrono::steady_clock::now();
   check_job(job);
   std::vector<fs::path> clouds;

@@ -6,8 +6,8 @@
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/io/atomic_file.hpp"
 #include "diastereo/core/statistics.hpp"
+#include "diastereo/io/atomic_file.hpp"
 
 namespace diastereo::eval {
 

@@ -3,8 +3,8 @@
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/gt/gt_disparity.hpp"
 #include "diastereo/eval/npy.hpp"
+#include "diastereo/gt/gt_disparity.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/quicklook.hpp"

@@ -17,7 +17,7 @@ rpc::RpcModel true_rpc(const std::filesystem::path& dir, const std::string& view
 }
 
 Truth exact_correspondences(const std::filesystem::path& dir, const std::string& left,
-                                   const std::string& right, int epsg, int step) {
+                            const std::string& right, int epsg, int step) {
   const Image<double> xl = io::read_raster_as<double>(dir / (left + ".xyz.tif"));
   const Image<double> xr = io::read_raster_as<double>(dir / (right + ".xyz.tif"));
   const rpc::RpcModel right_rpc = true_rpc(dir, right);
@@ -43,13 +43,10 @@ Truth exact_correspondences(const std::filesystem::path& dir, const std::string&
   return t;
 }
 
-
-
 DisparityTruth disparity_truth(const std::filesystem::path& dir, const std::string& left,
-                                      const std::string& right, int epsg,
-                                      const rectify::Rectification& r, int step) {
-  const Truth exact =
-      exact_correspondences(dir, left, right, epsg, step);
+                               const std::string& right, int epsg, const rectify::Rectification& r,
+                               int step) {
+  const Truth exact = exact_correspondences(dir, left, right, epsg, step);
   DisparityTruth t;
   for (const Point2& p : exact.occluded) t.occluded.push_back(r.h_left.apply(p));
   for (const match::Match& m : exact.pairs) {
@@ -68,10 +65,8 @@ double sample_bilinear(const ImageF& map, double u, double v) {
   return (1 - fy) * ((1 - fx) * a + fx * b) + fy * ((1 - fx) * c + fx * d);
 }
 
-
 // Accuracy on the visible truth, `margin` px inside the rectified image.
-Accuracy accuracy(const ImageF& disparity, const std::vector<TruthSample>& truth,
-                         int margin) {
+Accuracy accuracy(const ImageF& disparity, const std::vector<TruthSample>& truth, int margin) {
   Accuracy a;
   std::vector<double> errors, inliers;
   for (const TruthSample& s : truth) {
@@ -106,7 +101,7 @@ Accuracy accuracy(const ImageF& disparity, const std::vector<TruthSample>& truth
 
 // Share of occluded positions whose nearest disparity pixel is NaN.
 double occluded_nan_fraction(const ImageF& disparity, const std::vector<Point2>& occluded,
-                                    int margin) {
+                             int margin) {
   std::size_t n = 0, nan = 0;
   for (const Point2& p : occluded) {
     const long x = std::lround(p.x), y = std::lround(p.y);

@@ -101,7 +101,7 @@ void write_learned_features(const fs::path& path, const MatchResult& result) {
 }  // namespace
 
 MatchResult run_lightglue_match(const MatchJob& job, const io::Provenance& provenance,
-                      const Execution& execution) {
+                                const Execution& execution) {
   check_job(job);
   const RpcNeed need = job.options.rpc_filter ? RpcNeed::Required
                        : job.roi              ? RpcNeed::IfPresent

@@ -94,8 +94,7 @@ io::OptionTable<PairScreenOptions> make_pair_screen_options() {
        .unit = "days"},
       [](auto& o) -> auto& { return o.max_days; }, io::from_to(0, 182));
   t.field(
-      {.key = "min_matches",
-       .help = "SIFT match count of the hard-pair screen"},
+      {.key = "min_matches", .help = "SIFT match count of the hard-pair screen"},
       [](auto& o) -> auto& { return o.min_matches; }, io::at_least(0));
   t.name(
       {.key = "screen",
@@ -121,8 +120,12 @@ io::OptionTable<PairScreenOptions> make_pair_screen_options() {
 
 }  // namespace
 
-const io::OptionTable<PairScreenOptions>& pair_screen_options() { return io::table_of<make_pair_screen_options>(); }
+const io::OptionTable<PairScreenOptions>& pair_screen_options() {
+  return io::table_of<make_pair_screen_options>();
+}
 
-const io::OptionTable<MatchJob>& match_options() { return io::table_of<make_match_options>(); }
+const io::OptionTable<MatchJob>& match_options() {
+  return io::table_of<make_match_options>();
+}
 
 }  // namespace diastereo::match

@@ -1,8 +1,8 @@
 #include "diastereo/match/pair_classify.hpp"
 
 #include <map>
-#include <optional>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "diastereo/core/error.hpp"
@@ -116,8 +116,9 @@ IndexPairs consecutive_pairs(std::size_t count) {
 }
 
 std::vector<PairRow> classify_pairs(const std::vector<std::string>& images,
-                                    const std::vector<io::CalendarDate>& dates, const IndexPairs& pairs,
-                                    const PairScreenOptions& options, const Execution& execution) {
+                                    const std::vector<io::CalendarDate>& dates,
+                                    const IndexPairs& pairs, const PairScreenOptions& options,
+                                    const Execution& execution) {
   if (dates.size() != images.size())
     throw_usage_error(images.size(), " images but ", dates.size(), " dates");
   for (const auto& [a, b] : pairs)
@@ -189,11 +190,10 @@ IndexPairs read_pairs_csv(const fs::path& path, std::vector<std::string>& images
   return out;
 }
 
-
 namespace {
 
 std::vector<io::AcquisitionDate> resolve_dates(const std::vector<std::string>& images,
-                                                  const PairClassifyJob& opt) {
+                                               const PairClassifyJob& opt) {
   std::optional<io::DateTable> table;
   if (!opt.dates_file.empty()) table = io::DateTable::read_csv(opt.dates_file);
   std::vector<io::AcquisitionDate> dates;
@@ -221,9 +221,9 @@ std::vector<std::pair<std::size_t, std::size_t>> resolve_pairs(std::vector<std::
 }
 
 json sidecar_json(const fs::path& sidecar, const std::vector<std::string>& images,
-                  const std::vector<io::AcquisitionDate>& dates,
-                  const std::vector<PairRow>& rows, const PairScreenOptions& o,
-                  const PairClassifyJob& opt, const io::Provenance& provenance) {
+                  const std::vector<io::AcquisitionDate>& dates, const std::vector<PairRow>& rows,
+                  const PairScreenOptions& o, const PairClassifyJob& opt,
+                  const io::Provenance& provenance) {
   json listed = json::array();
   for (std::size_t i = 0; i < images.size(); ++i)
     listed.push_back({{"path", io::path_for_sidecar(sidecar, images[i])},

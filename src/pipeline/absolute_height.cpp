@@ -7,8 +7,8 @@
 #include <map>
 
 #include "diastereo/io/dates.hpp"
-#include "diastereo/pipeline/images.hpp"
 #include "diastereo/pipeline/diastereo.hpp"
+#include "diastereo/pipeline/images.hpp"
 #include "diastereo/pipeline/survey.hpp"
 #include "diastereo/rpc/summary.hpp"
 

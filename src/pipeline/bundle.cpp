@@ -6,8 +6,8 @@
 
 #include "diastereo/bundle/bundle_adjust.hpp"
 #include "diastereo/core/error.hpp"
-#include "diastereo/pipeline/images.hpp"
 #include "diastereo/pipeline/diastereo.hpp"
+#include "diastereo/pipeline/images.hpp"
 
 namespace diastereo::pipeline {
 

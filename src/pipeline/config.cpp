@@ -129,8 +129,7 @@ io::OptionTable<Config> make_config_options() {
        .help = "Pairs whose dates are at most this many days apart (day of year) are "
                "synchronic",
        .unit = "days"},
-      [](auto& c) -> auto& { return c.synchronic_days; },
-      io::from_to(0, 182));
+      [](auto& c) -> auto& { return c.synchronic_days; }, io::from_to(0, 182));
   t.field(
       {.key = "dem_anchoring", .help = "Move the heights onto the DEM (with dem)"},
       [](auto& c) -> auto& { return c.dem_anchoring; });
@@ -139,8 +138,7 @@ io::OptionTable<Config> make_config_options() {
        .help = "The DEM's height accuracy (1 sigma)",
        .unit = "m",
        .expected = "positive (m)"},
-      [](auto& c) -> auto& { return c.dem_sigma_m; },
-      io::positive());
+      [](auto& c) -> auto& { return c.dem_sigma_m; }, io::positive());
   t.custom(
       {.key = "dem_tolerance_m",
        .type = io::OptionType::Number,
@@ -190,9 +188,13 @@ io::OptionTable<Config::Tiles> make_tiles_options() {
 
 }  // namespace
 
-const io::OptionTable<Config>& config_options() { return io::table_of<make_config_options>(); }
+const io::OptionTable<Config>& config_options() {
+  return io::table_of<make_config_options>();
+}
 
-const io::OptionTable<Config::Tiles>& tiles_options() { return io::table_of<make_tiles_options>(); }
+const io::OptionTable<Config::Tiles>& tiles_options() {
+  return io::table_of<make_tiles_options>();
+}
 
 Config parse_config(const json& doc, const fs::path& base_dir, const std::string& source) {
   Config c;

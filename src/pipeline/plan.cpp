@@ -6,9 +6,9 @@
 
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/atomic_file.hpp"
+#include "diastereo/io/dates.hpp"
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
-#include "diastereo/io/dates.hpp"
 #include "diastereo/pipeline/images.hpp"
 #include "diastereo/triangulate/heights.hpp"
 
@@ -34,7 +34,7 @@ io::CalendarDate date_of(const Config& c, int i) {
   const ImageEntry& e = c.images[i];
   if (!e.date.empty())
     return io::parse_acquisition_date(e.date,
-                                         c.source + ": /images/" + std::to_string(i) + "/date");
+                                      c.source + ": /images/" + std::to_string(i) + "/date");
   const auto found = io::acquisition_date_from_image(e.image);
   if (!found)
     throw_input_error(c.source, ": pairs \"", c.pairs, "\" needs dates: image ", i, " (",

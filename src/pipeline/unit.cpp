@@ -5,9 +5,9 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
+#include "diastereo/pipeline/diastereo.hpp"
 #include "diastereo/pipeline/guard.hpp"
 #include "diastereo/pipeline/images.hpp"
-#include "diastereo/pipeline/diastereo.hpp"
 #include "diastereo/pipeline/survey.hpp"
 #include "diastereo/rectify/rpc_rectify.hpp"
 #include "diastereo/stereo/monster_infer.hpp"
@@ -43,8 +43,8 @@ bool stage_needed(Stage stage, const RunOptions& o, const std::vector<fs::path>&
                      [](const fs::path& p) { return !fs::exists(p); });
 }
 
-// The tile checks' test hook (rectify/rpc_rectify.hpp): DIASTEREO_TEST_TILE_SHIFT_PX=N shifts the first
-// attempt of every tile by N px, "N:all" its retry too.
+// The tile checks' test hook (rectify/rpc_rectify.hpp): DIASTEREO_TEST_TILE_SHIFT_PX=N shifts the
+// first attempt of every tile by N px, "N:all" its retry too.
 double test_shift_px(rectify::TileRange mode) {
   const char* hook = std::getenv("DIASTEREO_TEST_TILE_SHIFT_PX");
   if (!hook) return 0;

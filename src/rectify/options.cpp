@@ -40,8 +40,7 @@ io::OptionTable<RectifyJob> make_rectify_options() {
        .former_flags = {"--vertical-gate"}},
       [](auto& j) -> auto& { return j.options.vertical_gate_px; }, io::positive());
   t.field(
-      {.key = "min_matches",
-       .help = "Fewer usable matches: altitude-range fallback"},
+      {.key = "min_matches", .help = "Fewer usable matches: altitude-range fallback"},
       [](auto& j) -> auto& { return j.options.min_matches; }, io::at_least(0));
   t.field(
       {.key = "survey_max_pixels",
@@ -85,6 +84,8 @@ io::OptionTable<RectifyJob> make_rectify_options() {
 
 }  // namespace
 
-const io::OptionTable<RectifyJob>& rectify_options() { return io::table_of<make_rectify_options>(); }
+const io::OptionTable<RectifyJob>& rectify_options() {
+  return io::table_of<make_rectify_options>();
+}
 
 }  // namespace diastereo::rectify

@@ -170,7 +170,7 @@ Rectification rematched_tile(const PairInputs& pair, RectifyOptions options,
 }  // namespace
 
 RectifiedPair run_rpc_rectify(const RectifyJob& job, const io::Provenance& provenance,
-                          const Execution& execution) {
+                              const Execution& execution) {
   rectify_options().validate(job);
   std::error_code ec;
   fs::create_directories(job.out_dir, ec);

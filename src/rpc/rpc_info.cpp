@@ -13,7 +13,8 @@ nlohmann::json run_rpc_info(const RpcInfoJob& job) {
   nlohmann::json out =
       only_queries ? nlohmann::json::object() : summary_json(model, job.input.string());
   if (job.footprint_height) out["footprint"] = footprint_geojson(model, *job.footprint_height);
-  if (const auto& p = job.project) out["projection"] = projection_json(model, (*p)[0], (*p)[1], (*p)[2]);
+  if (const auto& p = job.project)
+    out["projection"] = projection_json(model, (*p)[0], (*p)[1], (*p)[2]);
   if (const auto& l = job.localize)
     out["localization"] = localization_json(model, (*l)[0], (*l)[1], (*l)[2]);
   return out;

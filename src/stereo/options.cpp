@@ -38,8 +38,7 @@ io::OptionTable<SgmOptions> make_sgm_options() {
       {.key = "mgm_neighbours", .help = "Neighbours per MGM recursion", .expected = "2 to 4"},
       [](auto& o) -> auto& { return o.mgm_neighbours; }, io::from_to(2, 4));
   t.field(
-      {.key = "p1",
-       .help = "Penalty of a 1-px disparity step (5x5 census scale)"},
+      {.key = "p1", .help = "Penalty of a 1-px disparity step (5x5 census scale)"},
       [](auto& o) -> auto& { return o.p1; }, io::at_least(0));
   t.field(
       {.key = "p2", .help = "Penalty of a larger step (5x5 census scale)", .expected = ">= p1"},
@@ -71,13 +70,10 @@ io::OptionTable<SgmOptions> make_sgm_options() {
       {.key = "median", .help = "3x3 median of the disparity"},
       [](auto& o) -> auto& { return o.median; });
   t.field(
-      {.key = "speckle_size",
-       .help = "Remove regions up to this many px (0: off)"},
+      {.key = "speckle_size", .help = "Remove regions up to this many px (0: off)"},
       [](auto& o) -> auto& { return o.speckle_size; }, io::at_least(0));
   t.field(
-      {.key = "speckle_range",
-       .help = "Disparity step inside a region",
-       .unit = "px"},
+      {.key = "speckle_range", .help = "Disparity step inside a region", .unit = "px"},
       [](auto& o) -> auto& { return o.speckle_range; }, io::at_least(0));
   t.field(
       {.key = "rim_jump",
@@ -86,18 +82,14 @@ io::OptionTable<SgmOptions> make_sgm_options() {
        .unit = "px"},
       [](auto& o) -> auto& { return o.rim_jump; }, io::at_least(0));
   t.field(
-      {.key = "rim_reach",
-       .help = "How far across a hole the rim test looks",
-       .unit = "px"},
+      {.key = "rim_reach", .help = "How far across a hole the rim test looks", .unit = "px"},
       [](auto& o) -> auto& { return o.rim_reach; }, io::at_least(0));
   t.field(
       {.key = "overcount_fix",
        .help = "Choose on S - (paths - 1) C instead of S (null / auto: on with mgm)"},
       [](auto& o) -> auto& { return o.overcount_fix; });
   t.field(
-      {.key = "memory_limit_mb",
-       .help = "Refuse to run above this",
-       .unit = "MiB"},
+      {.key = "memory_limit_mb", .help = "Refuse to run above this", .unit = "MiB"},
       [](auto& o) -> auto& { return o.memory_limit_mb; }, io::positive());
   t.check([](const SgmOptions& o) {
     if (!(o.p2 >= o.p1))
@@ -121,10 +113,7 @@ io::OptionTable<MonsterInferJob> make_monster_options() {
        .names = {"fp32", "fp16", "bf16"}},
       [](auto& j) -> auto& { return j.precision; });
   t.field(
-      {.key = "overlap",
-       .help = "Overlap of neighbouring tiles",
-       .unit = "px",
-       .in_config = false},
+      {.key = "overlap", .help = "Overlap of neighbouring tiles", .unit = "px", .in_config = false},
       [](auto& j) -> auto& { return j.overlap; }, io::at_least(0));
   t.field(
       {.key = "centre_crop",
@@ -165,8 +154,12 @@ io::OptionTable<MonsterInferJob> make_monster_options() {
 
 }  // namespace
 
-const io::OptionTable<SgmOptions>& sgm_options() { return io::table_of<make_sgm_options>(); }
+const io::OptionTable<SgmOptions>& sgm_options() {
+  return io::table_of<make_sgm_options>();
+}
 
-const io::OptionTable<MonsterInferJob>& monster_options() { return io::table_of<make_monster_options>(); }
+const io::OptionTable<MonsterInferJob>& monster_options() {
+  return io::table_of<make_monster_options>();
+}
 
 }  // namespace diastereo::stereo

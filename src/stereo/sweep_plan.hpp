@@ -47,7 +47,6 @@ inline int buffered_stride(int span, std::size_t element_bytes) {
   return lead + (span + lead - 1) / lead * lead;
 }
 
-
 struct Offset {
   int dx, dy;  // image offset from p to the neighbour q whose L_r(q) feeds L_r(p)
 };

@@ -4,8 +4,8 @@
 #include <cstdio>
 
 #include "diastereo/core/error.hpp"
-#include "diastereo/synth/synth_scene.hpp"
 #include "diastereo/synth/noise.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 
 namespace diastereo::synth {
 namespace {

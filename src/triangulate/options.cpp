@@ -62,14 +62,10 @@ io::OptionTable<TriangulateJob> make_triangulate_options() {
        .unit = "m",
        .in_config = false,
        .former_flags = {"--height-tolerance"}},
-      [](auto& j) -> auto& { return j.options.solver.tolerance_m; },
-      io::positive());
+      [](auto& j) -> auto& { return j.options.solver.tolerance_m; }, io::positive());
   t.field(
-      {.key = "max_iterations",
-       .help = "Height iterations per point at most",
-       .in_config = false},
-      [](auto& j) -> auto& { return j.options.solver.max_iterations; },
-      io::at_least(1));
+      {.key = "max_iterations", .help = "Height iterations per point at most", .in_config = false},
+      [](auto& j) -> auto& { return j.options.solver.max_iterations; }, io::at_least(1));
   t.field(
       {.key = "exact",
        .help = "Solve every pixel through the RPCs (default: interpolate exact epipolar "
@@ -81,6 +77,8 @@ io::OptionTable<TriangulateJob> make_triangulate_options() {
 
 }  // namespace
 
-const io::OptionTable<TriangulateJob>& triangulate_options() { return io::table_of<make_triangulate_options>(); }
+const io::OptionTable<TriangulateJob>& triangulate_options() {
+  return io::table_of<make_triangulate_options>();
+}
 
 }  // namespace diastereo::triangulate

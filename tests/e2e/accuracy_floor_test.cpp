@@ -41,9 +41,11 @@ struct Floor {
   double tall_within_2m;
 };
 
+// The lower median (as eval::compare_dsms takes its quantiles).
 double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
-  return sorted_quantile(v, 0.5);
+  return v[static_cast<std::size_t>(0.5 * double(v.size() - 1))];
 }
 
 // Of the GT cells 15 m or more above its median, the share the DSM gets within 2 m (after

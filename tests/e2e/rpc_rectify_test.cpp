@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <nlohmann/json.hpp>
 
+#include "diastereo/io/raster.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/synth/synth_scene.hpp"
 #include "support/synthetic_truth.hpp"

@@ -1,13 +1,12 @@
 // eval-disparity's metrics (docs/design/evaluation.md §8) and the NPY files of the training layout.
 
-#include "diastereo/eval/eval_disparity.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
 
+#include "diastereo/eval/eval_disparity.hpp"
 #include "diastereo/eval/npy.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"

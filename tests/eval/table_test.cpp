@@ -1,11 +1,10 @@
 // eval-table's aggregation on hand-made records: exact medians, means and stds, exclusions.
 
-#include "diastereo/eval/eval_table.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "diastereo/eval/eval_table.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::eval {

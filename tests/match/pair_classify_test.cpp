@@ -53,7 +53,6 @@ TEST(PairLists, AllAndConsecutive) {
   EXPECT_NE(std::string(e.what()).find("bad.csv:2"), std::string::npos) << e.what();
 }
 
-
 // A small version of a synthetic preset (128 m, 256 × 256 views).
 fs::path write_small(const std::string& preset, const fs::path& dir) {
   synth::DatasetSpec spec = synth::preset_spec(preset);

@@ -38,7 +38,8 @@ inline SmallSyntheticPair make_small_synthetic_pair(const std::filesystem::path&
 
 // A suite over the small pair, made once for all of its tests; each suite has its own (the
 // template argument is the suite). A suite that prepares more calls this set-up first:
-//   static void SetUpTestSuite() { OnSmallPair::SetUpTestSuite(); if (HasFatalFailure()) return; ... }
+//   static void SetUpTestSuite() { OnSmallPair::SetUpTestSuite(); if (HasFatalFailure()) return;
+//   ... }
 template <class Suite>
 class OnSmallPair : public ::testing::Test {
  protected:
@@ -61,7 +62,7 @@ class OnSmallPair : public ::testing::Test {
 
   inline static ScratchDir* scratch_ = nullptr;
   inline static std::filesystem::path* rect_ = nullptr;  // <scratch>/rect/rect.json
-  inline static int epsg_ = 0;                          // the scene's UTM zone
+  inline static int epsg_ = 0;                           // the scene's UTM zone
 };
 
 }  // namespace diastereo::test

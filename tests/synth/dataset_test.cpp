@@ -1,8 +1,6 @@
 // Synthetic datasets as written to disk: geometry exactness, radiometric change, layout,
 // determinism.
 
-#include "diastereo/synth/synth_scene.hpp"
-
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -16,6 +14,7 @@
 #include "diastereo/rpc/fit.hpp"
 #include "diastereo/rpc/read.hpp"
 #include "diastereo/synth/heightfield.hpp"
+#include "diastereo/synth/synth_scene.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::synth {

@@ -55,6 +55,6 @@ struct RasterizeJob {
 // Runs the job and returns the sidecar it wrote. Errors: Usage (options), Input (clouds, CRS,
 // nothing inside the grid: no DSM is written then), Resource (memory budget).
 nlohmann::json run_rasterize_dsm(const RasterizeJob& job, const io::Provenance& provenance,
-                             const Execution& execution = {});
+                                 const Execution& execution = {});
 
 }  // namespace diastereo::dsm

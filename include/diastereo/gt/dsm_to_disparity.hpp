@@ -29,9 +29,9 @@ struct NpyExport {
 struct DsmToDisparityJob {
   std::filesystem::path rectification;  // rect.json
   std::filesystem::path dsm;
-  eval::GroundTruthOptions dsm_options;   // nodata sentinels, DFC .txt, EPSG (classes unused)
-  std::filesystem::path output;     // gt_disp.tif; sidecar gt_disp.json
-  std::filesystem::path dv_output;  // empty: X.dv.tif
+  eval::GroundTruthOptions dsm_options;  // nodata sentinels, DFC .txt, EPSG (classes unused)
+  std::filesystem::path output;          // gt_disp.tif; sidecar gt_disp.json
+  std::filesystem::path dv_output;       // empty: X.dv.tif
   int upsample = 4;
   std::filesystem::path matches;    // optional: sparse matches for QA (c)
   std::filesystem::path disparity;  // optional: a dense disparity of the pair for QA (c)

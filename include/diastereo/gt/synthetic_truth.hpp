@@ -41,8 +41,8 @@ struct DisparityTruth {
 };
 
 DisparityTruth disparity_truth(const std::filesystem::path& dir, const std::string& left,
-                               const std::string& right, int epsg,
-                               const rectify::Rectification& r, int step = 1);
+                               const std::string& right, int epsg, const rectify::Rectification& r,
+                               int step = 1);
 
 // The map bilinearly interpolated at (u, v); NaN unless the four pixels around are finite.
 double sample_bilinear(const ImageF& map, double u, double v);

@@ -28,6 +28,6 @@ struct MatchJob {
 // (options, a window outside the images), Input (images, RPCs the filter needs, the model),
 // Resource (device).
 MatchResult run_lightglue_match(const MatchJob& job, const io::Provenance& provenance,
-                      const Execution& execution = {});
+                                const Execution& execution = {});
 
 }  // namespace diastereo::match

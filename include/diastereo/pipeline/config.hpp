@@ -51,8 +51,8 @@ struct Config {
   double dem_sigma_m = 2;  // the DEM's height accuracy (1 σ): Copernicus GLO-30, SRTM-class
   std::optional<double> dem_tolerance_m;  // default: 3 · dem_sigma_m
   double dem_tolerance() const { return dem_tolerance_m.value_or(3 * dem_sigma_m); }
-  // Make the RPCs agree before anything else (bundle/bundle_adjust.hpp): one image-space shift per image
-  // from tie points over the ROI, no image held fixed; every stage then reads the corrected
+  // Make the RPCs agree before anything else (bundle/bundle_adjust.hpp): one image-space shift per
+  // image from tie points over the ROI, no image held fixed; every stage then reads the corrected
   // RPCs. Default (unset): on for three images or more, and for two with a DEM to anchor them.
   std::optional<bool> bundle_adjust;
   // Set by the pipeline once the RPCs it names are the bundle adjustment's (written in the

@@ -58,11 +58,11 @@ struct UnitReport {
 std::filesystem::path unit_folder(const Plan& plan, const Unit& unit);
 bool unit_complete(const Plan& plan, const Unit& unit);
 
-// With config.bundle_adjust, the images' RPCs corrected so that they agree (bundle/bundle_adjust.hpp),
-// in <output>/bundle and reused while its bundle.json matches the job (unless `recompute`).
-// Returns the config whose images read the corrected RPC sidecars, bundle_adjust then false
-// (the correction is in the files, so a rerun of the resolved config does not add it twice);
-// `report` gets bundle.json. Without bundle_adjust: the config as it is.
+// With config.bundle_adjust, the images' RPCs corrected so that they agree
+// (bundle/bundle_adjust.hpp), in <output>/bundle and reused while its bundle.json matches the job
+// (unless `recompute`). Returns the config whose images read the corrected RPC sidecars,
+// bundle_adjust then false (the correction is in the files, so a rerun of the resolved config does
+// not add it twice); `report` gets bundle.json. Without bundle_adjust: the config as it is.
 Config with_bundle_adjustment(const Config& config, bool recompute,
                               const io::Provenance& provenance, const Execution& execution,
                               nlohmann::json* report = nullptr);

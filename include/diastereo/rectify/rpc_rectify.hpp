@@ -68,6 +68,6 @@ CanvasWarp make_canvas_warp(const RectifyJob& job);
 // Warnings (e.g. the altitude-range fallback) are in pair.rectification.fallback.
 // With a DEM, the altitude range of the job is the DEM's over the ROI (dem_range.hpp).
 RectifiedPair run_rpc_rectify(const RectifyJob& job, const io::Provenance& provenance,
-                          const Execution& execution = {});
+                              const Execution& execution = {});
 
 }  // namespace diastereo::rectify

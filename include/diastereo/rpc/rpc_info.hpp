@@ -12,7 +12,7 @@ namespace diastereo::rpc {
 struct RpcInfoJob {
   std::filesystem::path input;  // an image with RPC metadata, or an RPC file
   std::optional<int> model_index;
-  std::optional<double> footprint_height;     // m above the ellipsoid
+  std::optional<double> footprint_height;         // m above the ellipsoid
   std::optional<std::array<double, 3>> project;   // lon lat h
   std::optional<std::array<double, 3>> localize;  // x y h
 };

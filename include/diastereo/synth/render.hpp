@@ -7,8 +7,8 @@
 #include <string>
 
 #include "diastereo/core/execution.hpp"
-#include "diastereo/core/names.hpp"
 #include "diastereo/core/image.hpp"
+#include "diastereo/core/names.hpp"
 #include "diastereo/synth/camera.hpp"
 #include "diastereo/synth/heightfield.hpp"
 #include "diastereo/synth/scene.hpp"
@@ -18,7 +18,9 @@ namespace diastereo::synth {
 
 enum class Season { Summer, Autumn, LeafOff, Snow };
 const NameTable<Season>& season_names();  // summer, autumn, leaf-off, snow
-inline const char* to_string(Season season) { return season_names().name(season).c_str(); }
+inline const char* to_string(Season season) {
+  return season_names().name(season).c_str();
+}
 Season season_for_month(int month, double latitude);  // Dec–Feb leaf-off, Sep–Nov autumn (north)
 
 struct Radiometry {

@@ -12,8 +12,8 @@
 #include "diastereo/core/execution.hpp"
 #include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
-#include "diastereo/triangulate/isolated_points.hpp"
 #include "diastereo/triangulate/heights.hpp"
+#include "diastereo/triangulate/isolated_points.hpp"
 
 namespace diastereo::triangulate {
 
