@@ -17,7 +17,7 @@ using namespace diastereo;
 struct Options {
   dsm::RasterizeJob job;
   std::vector<std::string> inputs;
-  std::string sigma = "inf", crs, t_srs;
+  std::string crs, t_srs;
 };
 
 // One positional argument = one pair; its clouds are separated by commas.
@@ -33,21 +33,9 @@ std::vector<std::vector<std::filesystem::path>> groups_of(const std::vector<std:
   return groups;
 }
 
-double parse_sigma(const std::string& text) {
-  if (text == "inf" || text == "none") return std::numeric_limits<double>::infinity();
-  try {
-    std::size_t used = 0;
-    const double sigma = std::stod(text, &used);
-    if (used == text.size()) return sigma;
-  } catch (const std::exception&) {
-  }
-  throw_usage_error("--sigma must be a number or inf, got \"", text, "\"");
-}
-
 int run(Options& opt, const cli::Context& ctx) {
   dsm::RasterizeJob& job = opt.job;
   job.groups = groups_of(opt.inputs);
-  job.accumulate.sigma = parse_sigma(opt.sigma);
   if (!opt.crs.empty()) job.crs_epsg = dsm::parse_epsg(opt.crs, "--crs");
   if (!opt.t_srs.empty()) job.t_srs_epsg = dsm::parse_epsg(opt.t_srs, "--t-srs");
   const auto progress = ctx.progress("rasterize-dsm");
@@ -94,9 +82,6 @@ int main(int argc, char** argv) {
       ->required();
   tool.add_output(job.output, "Output DSM GeoTIFF");
   cli::add_options(app, dsm::rasterize_options(), job);
-  app.add_option("--sigma", opt.sigma,
-                 "Gaussian weight of the mean, in CRS units (inf: equal weights)")
-      ->capture_default_str();
   app.add_option("--pair-count", job.pair_count,
                  "With fusion: also write the number of pairs per cell (uint16 GeoTIFF)");
   app.add_option("--spread", job.spread,

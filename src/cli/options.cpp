@@ -24,6 +24,9 @@ json value_of(const io::OptionSpec& spec, const std::string& word) {
       return word;
     case OptionType::Integer:
     case OptionType::Number:
+      // A number that may be absent: null, none, or inf (no limit, no weight).
+      if (spec.nullable && (word == "null" || word == "none" || word == "inf")) return nullptr;
+      [[fallthrough]];
     case OptionType::Integers:
     case OptionType::Numbers:
       try {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace diastereo::dsm {
 namespace {
@@ -108,6 +109,21 @@ io::OptionTable<RasterizeJob> make_rasterize_options() {
        .expected = "from 0 to 100 cells",
        .in_config = false},
       [](auto& j) -> auto& { return j.accumulate.radius; }, io::from_to(0, 100));
+  // The mean's Gaussian weight; null (infinity) weighs every point alike (plyflatten's None).
+  t.custom(
+      {.key = "sigma",
+       .type = OptionType::Number,
+       .help = "Gaussian weight of the mean, in CRS units (null, none or inf: equal weights)",
+       .expected = "positive (CRS units), or null",
+       .nullable = true},
+      [](const RasterizeJob& j) {
+        return std::isfinite(j.accumulate.sigma) ? json(j.accumulate.sigma) : json(nullptr);
+      },
+      [](RasterizeJob& j, const json& v) {
+        j.accumulate.sigma =
+            v.is_null() ? std::numeric_limits<double>::infinity() : v.get<double>();
+      },
+      [](const RasterizeJob& j) { return j.accumulate.sigma > 0; });
   t.field(
       {.key = "memory_limit_mb",
        .help = "Refuse to run above this",

@@ -246,8 +246,6 @@ json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
   json params = rasterize_options().params(job);
   params["resolution"] = {grid.dx, grid.dy};
   params["grid_from"] = !job.like.empty() ? "like" : job.bounds ? "bounds" : "points";
-  params["sigma"] =
-      std::isfinite(job.accumulate.sigma) ? json(job.accumulate.sigma) : json(nullptr);
   params["anchor_dem"] =
       job.anchor_dem.empty() ? json(nullptr) : json(job.anchor_dem.file.string());
   params["crs"] = job.crs_epsg > 0 ? json(job.crs_epsg) : json(nullptr);

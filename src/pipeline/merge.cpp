@@ -23,7 +23,7 @@ namespace {
 
 dsm::RasterizeJob rasterize_job(const Plan& plan,
                                 const std::map<std::array<int, 2>, std::vector<fs::path>>& clouds) {
-  dsm::RasterizeJob job = plan.config.dsm.raster;  // dsm::read_rasterize_keys
+  dsm::RasterizeJob job = plan.config.dsm.raster;  // dsm::rasterize_options()
   // With a DEM to anchor to, every pair's DSM is moved onto it before fusion: what a
   // bundle adjustment's height gauge (from sparse tie points) leaves, or the whole pointing
   // error of a pair without it (docs/design/absolute-heights.md §3).

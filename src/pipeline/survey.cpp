@@ -31,7 +31,7 @@ Box block_box(int bx, int by, const std::array<int, 2>& size) {
 }  // namespace
 
 rectify::RectifyJob pair_rectify_job(const Config& c, int left, int right) {
-  rectify::RectifyJob job = c.rectification;  // the config's options (rectify::read_rectify_keys)
+  rectify::RectifyJob job = c.rectification;  // the config's options (rectify_options())
   job.left = c.images[left].image;
   job.right = c.images[right].image;
   job.left_rpc = c.images[left].rpc;

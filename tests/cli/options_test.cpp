@@ -14,6 +14,7 @@ struct Settings {
   std::optional<bool> fix;
   std::vector<std::string> notes;
   double band = 10;
+  std::optional<double> limit = 4;
 };
 
 const io::OptionTable<Settings>& table() {
@@ -36,6 +37,12 @@ const io::OptionTable<Settings>& table() {
     t.field(
         {.key = "band", .help = "Band", .on_command_line = false},
         [](auto& s) -> auto& { return s.band; });
+    t.custom(
+        {.key = "limit", .type = io::OptionType::Number, .help = "Limit", .nullable = true},
+        [](const Settings& s) { return s.limit ? nlohmann::json(*s.limit) : nlohmann::json(); },
+        [](Settings& s, const nlohmann::json& v) {
+          s.limit = v.is_null() ? std::nullopt : std::optional(v.get<double>());
+        });
     return t;
   }();
   return t;
@@ -62,6 +69,9 @@ TEST(OptionFlags, AreSpelledFromTheKeyAndKeepTheirFormerNames) {
   EXPECT_EQ(parse({"--fix", "on"}).fix, std::optional<bool>(true));
   EXPECT_EQ(parse({"--fix", "off"}).fix, std::optional<bool>(false));
   EXPECT_FALSE(parse({"--fix", "auto"}).fix.has_value());
+  // A number that may be absent takes null, none or inf for "none".
+  EXPECT_EQ(parse({"--limit", "2.5"}).limit, std::optional<double>(2.5));
+  for (const char* none : {"inf", "none", "null"}) EXPECT_FALSE(parse({"--limit", none}).limit);
   EXPECT_EQ(parse({"--notes", "a=1", "--notes", "b=2"}).notes,
             (std::vector<std::string>{"a=1", "b=2"}));
 }

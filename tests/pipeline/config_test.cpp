@@ -5,6 +5,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "diastereo/core/error.hpp"
 #include "diastereo/pipeline/plan.hpp"
 #include "diastereo/pipeline/survey.hpp"
@@ -199,12 +201,17 @@ TEST(PipelineConfig, StagesCheckTheirOwnKeysAtLoad) {
             std::string::npos);
   EXPECT_NE(error_at("triangulation", {{"filter_3d", {5, 2.5}}}).find("/triangulation/filter_3d"),
             std::string::npos);
+  EXPECT_NE(error_at("dsm", {{"sigma", -1}}).find("/dsm/sigma must be positive"),
+            std::string::npos);
   // The stage's values land in its own struct, which the unit's job copies.
-  const Config c =
-      parse({{"images", {"a.tif", "b.tif"}},
-             {"rectification", {{"margin_px", 12}, {"matcher", "akaze"}}},
-             {"matcher", {{"device", "cpu"}}},
-             {"dsm", {{"epsg", 32631}, {"fusion", "none"}, {"bounds", {0, 1, 2, 3}}}}});
+  const Config c = parse(
+      {{"images", {"a.tif", "b.tif"}},
+       {"rectification", {{"margin_px", 12}, {"matcher", "akaze"}}},
+       {"matcher", {{"device", "cpu"}}},
+       {"dsm", {{"epsg", 32631}, {"fusion", "none"}, {"bounds", {0, 1, 2, 3}}, {"sigma", 0.7}}}});
+  EXPECT_EQ(c.dsm.raster.accumulate.sigma, 0.7);
+  EXPECT_TRUE(std::isinf(parse({{"images", {"a", "b"}}}).dsm.raster.accumulate.sigma));
+  EXPECT_EQ(to_json(c)["dsm"]["sigma"], 0.7);
   EXPECT_EQ(c.rectification.options.margin_px, 12);
   EXPECT_EQ(c.rectification.matcher, "akaze");
   EXPECT_EQ(c.matcher.monster.device, "cpu");

@@ -1,8 +1,8 @@
 #pragma once
 // A strict reader of one JSON object of a configuration: every key must be known, every value
 // of the right type, and a failure names the file, the key's JSON pointer and what was expected.
-// The stages read their own keys through it (stereo/sgm_json.hpp, triangulate/options_json.hpp,
-// ...), so that the pipeline config owns none of their options; see docs/config.md.
+// The stages' option tables (io/options.hpp) read their keys through it, so that the pipeline
+// config owns none of their options; see docs/config.md.
 
 #include <array>
 #include <cmath>

@@ -63,15 +63,15 @@ struct Config {
     return bundle_adjust.value_or(images.size() >= 3 || (!dem.empty() && dem_anchoring));
   }
 
-  // Each stage's section is read by that stage (its options_json.hpp), into the options or the
-  // job its runs start from: the stage owns the names, defaults and checks, the config none.
-  // rectify::read_rectify_keys: matcher, model, warp, margins, gates, survey size, row band.
+  // Each stage's section is read by that stage's option table (its options.hpp), into the options
+  // or the job its runs start from: the stage owns the names, defaults and checks, the config none.
+  // rectify::rectify_options(): matcher, model, warp, margins, gates, survey size, row band.
   rectify::RectifyJob rectification;
 
   struct Matcher {
     std::string method = "sgm";       // sgm or monster: the one choice the pipeline owns here
-    stereo::SgmOptions sgm;           // stereo::read_sgm_keys
-    stereo::MonsterInferJob monster;  // stereo::read_monster_keys: model, device, precision
+    stereo::SgmOptions sgm;           // stereo::sgm_options()
+    stereo::MonsterInferJob monster;  // stereo::monster_options(): model, device, precision
   } matcher;
 
   struct Tiles {
@@ -84,7 +84,7 @@ struct Config {
   triangulate::TriangulateJob triangulation;
 
   struct Dsm {
-    // dsm::read_rasterize_keys. Three defaults are the pipeline's own, measured: the points
+    // dsm::rasterize_options(). Three defaults are the pipeline's own, measured: the points
     // of a cell are averaged (s2p's rule; bench/accuracy_sweep.sh: MAE 0.495 → 0.471 m over the
     // 18 sweep runs against rasterize-dsm's max, the paper's z-buffer, which the paper's
     // reproduction configs set); with several pairs the per-pair DSMs are fused by their
