@@ -60,8 +60,8 @@ std::string type_name(const io::OptionSpec& spec) {
       for (const std::string& n : spec.names) names += (names.empty() ? "" : ",") + n;
       return "{" + names + "}";
     }
-    case OptionType::Integers: return "INT x " + std::to_string(spec.count);
-    case OptionType::Numbers: return "FLOAT x " + std::to_string(spec.count);
+    case OptionType::Integers: return "INT";  // CLI11 adds " x N"
+    case OptionType::Numbers: return "FLOAT";
   }
   return "";
 }
@@ -129,7 +129,10 @@ void add_option_row(CLI::App& app, const io::OptionSpec& spec, const json& curre
         help_of(spec));
   }
   option->type_name(type_name(spec));
-  if (const std::string text = default_text(current); !text.empty()) option->default_str(text);
+  if (const std::string text = default_text(current); !text.empty())
+    option->default_str(text);
+  else if (spec.type == OptionType::MaybeBool)
+    option->default_str("auto");
 }
 
 }  // namespace diastereo::cli

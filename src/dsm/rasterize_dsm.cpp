@@ -82,8 +82,8 @@ OutputCrs output_crs(const RasterizeJob& job, const std::optional<Grid>& like,
                      const CloudSource& first) {
   if (like) {
     if (job.t_srs_epsg > 0 && job.t_srs_epsg != like->epsg)
-      throw_usage_error("--t-srs EPSG:", job.t_srs_epsg, " differs from the CRS of --like ",
-                        job.like.string(), "; leave --t-srs out (the --like grid decides)");
+      throw_usage_error("epsg EPSG:", job.t_srs_epsg, " differs from the CRS of like ",
+                        job.like.string(), "; leave epsg out (the like grid decides)");
     return {like->epsg, like->crs()};
   }
   if (job.t_srs_epsg > 0) {
@@ -141,7 +141,7 @@ void check_memory(const RasterizeJob& job, const Grid& grid,
   if (mib > job.memory_limit_mb)
     throw_resource_error("rasterizing ", total_points(groups), " points onto ", grid.width, " x ",
                          grid.height, " cells needs about ", std::ceil(mib),
-                         " MiB, above --memory-limit-mb ", job.memory_limit_mb,
+                         " MiB, above memory_limit_mb ", job.memory_limit_mb,
                          "; raise it, use a coarser --resolution or split the area with --bounds");
 }
 

@@ -139,8 +139,8 @@ void check_job(const EvalMaeJob& job) {
   bool known = false;
   for (const GtVariant& v : gt_variants()) known |= job.map_variant == v.name;
   if (!known)
-    throw_usage_error("--map-variant must be raw, no_trees_water or no_water, got '",
-                      job.map_variant, "'");
+    throw_usage_error("map_variant must be raw, no_trees_water or no_water, got '", job.map_variant,
+                      "'");
   if (!(job.completeness_m > 0)) throw_usage_error("the completeness threshold must be > 0 m");
   if (job.output.empty()) throw_usage_error("no output report path given");
 }

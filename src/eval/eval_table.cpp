@@ -82,7 +82,7 @@ Table aggregate_variant(const std::vector<PairRecord>& records, const std::strin
 }  // namespace
 
 std::vector<Table> aggregate(const std::vector<PairRecord>& records, const TableOptions& o) {
-  if (o.std_ddof != 0 && o.std_ddof != 1) throw_usage_error("--std-ddof must be 0 or 1");
+  if (o.std_ddof != 0 && o.std_ddof != 1) throw_usage_error("std_ddof must be 0 or 1");
   std::vector<Table> tables;
   for (const GtVariant& v : gt_variants()) {
     Table t = aggregate_variant(records, v.name, o);

@@ -73,7 +73,7 @@ void list_pair(const NpyExport& npy, const std::string& left, const std::string&
 
 json export_npy(const NpyExport& npy, const rectify::RectifiedPair& pair, const GtDisparity& gt) {
   if (npy.split != "synchronic" && npy.split != "diachronic")
-    throw_usage_error("--split must be synchronic or diachronic, got '", npy.split, "'");
+    throw_usage_error("split must be synchronic or diachronic, got '", npy.split, "'");
   const std::string name = npy_pair_name(pair.left_source, pair.right_source);
   for (const char* dir : {"L", "R", "disparity", "homography"})
     fs::create_directories(npy.root / dir);

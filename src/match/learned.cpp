@@ -70,7 +70,10 @@ bool learned_matching_available() {
 MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
                                const LearnedOptions& options,
                                std::array<LearnedFeatures, 2>* features) {
-  if (options.model.empty()) throw_usage_error("learned matching needs a model file (--model)");
+  if (options.model.empty())
+    throw_usage_error(
+        "learned matching needs a model file (the option model: an export of "
+        "scripts/export_lightglue.py)");
   if (!std::filesystem::exists(options.model))
     throw_input_error(options.model, ": model file not found");
   try {
@@ -110,7 +113,10 @@ bool learned_matching_available() {
 
 MatchResult learned_candidates(const MatchImage&, const MatchImage&, const LearnedOptions& options,
                                std::array<LearnedFeatures, 2>*) {
-  if (options.model.empty()) throw_usage_error("learned matching needs a model file (--model)");
+  if (options.model.empty())
+    throw_usage_error(
+        "learned matching needs a model file (the option model: an export of "
+        "scripts/export_lightglue.py)");
   throw_usage_error(
       "this build has no learned matcher: rebuild with LibTorch (DIASTEREO_WITH_TORCH=ON)");
 }

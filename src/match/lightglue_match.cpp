@@ -52,8 +52,8 @@ Window right_window(const MatchImage& left, const MatchJob& job, const Window& r
   const Window same{std::max(0, roi.x), std::max(0, roi.y), x1 - std::max(0, roi.x),
                     y1 - std::max(0, roi.y)};
   if (same.empty())
-    throw_usage_error("--roi lies outside ", job.right.string(), " (", info.width, " x ",
-                      info.height, ") and the images have no RPCs to map it");
+    throw_usage_error("roi lies outside ", job.right.string(), " (", info.width, " x ", info.height,
+                      ") and the images have no RPCs to map it");
   return same;
 }
 

@@ -216,7 +216,7 @@ std::vector<std::pair<std::size_t, std::size_t>> resolve_pairs(std::vector<std::
                                                                const PairClassifyJob& opt) {
   if (!opt.pair_file.empty()) return read_pairs_csv(opt.pair_file, images);
   if (images.size() < 2)
-    throw_usage_error("need at least 2 images (or --pair-file), got ", images.size());
+    throw_usage_error("need at least 2 images (or a pair file), got ", images.size());
   return opt.pairs == "all" ? all_pairs(images.size()) : consecutive_pairs(images.size());
 }
 

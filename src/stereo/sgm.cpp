@@ -148,13 +148,13 @@ void check_memory(const MemoryEstimate& m, const SgmOptions& o, int width, int h
       "matching ", width, "x", height, " pixels over ", span, " disparities needs ",
       (m.total() >> 20), " MiB (cost volume and sums: ", static_cast<int>(std::lround(per_slot)),
       " bytes per pixel and disparity), above "
-      "--memory-limit-mb ",
+      "memory_limit_mb ",
       o.memory_limit_mb, ": tile the pair smaller (about ",
       static_cast<long long>(std::sqrt(fitting_pixels)),
       " px square at this range), narrow the "
       "disparity range (",
       fitting_span >= 8 ? std::to_string(static_cast<long long>(fitting_span)) : std::string("no"),
-      " disparities fit at this size), or raise --memory-limit-mb");
+      " disparities fit at this size), or raise memory_limit_mb");
 }
 
 SgmResult match_sgm(const ImageF& left, const ImageF& right, const DisparityWindows& windows,

@@ -35,7 +35,7 @@ DisparityWindows make_windows(const SgmMatchJob& job, const rectify::Rectificati
   int d_min = static_cast<int>(std::floor(r.d_min)), d_max = static_cast<int>(std::ceil(r.d_max));
   if (job.range) d_min = (*job.range)[0], d_max = (*job.range)[1];
   if (job.bounds_min.empty() != job.bounds_max.empty())
-    throw_usage_error("give both --bounds-min and --bounds-max, or neither");
+    throw_usage_error("give both bounds_min and bounds_max, or neither");
   if (job.bounds_min.empty()) return uniform_windows(r.width, r.height, d_min, d_max);
   return windows_from_bounds(read_single_band(job.bounds_min, r.width, r.height, "bounds raster"),
                              read_single_band(job.bounds_max, r.width, r.height, "bounds raster"),

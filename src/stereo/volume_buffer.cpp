@@ -107,7 +107,7 @@ void* allocate_volume(std::size_t bytes) {
   void* p = std::aligned_alloc(alignment, rounded == 0 ? alignment : rounded);
   if (!p)
     throw_resource_error("out of memory allocating ", bytes >> 20,
-                         " MiB for the matching volumes: lower --memory-limit-mb to what the "
+                         " MiB for the matching volumes: lower memory_limit_mb to what the "
                          "machine has, tile smaller or narrow the disparity range");
   if (large) {
 #ifdef MADV_HUGEPAGE

@@ -146,7 +146,7 @@ int parse_epsg(const std::string& crs) {
   int code = 0;
   const auto [end, ec] = std::from_chars(s.data(), s.data() + s.size(), code);
   if (ec != std::errc() || end != s.data() + s.size() || code <= 0)
-    throw_usage_error("--t-srs: expected EPSG:<code> (e.g. EPSG:32617), got '", crs, "'");
+    throw_usage_error("t_srs: expected EPSG:<code> (e.g. EPSG:32617), got '", crs, "'");
   return code;
 }
 

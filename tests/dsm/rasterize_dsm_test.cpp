@@ -208,7 +208,7 @@ TEST(RasterizeDsm, MemoryBudgetIsCheckedBeforeRasterizing) {
   job.memory_limit_mb = 100;
   const Error error = error_from([&] { run_rasterize_dsm(job, kProvenance); });
   EXPECT_EQ(error.kind(), ErrorKind::Resource);
-  EXPECT_TRUE(contains(error.what(), "--memory-limit-mb")) << error.what();
+  EXPECT_TRUE(contains(error.what(), "memory_limit_mb")) << error.what();
 }
 
 }  // namespace

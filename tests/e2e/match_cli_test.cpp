@@ -163,7 +163,7 @@ TEST_F(MatchCli, RpcFilterOnAnImageWithoutRpcExitsThree) {
 TEST_F(MatchCli, LearnedMethodSaysWhatItNeeds) {
   const std::string pair = shell_quoted(view("a")) + " " + shell_quoted(view("b")) + " -o " +
                            shell_quoted(out("m.json")) + " -q";
-  expect_error(run_tool("lightglue-match", pair + " --method disk-lightglue"), 2, "--model");
+  expect_error(run_tool("lightglue-match", pair + " --method disk-lightglue"), 2, "model file");
 #if defined(DIASTEREO_WITH_TORCH)
   expect_error(run_tool("lightglue-match",
                         pair + " --method disk-lightglue --model " + shell_quoted(out("none.pt"))),

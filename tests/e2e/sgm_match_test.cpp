@@ -199,7 +199,7 @@ TEST_F(SgmMatch, RefusesAboveTheMemoryLimitWithExitFour) {
                                 " --memory-limit-mb 8");
   EXPECT_EQ(r.exit_code, 4) << r.err;
   EXPECT_NE(r.err.find("error: "), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("--memory-limit-mb 8"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("memory_limit_mb 8"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("tile"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("narrow"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(output("big")));

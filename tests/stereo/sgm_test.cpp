@@ -290,7 +290,7 @@ TEST(Sgm, MemoryIsComputedFirstAndRefusedAboveTheLimit) {
   const Error e = diastereo::test::error_from([&] { check_memory(m, o, 1000, 1000, 256); });
   EXPECT_EQ(e.kind(), ErrorKind::Resource);
   const std::string what = e.what();
-  EXPECT_NE(what.find("--memory-limit-mb 500"), std::string::npos) << what;
+  EXPECT_NE(what.find("memory_limit_mb 500"), std::string::npos) << what;
   EXPECT_NE(what.find("tile"), std::string::npos) << what;
   EXPECT_NE(what.find("narrow"), std::string::npos) << what;
   // match_sgm checks before it allocates anything.
