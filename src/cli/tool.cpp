@@ -130,9 +130,8 @@ void Tool::add_output_format(io::OutputFormat& output) {
   app_.add_option("--co", output.creation_options,
                   "GDAL creation option of the output rasters, KEY=VALUE (repeatable)")
       ->check([](const std::string& value) {
-        const auto eq = value.find('=');
-        return eq == std::string::npos || eq == 0 ? "expected KEY=VALUE, got '" + value + "'"
-                                                  : std::string();
+        return io::is_creation_option(value) ? std::string()
+                                             : "expected KEY=VALUE, got '" + value + "'";
       })
       ->take_all();
 }

@@ -10,10 +10,6 @@ namespace {
 using io::OptionType;
 using nlohmann::json;
 
-bool is_creation_option(const std::string& option) {
-  return option.find('=') != std::string::npos && option.front() != '=';
-}
-
 io::OptionTable<RasterizeJob> make_rasterize_options() {
   io::OptionTable<RasterizeJob> t;
   t.field(
@@ -101,7 +97,7 @@ io::OptionTable<RasterizeJob> make_rasterize_options() {
        .on_command_line = false},
       [](auto& j) -> auto& { return j.raster_format.creation_options; },
       [](const std::vector<std::string>& options) {
-        return std::all_of(options.begin(), options.end(), is_creation_option);
+        return std::all_of(options.begin(), options.end(), io::is_creation_option);
       });
   t.field(
       {.key = "radius",

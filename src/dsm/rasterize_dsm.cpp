@@ -58,11 +58,7 @@ void check_job(const RasterizeJob& job) {
     if (group.empty()) throw_usage_error("an empty group of point clouds (check the commas)");
   if (job.output.empty()) throw_usage_error("no output DSM given (-o)");
   if (job.bounds && !job.like.empty()) throw_usage_error("give bounds or like, not both");
-  rasterize_options().validate(job);
-  if (std::ranges::find(io::output_formats(), job.raster_format.format) ==
-      io::output_formats().end())
-    throw_usage_error("format must be ", or_list(io::output_formats()), ", got ",
-                      job.raster_format.format);
+  rasterize_options().validate(job);  // the format among them
   if (job.chunk_points == 0) throw_usage_error("the chunk size must be at least one point");
   check_options(job.accumulate);
   check_options(job.fusion);

@@ -11,14 +11,6 @@ namespace {
 
 using nlohmann::json;
 
-bool fits_int(const json& v) {
-  if (!v.is_number_integer()) return false;
-  if (v.is_number_unsigned())
-    return v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<int>::max());
-  const std::int64_t i = v.get<std::int64_t>();
-  return i >= std::numeric_limits<int>::min() && i <= std::numeric_limits<int>::max();
-}
-
 bool is_list_of(const json& v, int count, bool (*element)(const json&)) {
   if (!v.is_array() || (count > 0 && static_cast<int>(v.size()) != count)) return false;
   return std::all_of(v.begin(), v.end(), element);
@@ -64,9 +56,10 @@ std::string type_mismatch(const OptionSpec& spec, const json& v) {
     case OptionType::MaybeBool: return v.is_boolean() ? "" : "true, false or null";
     case OptionType::Integer:
       if (!v.is_number_integer()) return "an integer";
-      return fits_int(v) ? ""
-                         : "an integer from " + std::to_string(std::numeric_limits<int>::min()) +
-                               " to " + std::to_string(std::numeric_limits<int>::max());
+      return integer_fits<int>(v)
+                 ? ""
+                 : "an integer from " + std::to_string(std::numeric_limits<int>::min()) + " to " +
+                       std::to_string(std::numeric_limits<int>::max());
     case OptionType::Number: return v.is_number() ? "" : "a number";
     case OptionType::Text:
     case OptionType::Path: return v.is_string() ? "" : "a string";
@@ -76,7 +69,7 @@ std::string type_mismatch(const OptionSpec& spec, const json& v) {
                  ? ""
                  : or_list(spec.names);
     case OptionType::Integers:
-      return is_list_of(v, spec.count, fits_int) ? "" : list_of(spec.count, "integers");
+      return is_list_of(v, spec.count, integer_fits<int>) ? "" : list_of(spec.count, "integers");
     case OptionType::Numbers:
       return is_list_of(v, spec.count, [](const json& e) { return e.is_number(); })
                  ? ""

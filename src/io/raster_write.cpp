@@ -152,9 +152,9 @@ CPLStringList resolve_creation_options(const fs::path& path, const WriteOptions&
   CPLStringList resolved = default_creation_options(options.format, is_real, width, height);
   std::set<std::string> user_keys;
   for (const std::string& option : options.creation_options) {
-    const std::size_t equals = option.find('=');
-    if (equals == std::string::npos || equals == 0)
+    if (!is_creation_option(option))
       throw_usage_error(path.string(), ": creation option \"", option, "\" is not KEY=VALUE");
+    const std::size_t equals = option.find('=');
     const std::string key = upper(option.substr(0, equals));
     resolved.SetNameValue(key.c_str(), option.substr(equals + 1).c_str());
     user_keys.insert(key);

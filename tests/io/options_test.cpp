@@ -27,6 +27,7 @@ struct Settings {
   Colour colour = Colour::Red;
   std::filesystem::path model;
   std::string hidden = "x";
+  std::string format = "GTiff";
 };
 
 const OptionTable<Settings>& settings_table() {
@@ -47,6 +48,9 @@ const OptionTable<Settings>& settings_table() {
         colour_names());
     t.field(
         {.key = "model", .help = "A file"}, [](auto& s) -> auto& { return s.model; });
+    t.field(
+        {.key = "format", .help = "A driver", .names = {"GTiff", "COG"}},
+        [](auto& s) -> auto& { return s.format; });
     t.field(
         {.key = "hidden", .help = "Not in a config", .in_config = false},
         [](auto& s) -> auto& { return s.hidden; });
@@ -115,6 +119,12 @@ TEST(OptionTable, WritesWhatItReadsAndTheParamsHoldEveryRow) {
 TEST(OptionTable, ValidateChecksOptionsSetInCodeAndNamesTheKey) {
   Settings s;
   EXPECT_NO_THROW(settings_table().validate(s));
+  // A string with names is held to them whoever set it, and the refusal lists them.
+  s.format = "PNG";
+  EXPECT_EQ(std::string(test::error_from([&] { settings_table().validate(s); }).what()),
+            "format must be GTiff or COG, got \"PNG\"");
+  EXPECT_EQ(read_error({{"format", "PNG"}}), "test.json: /stage/format must be GTiff or COG");
+  s.format = "COG";
   s.scale = -1;
   const Error e = test::error_from([&] { settings_table().validate(s); });
   EXPECT_EQ(e.kind(), ErrorKind::Usage);

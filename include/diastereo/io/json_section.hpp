@@ -19,6 +19,17 @@
 
 namespace diastereo::io {
 
+// True when `v` is a whole number within T's range (nlohmann's get<T> would wrap one beyond it
+// into a wrong, valid-looking value).
+template <class T>
+bool integer_fits(const nlohmann::json& v) {
+  if (!v.is_number_integer()) return false;
+  return v.is_number_unsigned()
+             ? v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<T>::max())
+             : v.get<std::int64_t>() >= std::int64_t(std::numeric_limits<T>::min()) &&
+                   v.get<std::int64_t>() <= std::int64_t(std::numeric_limits<T>::max());
+}
+
 class JsonSection {
  public:
   // Error(Input) unless `doc` is an object. `pointer` is the section's place in the document
@@ -73,13 +84,7 @@ void JsonSection::get(const char* key, T& value) {
     if (!v.is_boolean()) fail(key, "true or false");
   } else if constexpr (std::is_integral_v<T>) {
     if (!v.is_number_integer()) fail(key, "an integer");
-    // nlohmann's get<int> would wrap a value beyond T's range into a wrong, valid-looking one.
-    const bool fits =
-        v.is_number_unsigned()
-            ? v.get<std::uint64_t>() <= std::uint64_t(std::numeric_limits<T>::max())
-            : v.get<std::int64_t>() >= std::int64_t(std::numeric_limits<T>::min()) &&
-                  v.get<std::int64_t>() <= std::int64_t(std::numeric_limits<T>::max());
-    if (!fits)
+    if (!integer_fits<T>(v))
       fail(key, "an integer from " + std::to_string(std::numeric_limits<T>::min()) + " to " +
                     std::to_string(std::numeric_limits<T>::max()));
   } else if constexpr (std::is_floating_point_v<T>) {

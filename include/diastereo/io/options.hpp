@@ -7,6 +7,7 @@
 // values whoever set them, so that an option is added with one row (PDAL's Stage::addArgs and
 // COLMAP's OptionManager are the models).
 
+#include <algorithm>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -127,7 +128,12 @@ class OptionTable {
     using T = std::remove_cvref_t<decltype(access(std::declval<O&>()))>;
     spec.type = options_detail::type_of<T>();
     // A string field with names is a Name (a NameTable's names, kept as text by the stage).
-    if (spec.type == OptionType::Text && !spec.names.empty()) spec.type = OptionType::Name;
+    if (spec.type == OptionType::Text && !spec.names.empty()) {
+      spec.type = OptionType::Name;
+      if (spec.expected.empty()) spec.expected = or_list(spec.names);
+    }
+    if constexpr (std::is_same_v<T, std::string>)
+      if (!spec.names.empty()) return add_named_text(std::move(spec), access, valid);
     if constexpr (std::is_same_v<T, std::optional<bool>>) spec.nullable = true;
     OptionRow<O> row{
         std::move(spec), [access](const O& o) { return options_detail::to_json<T>(access(o)); },
@@ -146,6 +152,18 @@ class OptionTable {
   template <class Access>
   OptionTable& field(OptionSpec spec, Access access) {
     return field(std::move(spec), access, [](const auto&) { return true; });
+  }
+  // A string field whose value must be one of spec.names (kept as text by the stage).
+  template <class Access, class Valid>
+  OptionTable& add_named_text(OptionSpec spec, Access access, Valid valid) {
+    std::vector<std::string> names = spec.names;
+    rows_.push_back({std::move(spec), [access](const O& o) { return nlohmann::json(access(o)); },
+                     [access](O& o, const nlohmann::json& v) { access(o) = v.get<std::string>(); },
+                     [access, valid, names](const O& o) {
+                       return std::find(names.begin(), names.end(), access(o)) != names.end() &&
+                              valid(access(o));
+                     }});
+    return *this;
   }
   // An enum field, through its name table.
   template <class E, class Access>

@@ -19,4 +19,11 @@ inline const std::vector<std::string>& output_formats() {
   return formats;
 }
 
+// A GDAL creation option as KEY=VALUE (a key before the '='): the one test of --co, of a
+// config's creation_options and of write_raster.
+inline bool is_creation_option(const std::string& option) {
+  const std::size_t equals = option.find('=');
+  return equals != std::string::npos && equals > 0;
+}
+
 }  // namespace diastereo::io
