@@ -36,11 +36,13 @@ if(DIASTEREO_SANITIZE AND NOT DIASTEREO_SANITIZE_RENDERER)
   set_source_files_properties(src/synth/heightfield.cpp TARGET_DIRECTORY diastereo_synth
                               PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all;-O2")
 endif()
-diastereo_add_module(match DEPS diastereo_rpc diastereo_io ${OpenCV_LIBS} Eigen3::Eigen)
+# The network runners' interface and their LibTorch library (loaded on first use).
+include(DiastereoTorch)
+diastereo_add_module(match DEPS diastereo_rpc diastereo_io diastereo_net_api ${OpenCV_LIBS} Eigen3::Eigen)
 target_include_directories(diastereo_match SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 diastereo_add_module(rectify DEPS diastereo_match diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(bundle DEPS diastereo_match diastereo_rpc diastereo_io Eigen3::Eigen)
-diastereo_add_module(stereo DEPS diastereo_rectify diastereo_io)
+diastereo_add_module(stereo DEPS diastereo_rectify diastereo_io diastereo_net_api)
 # The AVX2 / AVX-512 copies of the hot loops (core/simd.hpp) must write the bytes the SSE2 build
 # writes: no fused multiply-add contraction where a target offers FMA.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
@@ -78,4 +80,6 @@ endif()
 if(DIASTEREO_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
-include(DiastereoTorch)
+if(DIASTEREO_WITH_TORCH AND DIASTEREO_BUILD_TESTS)
+  include(DiastereoTorchTests)
+endif()

@@ -28,4 +28,10 @@ function(diastereo_add_tool name)
   target_link_libraries(${name} PRIVATE diastereo_cli ${ARG_LIBS})
   target_compile_options(${name} PRIVATE ${DIASTEREO_WARNINGS})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${PROJECT_BINARY_DIR}/bin")
+  # A tool loads the network runners when it first runs a network (net/runners.hpp): building
+  # it builds them too, without linking them.
+  if(TARGET diastereo_torch)
+    add_dependencies(${name} diastereo_torch)
+  endif()
+  install(TARGETS ${name} RUNTIME DESTINATION bin)
 endfunction()

@@ -45,6 +45,10 @@ diastereo_add_module_tests(cli LIBS diastereo_cli)
 diastereo_add_module_tests(e2e LIBS diastereo_rectify diastereo_synth diastereo_eval diastereo_gt)
 if(TARGET e2e_tests)
   add_dependencies(e2e_tests ${DIASTEREO_TOOLS})
+  # The learned-path cases write small TorchScript models with LibTorch's own API.
+  if(TARGET diastereo_torch)
+    target_link_libraries(e2e_tests PRIVATE diastereo_torch)
+  endif()
 endif()
 # A real Slurm started on this machine (scripts/slurm/submit.sh end to end); exit 77 = skipped
 # when Slurm cannot run here (not root, slurm-wlm/munge missing).

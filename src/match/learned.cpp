@@ -7,15 +7,11 @@
 #include "diastereo/io/quicklook.hpp"
 #include "diastereo/match/descriptor_match.hpp"
 #include "diastereo/match/features.hpp"
-
-#if defined(DIASTEREO_WITH_TORCH)
-#include "diastereo/match_net/models.hpp"
 #include "diastereo/net/error.hpp"
-#endif
+#include "diastereo/net/runners.hpp"
 
 namespace diastereo::match {
 
-#if defined(DIASTEREO_WITH_TORCH)
 namespace {
 
 ErrorKind error_kind(net::NetErrorKind kind) {
@@ -64,7 +60,7 @@ LearnedFeatures full_image_features(const match_net::Keypoints& k, const MatchIm
 }  // namespace
 
 bool learned_matching_available() {
-  return true;
+  return net::torch_runners_built();
 }
 
 MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
@@ -77,13 +73,14 @@ MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
   if (!std::filesystem::exists(options.model))
     throw_input_error(options.model, ": model file not found");
   try {
-    const match_net::KeypointModel extractor(options.model, options.device,
-                                             {options.max_keypoints, ""});
-    const match_net::MatcherModel matcher(options.model, options.device);
+    const net::TorchRunners& runners = net::torch_runners();
+    const auto extractor =
+        runners.keypoints(options.model, options.device, {options.max_keypoints, ""});
+    const auto matcher = runners.matcher(options.model, options.device, {});
     const std::vector<float> mask_left = to_mask(left), mask_right = to_mask(right);
-    const match_net::Keypoints a = extractor.run(to_buffer(left.pixels), mask_left);
-    const match_net::Keypoints b = extractor.run(to_buffer(right.pixels), mask_right);
-    const match_net::Matches m = matcher.match(a, b, options.threshold);
+    const match_net::Keypoints a = extractor->run(to_buffer(left.pixels), mask_left);
+    const match_net::Keypoints b = extractor->run(to_buffer(right.pixels), mask_right);
+    const match_net::Matches m = matcher->match(a, b, options.threshold);
     if (features) *features = {full_image_features(a, left), full_image_features(b, right)};
     MatchResult result;
     result.stats.method = "disk-lightglue";
@@ -104,23 +101,5 @@ MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
     throw Error(error_kind(e.kind()), cat(options.model, ": ", e.what()));
   }
 }
-
-#else
-
-bool learned_matching_available() {
-  return false;
-}
-
-MatchResult learned_candidates(const MatchImage&, const MatchImage&, const LearnedOptions& options,
-                               std::array<LearnedFeatures, 2>*) {
-  if (options.model.empty())
-    throw_usage_error(
-        "learned matching needs a model file (the option model: an export of "
-        "scripts/export_lightglue.py)");
-  throw_usage_error(
-      "this build has no learned matcher: rebuild with LibTorch (DIASTEREO_WITH_TORCH=ON)");
-}
-
-#endif
 
 }  // namespace diastereo::match

@@ -1,23 +1,19 @@
 #include "diastereo/stereo/monster_infer.hpp"
 
-#include "diastereo/core/error.hpp"
-#include "diastereo/stereo/options.hpp"
-
-#if defined(DIASTEREO_WITH_TORCH)
 #include <chrono>
 #include <cmath>
 
+#include "diastereo/core/error.hpp"
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
 #include "diastereo/net/error.hpp"
+#include "diastereo/net/runners.hpp"
 #include "diastereo/rectify/sidecar.hpp"
+#include "diastereo/stereo/options.hpp"
 #include "diastereo/stereo/sgm_match.hpp"
-#include "diastereo/stereo_net/model.hpp"
-#endif
 
 namespace diastereo::stereo {
 
-#if defined(DIASTEREO_WITH_TORCH)
 namespace {
 
 namespace fs = std::filesystem;
@@ -166,7 +162,7 @@ nlohmann::json stats_json(const stereo_net::NormalizationStats& s) {
   return {{"rule", s.rule}, {"low", s.low}, {"high", s.high}};
 }
 
-nlohmann::json params_json(const MonsterInferJob& job, const stereo_net::StereoModel& model) {
+nlohmann::json params_json(const MonsterInferJob& job, const diastereo::net::StereoRunner& model) {
   nlohmann::json p = {{"device_requested", job.device},
                       {"device", model.device()},
                       {"precision", stereo_net::to_string(model.precision())},
@@ -180,7 +176,7 @@ nlohmann::json params_json(const MonsterInferJob& job, const stereo_net::StereoM
 }
 
 nlohmann::json model_json(const MonsterInferJob& job, const fs::path& sidecar,
-                          const stereo_net::StereoModel& model, const std::string& sha256) {
+                          const diastereo::net::StereoRunner& model, const std::string& sha256) {
   const stereo_net::StereoMetadata& m = model.metadata();
   return {{"file", io::path_for_sidecar(sidecar, fs::absolute(job.model))},
           {"sha256", sha256},
@@ -199,7 +195,7 @@ nlohmann::json model_json(const MonsterInferJob& job, const fs::path& sidecar,
 }  // namespace
 
 bool monster_available() {
-  return true;
+  return diastereo::net::torch_runners_built();
 }
 
 nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenance& provenance,
@@ -212,7 +208,9 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
                                 {job.rectification, pair.left_image, pair.right_image, job.model});
   const rectify::Rectification& r = pair.rectification;
   try {
-    const stereo_net::StereoModel model(job.model.string(), model_request(job));
+    const std::unique_ptr<diastereo::net::StereoRunner> runner =
+        diastereo::net::torch_runners().stereo(job.model.string(), model_request(job));
+    const diastereo::net::StereoRunner& model = *runner;
     const int seen_width = job.centre_crop > 0 ? std::min(r.width, job.centre_crop) : r.width;
     const RangeFit fit = fit_range(r, model.metadata().max_disp, seen_width, job);
     auto step = Clock::now();
@@ -279,19 +277,5 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
     throw Error(error_kind(e.kind()), e.what());
   }
 }
-
-#else
-
-bool monster_available() {
-  return false;
-}
-
-nlohmann::json run_monster_infer(const MonsterInferJob&, const io::Provenance&, const Execution&) {
-  throw_usage_error(
-      "this build has no LibTorch, so it cannot run MonSter: rebuild with LibTorch "
-      "(DIASTEREO_WITH_TORCH=ON; scripts/setup.sh installs libtorch-dev), or use sgm-match");
-}
-
-#endif
 
 }  // namespace diastereo::stereo

@@ -150,21 +150,6 @@ torch::Tensor stack_inputs(const std::vector<PlanarImage>& images, torch::Scalar
 
 }  // namespace
 
-Precision parse_precision(const std::string& text) {
-  if (text == "fp32") return Precision::Fp32;
-  if (text == "fp16") return Precision::Fp16;
-  if (text == "bf16") return Precision::Bf16;
-  throw_net_error(NetErrorKind::Usage, "precision must be fp32, fp16 or bf16, not \"", text, "\"");
-}
-
-const char* to_string(Precision precision) {
-  switch (precision) {
-    case Precision::Fp16: return "fp16";
-    case Precision::Bf16: return "bf16";
-    default: return "fp32";
-  }
-}
-
 bool stereo_aoti_available() {
 #if defined(DIASTEREO_WITH_AOTI)
   return true;
