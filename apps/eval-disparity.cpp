@@ -13,6 +13,7 @@ using namespace diastereo;
 struct Options {
   std::vector<std::filesystem::path> preds, gts;
   std::filesystem::path list;
+  std::string gt_sign = "same";
   eval::EvalDisparityJob job;
 };
 
@@ -25,6 +26,7 @@ int run(Options& o, const cli::Context& ctx) {
   if (!o.list.empty())
     for (eval::DisparityPair& p : eval::read_disparity_pair_list(o.list)) o.job.pairs.push_back(p);
   if (o.job.pairs.empty()) throw_usage_error("give --pred and --gt, or --list");
+  o.job.gt.negate = o.gt_sign == "negated";
   const auto progress = ctx.progress("eval-disparity");
   const nlohmann::json doc =
       eval::run_eval_disparity(o.job, ctx.provenance(), ctx.execution(progress.get()));
@@ -56,7 +58,8 @@ int main(int argc, char** argv) {
        "RMSEs, rmse_pooled beside it). GT: KITTI-style 16-bit PNG (value / 256, 0 invalid) or a "
        "float raster (NaN invalid). A NaN prediction on a valid GT pixel counts as not good and "
        "is left out of EPE / RMSE (coverage says how many). A prediction smaller than its GT is "
-       "compared with the GT's centre crop.",
+       "compared with the GT's centre crop. --gt-nodata and --gt-sign read GT of datasets in "
+       "another convention.",
        "eval-disparity --pred disp.tif --gt gt_disp.tif -o metrics.json\n"
        "  eval-disparity --list pairs.csv -o metrics.json --pairs-csv pair_metrics.csv"});
   Options o;
@@ -68,5 +71,11 @@ int main(int argc, char** argv) {
   tool.add_output(o.job.output, "Metrics JSON (sidecar kind disparity_evaluation)");
   app.add_option("--pairs-csv", o.job.pairs_csv,
                  "Per-pair CSV file,epe,rmse,good1,good3,good5,...");
+  app.add_option("--gt-nodata", o.job.gt.nodata,
+                 "No-data value of GT files that declare none, e.g. -999 (US3D / DFC2019)");
+  app.add_option("--gt-sign", o.gt_sign,
+                 "same: the GT's right pixel is (u - d, v), as ours; negated: it is (u + d, v)")
+      ->check(CLI::IsMember({"same", "negated"}))
+      ->default_str("same");
   return tool.run(argc, argv, [&](const cli::Context& ctx) { return run(o, ctx); });
 }

@@ -55,7 +55,9 @@ std::vector<std::string> split_fields(const std::string& line) {
 
 }  // namespace
 
-ImageF read_disparity_gt(const fs::path& path) {
+namespace {
+
+ImageF read_gt_values(const fs::path& path) {
   const std::string extension = lower(path.extension().string());
   if (extension == ".png") {
     const io::RasterInfo info = io::raster_info(path);
@@ -79,6 +81,21 @@ ImageF read_disparity_gt(const fs::path& path) {
   }
   for (float& v : out.values())
     if (!std::isfinite(v)) v = NAN;
+  return out;
+}
+
+}  // namespace
+
+ImageF read_disparity_gt(const fs::path& path, const GtReading& reading) {
+  if (reading.nodata && !std::isfinite(*reading.nodata))
+    throw_usage_error("gt_nodata must be a finite value (NaN always counts), got ",
+                      *reading.nodata);
+  ImageF out = read_gt_values(path);
+  const float nodata = reading.nodata ? static_cast<float>(*reading.nodata) : NAN;
+  for (float& v : out.values()) {
+    if (v == nodata) v = NAN;  // never true without a nodata: NaN equals nothing
+    if (reading.negate) v = -v;
+  }
   return out;
 }
 
@@ -170,7 +187,7 @@ json run_eval_disparity(const EvalDisparityJob& job, const io::Provenance& prove
   csv << "file,epe,rmse,good1,good3,good5,valid_gt_pixels,compared_pixels,coverage\n";
   for (std::size_t k = 0; k < job.pairs.size(); ++k) {
     const DisparityPair& p = job.pairs[k];
-    const ImageF gt = read_disparity_gt(p.ground_truth);
+    const ImageF gt = read_disparity_gt(p.ground_truth, job.gt);
     const ImageF pred = io::read_raster(p.prediction, {{1}, std::nullopt});
     DisparityMetrics m;
     try {
@@ -195,7 +212,9 @@ json run_eval_disparity(const EvalDisparityJob& job, const io::Provenance& prove
   const PooledDisparityMetrics g = pool(metrics);
   json doc = io::make_sidecar(kDisparityEvaluationKind, provenance, {{"pairs", inputs}},
                               {{"good_thresholds_px", {1, 3, 5}},
-                               {"missing_prediction", "not good; left out of EPE and RMSE"}});
+                               {"missing_prediction", "not good; left out of EPE and RMSE"},
+                               {"gt_nodata", job.gt.nodata ? json(*job.gt.nodata) : json()},
+                               {"gt_sign", job.gt.negate ? "negated" : "same"}});
   doc["pairs"] = pairs;
   doc["global"] = {{"pairs", g.pairs},
                    {"valid_gt_pixels", g.valid_gt},

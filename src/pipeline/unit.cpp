@@ -78,13 +78,13 @@ void match_unit(const Plan& plan, const UnitPaths& p, const io::Provenance& prov
   const Config::Matcher& m = plan.config.matcher;
   if (m.method == "monster") {
     stereo::MonsterInferJob job = m.monster;
-    job.rectification = p.rect;
+    job.input.rectification = p.rect;
     job.output = p.disparity;
     stereo::run_monster_infer(job, provenance, execution);
     return;
   }
   stereo::SgmMatchJob job;
-  job.rectification = p.rect;
+  job.input.rectification = p.rect;
   job.output = p.disparity;
   job.options = m.sgm;
   job.options.confidence = false;  // no later stage reads it, and it is a sixth of the matching

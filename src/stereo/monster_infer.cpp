@@ -8,7 +8,6 @@
 #include "diastereo/io/raster.hpp"
 #include "diastereo/net/error.hpp"
 #include "diastereo/net/runners.hpp"
-#include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/stereo/options.hpp"
 #include "diastereo/stereo/sgm_match.hpp"
 
@@ -43,9 +42,24 @@ struct RangeFit {
   std::vector<std::string> notes;
 };
 
-RangeFit fit_range(const rectify::Rectification& r, int max_disp, int width,
+// The disparities to bring into reach: the range asked for, else rect.json's (as it is, not
+// rounded: the shift is computed on it).
+struct Range {
+  double d_min = 0, d_max = 0;
+  std::string source;  // for messages
+};
+
+Range disparity_range(const MonsterInferJob& job, const ResolvedPair& pair) {
+  if (job.range) {
+    search_range(pair, job.range);  // checks it
+    return {double((*job.range)[0]), double((*job.range)[1]), "the range asked for"};
+  }
+  search_range(pair, std::nullopt);  // refuses two images without a range
+  return {(*pair.range)[0], (*pair.range)[1], "rect.json's range"};
+}
+
+RangeFit fit_range(const Range& r, int max_disp, int width, const std::string& where,
                    const MonsterInferJob& job) {
-  const std::string where = job.rectification.string();
   const double span = r.d_max - r.d_min;
   if (!std::isfinite(span) || span < 0)
     throw_input_error(where, ": disparity_range [", r.d_min, ", ", r.d_max, "] is not a range");
@@ -66,7 +80,7 @@ RangeFit fit_range(const rectify::Rectification& r, int max_disp, int width,
     // Centred in the reach: the most room on both sides for heights the range missed.
     fit.shift = static_cast<int>(std::lround((r.d_min + r.d_max - max_disp) / 2));
     fit.notes.push_back(
-        cat("rect.json's range [", r.d_min, ", ", r.d_max, "] is outside the network's reach [0, ",
+        cat(r.source, " [", r.d_min, ", ", r.d_max, "] is outside the network's reach [0, ",
             max_disp, "]: the right image is shifted by ", fit.shift,
             " px so that the network sees [", r.d_min - fit.shift, ", ", r.d_max - fit.shift, "]"));
   }
@@ -78,14 +92,6 @@ RangeFit fit_range(const rectify::Rectification& r, int max_disp, int width,
                       "-px image the network sees: no pixel can find its match; rectify a "
                       "larger region or widen the canvas (rpc-rectify --extend-left)");
   return fit;
-}
-
-ImageF read_pair_image(const fs::path& path, const rectify::Rectification& r, const char* what) {
-  const io::RasterInfo info = io::raster_info(path);
-  if (info.width != r.width || info.height != r.height)
-    throw_input_error(path.string(), ": the ", what, " is ", info.width, "x", info.height,
-                      " but rect.json says the rectified pair is ", r.width, "x", r.height);
-  return io::read_raster(path);
 }
 
 stereo_net::PlanarImage to_planar(const ImageF& image) {
@@ -203,29 +209,32 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
   const auto start = Clock::now();
   if (job.model.empty()) throw_usage_error("monster-infer needs a model file (model)");
   monster_options().validate(job);
-  const rectify::RectifiedPair pair = rectify::read_rectification(job.rectification);
-  io::refuse_output_over_inputs({job.output},
-                                {job.rectification, pair.left_image, pair.right_image, job.model});
-  const rectify::Rectification& r = pair.rectification;
+  const ResolvedPair pair = resolve_pair(job.input);
+  std::vector<fs::path> inputs_read = pair_files(job.input, pair);
+  inputs_read.push_back(job.model);
+  io::refuse_output_over_inputs({job.output}, inputs_read);
+  const Range range = disparity_range(job, pair);
+  if (pair.left_bands != pair.right_bands)
+    throw_input_error(pair.right_image.string(), ": has ", pair.right_bands,
+                      " bands, the left image ", pair.left_bands);
   try {
     const std::unique_ptr<diastereo::net::StereoRunner> runner =
         diastereo::net::torch_runners().stereo(job.model.string(), model_request(job));
     const diastereo::net::StereoRunner& model = *runner;
-    const int seen_width = job.centre_crop > 0 ? std::min(r.width, job.centre_crop) : r.width;
-    const RangeFit fit = fit_range(r, model.metadata().max_disp, seen_width, job);
+    const int seen_width = job.centre_crop > 0 ? std::min(pair.width, job.centre_crop) : pair.width;
+    const std::string where =
+        (job.input.rectification.empty() ? pair.left_image : job.input.rectification).string();
+    const RangeFit fit = fit_range(range, model.metadata().max_disp, seen_width, where, job);
     auto step = Clock::now();
     const std::string sha256 = io::sha256_file(job.model);
     const double hash_seconds = seconds_since(step);
     step = Clock::now();
-    const ImageF left = read_pair_image(pair.left_image, r, "rectified left image");
-    const ImageF right = read_pair_image(pair.right_image, r, "rectified right image");
-    if (left.bands() != right.bands())
-      throw_input_error(pair.right_image.string(), ": has ", right.bands(),
-                        " bands, the left image ", left.bands());
+    const ImageF left = read_pair_image(job.input, pair.left_image);
+    const ImageF right = read_pair_image(job.input, pair.right_image);
     const double read_seconds = seconds_since(step);
     const stereo_net::StereoResult result =
         model.run(to_planar(left), to_planar(right), run_options(job, execution, fit));
-    ImageF disparity(r.width, r.height);
+    ImageF disparity(pair.width, pair.height);
     disparity.values() = result.disparity;
     const std::size_t valid = mask_unmatched(disparity, left, right);
 
@@ -236,20 +245,17 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
     options.band_descriptions = {"disparity (right pixel = (u - d, v))"};
     io::write_raster(job.output, disparity, options);
 
-    const nlohmann::json inputs = {
-        {"rectification", io::path_for_sidecar(sidecar_path, fs::absolute(job.rectification))},
-        {"left_image", io::path_for_sidecar(sidecar_path, pair.left_image)},
-        {"right_image", io::path_for_sidecar(sidecar_path, pair.right_image)},
-        {"model", io::path_for_sidecar(sidecar_path, fs::absolute(job.model))}};
+    nlohmann::json inputs = pair_inputs_json(job.input, pair, sidecar_path);
+    inputs["model"] = io::path_for_sidecar(sidecar_path, fs::absolute(job.model));
     nlohmann::json doc =
         io::make_sidecar(kDisparityKind, provenance, inputs, params_json(job, model));
     doc["method"] = "monster";
     doc["device"] = model.device();
     doc["precision"] = stereo_net::to_string(model.precision());
     doc["convention"] = "left (u, v) matches right (u - d, v); NaN = no disparity";
-    doc["size"] = {r.width, r.height};
-    doc["disparity_range"] = {static_cast<int>(std::floor(r.d_min)),
-                              static_cast<int>(std::ceil(r.d_max))};
+    doc["size"] = {pair.width, pair.height};
+    doc["disparity_range"] = {static_cast<int>(std::floor(range.d_min)),
+                              static_cast<int>(std::ceil(range.d_max))};
     doc["network_range"] = {0, model.metadata().max_disp};
     doc["range_shift_px"] = fit.shift;
     doc["tile_reach_px"] = fit.reach;

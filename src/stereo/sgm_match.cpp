@@ -6,7 +6,6 @@
 #include "diastereo/core/error.hpp"
 #include "diastereo/io/file.hpp"
 #include "diastereo/io/raster.hpp"
-#include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/stereo/options.hpp"
 
 namespace diastereo::stereo {
@@ -27,23 +26,26 @@ ImageF read_single_band(const fs::path& path, int width, int height, const std::
                       info.band_count());
   if (info.width != width || info.height != height)
     throw_input_error(path.string(), ": the ", what, " is ", info.width, "x", info.height,
-                      " but rect.json says the rectified pair is ", width, "x", height);
+                      " but the pair is ", width, "x", height);
   return io::read_raster(path);
 }
 
-DisparityWindows make_windows(const SgmMatchJob& job, const rectify::Rectification& r) {
-  int d_min = static_cast<int>(std::floor(r.d_min)), d_max = static_cast<int>(std::ceil(r.d_max));
-  if (job.range) d_min = (*job.range)[0], d_max = (*job.range)[1];
+DisparityWindows make_windows(const SgmMatchJob& job, const ResolvedPair& pair) {
+  const auto [d_min, d_max] = search_range(pair, job.range);
   if (job.bounds_min.empty() != job.bounds_max.empty())
     throw_usage_error("give both bounds_min and bounds_max, or neither");
-  if (job.bounds_min.empty()) return uniform_windows(r.width, r.height, d_min, d_max);
-  return windows_from_bounds(read_single_band(job.bounds_min, r.width, r.height, "bounds raster"),
-                             read_single_band(job.bounds_max, r.width, r.height, "bounds raster"),
-                             d_min, d_max);
+  if (job.bounds_min.empty()) return uniform_windows(pair.width, pair.height, d_min, d_max);
+  return windows_from_bounds(
+      read_single_band(job.bounds_min, pair.width, pair.height, "bounds raster"),
+      read_single_band(job.bounds_max, pair.width, pair.height, "bounds raster"), d_min, d_max);
+}
+
+ImageF read_matched_band(const SgmMatchJob& job, const fs::path& path) {
+  return matching_band(read_pair_image(job.input, path), job.band, path);
 }
 
 // The table's options as they ran (stereo/options.hpp), with what they resolve to.
-nlohmann::json params_json(const SgmOptions& o, int threads) {
+nlohmann::json params_json(const SgmOptions& o, int band, int threads) {
   const AggregationOptions a = aggregation_options(o);
   nlohmann::json params = sgm_options().params(o);
   params["mgm_neighbours"] = o.mgm ? o.mgm_neighbours : 1;
@@ -51,6 +53,7 @@ nlohmann::json params_json(const SgmOptions& o, int threads) {
   params["p1_cost_units"] = a.p1;
   params["p2_cost_units"] = a.p2;
   params["confidence"] = o.confidence;
+  params["band"] = band > 0 ? nlohmann::json(band) : nlohmann::json("mean");
   params["threads"] = threads;
   return params;
 }
@@ -92,41 +95,38 @@ nlohmann::json run_sgm_match(const SgmMatchJob& job, const io::Provenance& prove
   const fs::path confidence = !job.options.confidence  ? fs::path()
                               : job.confidence.empty() ? confidence_path_for(job.output)
                                                        : job.confidence;
-  const rectify::RectifiedPair pair = rectify::read_rectification(job.rectification);
-  io::refuse_output_over_inputs(
-      {job.output, confidence},
-      {job.rectification, pair.left_image, pair.right_image, job.bounds_min, job.bounds_max});
-  const rectify::Rectification& r = pair.rectification;
-  const DisparityWindows windows = make_windows(job, r);
+  if (job.band < 0)
+    throw_usage_error("band must be 0 (the mean of the bands) or more, got ", job.band);
+  const ResolvedPair pair = resolve_pair(job.input);
+  std::vector<fs::path> inputs_read = pair_files(job.input, pair);
+  inputs_read.insert(inputs_read.end(), {job.bounds_min, job.bounds_max});
+  io::refuse_output_over_inputs({job.output, confidence}, inputs_read);
+  const DisparityWindows windows = make_windows(job, pair);
   const int threads = execution.resolved_threads();
   const MemoryEstimate memory =
-      estimate_memory(r.width, r.height, windows.span, job.options, threads);
-  check_memory(memory, job.options, r.width, r.height, windows.span);
+      estimate_memory(pair.width, pair.height, windows.span, job.options, threads);
+  check_memory(memory, job.options, pair.width, pair.height, windows.span);
 
-  const ImageF left = read_single_band(pair.left_image, r.width, r.height, "rectified left image");
-  const ImageF right =
-      read_single_band(pair.right_image, r.width, r.height, "rectified right image");
+  const ImageF left = read_matched_band(job, pair.left_image);
+  const ImageF right = read_matched_band(job, pair.right_image);
   const SgmResult result = match_sgm(left, right, windows, job.options, execution);
 
   const fs::path sidecar_path = io::sidecar_path_for(job.output);
   if (!job.output.parent_path().empty()) fs::create_directories(job.output.parent_path());
   write_outputs(job, confidence, result);
 
-  nlohmann::json inputs = {
-      {"rectification", io::path_for_sidecar(sidecar_path, fs::absolute(job.rectification))},
-      {"left_image", io::path_for_sidecar(sidecar_path, pair.left_image)},
-      {"right_image", io::path_for_sidecar(sidecar_path, pair.right_image)}};
+  nlohmann::json inputs = pair_inputs_json(job.input, pair, sidecar_path);
   if (!job.bounds_min.empty()) {
     inputs["bounds_min"] = io::path_for_sidecar(sidecar_path, fs::absolute(job.bounds_min));
     inputs["bounds_max"] = io::path_for_sidecar(sidecar_path, fs::absolute(job.bounds_max));
   }
-  nlohmann::json doc =
-      io::make_sidecar(kDisparityKind, provenance, inputs, params_json(job.options, threads));
+  nlohmann::json doc = io::make_sidecar(kDisparityKind, provenance, inputs,
+                                        params_json(job.options, job.band, threads));
   const SgmStats& s = result.stats;
   doc["method"] = job.options.mgm ? "census-mgm" : "census-sgm";
   doc["device"] = "cpu";
   doc["convention"] = "left (u, v) matches right (u - d, v); NaN = no disparity";
-  doc["size"] = {r.width, r.height};
+  doc["size"] = {pair.width, pair.height};
   doc["disparity_range"] = {windows.d_min, windows.d_max};
   doc["per_pixel_bounds"] = !windows.uniform;
   doc["slots_per_pixel"] = windows.span;

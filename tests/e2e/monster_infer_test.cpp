@@ -295,6 +295,36 @@ TEST_F(MonsterInfer, PipelineRefusesARangeBeyondTheNetworksReach) {
   EXPECT_FALSE(fs::exists(dir / "refused_pipeline" / "dsm.tif"));
 }
 
+// The two images rpc-rectify wrote, given as LEFT RIGHT with rect.json's range rounded out, are
+// the same problem for the network (the range is inside its reach, so no shift either way): the
+// same disparity, byte for byte. And the run maps LibTorch, which startup_test.cpp relies on
+// seeing (its witness would miss nothing there).
+TEST_F(MonsterInfer, TwoRectifiedImagesRunAsTheirRectJson) {
+  ASSERT_EQ(infer("from_rect", "").exit_code, 0);
+  const rectify::RectifiedPair pair = rectify::read_rectification(*rect_);
+  const int d_min = int(std::floor(pair.rectification.d_min)),
+            d_max = int(std::ceil(pair.rectification.d_max));
+  const std::string range = std::to_string(d_min) + " " + std::to_string(d_max);
+  const CommandResult r =
+      run_command("LD_DEBUG=files " + std::string(DIASTEREO_BIN_DIR) + "/monster-infer " +
+                  shell_quoted(pair.left_image) + " " + shell_quoted(pair.right_image) +
+                  " --range " + range + " --model " + shell_quoted(*model_) + " -o " +
+                  shell_quoted(output("from_images")) + " --device cpu --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err.substr(r.err.size() > 2000 ? r.err.size() - 2000 : 0);
+  EXPECT_NE(r.err.find("libtorch_cpu"), std::string::npos);
+  EXPECT_EQ(read_text(output("from_rect")), read_text(output("from_images")));
+  const nlohmann::json doc = io::read_sidecar(scratch_->path() / "from_images.json", "disparity");
+  EXPECT_FALSE(doc["inputs"].contains("rectification"));
+  EXPECT_EQ(doc["disparity_range"], nlohmann::json({d_min, d_max}));
+  // Without a range nothing says where the disparities are: refused before the model loads.
+  const CommandResult none =
+      run_tool("monster-infer",
+               shell_quoted(pair.left_image) + " " + shell_quoted(pair.right_image) + " --model " +
+                   shell_quoted(*model_) + " -o " + shell_quoted(output("no_range")) + " --quiet");
+  EXPECT_EQ(none.exit_code, 2) << none.err;
+  EXPECT_FALSE(fs::exists(output("no_range")));
+}
+
 }  // namespace
 }  // namespace diastereo::test
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -235,6 +236,158 @@ TEST_F(SgmMatch, UsageErrorsExitTwo) {
         "sgm-match", shell_quoted(*rect_) + " -o " + shell_quoted(output("usage")) + " " + options);
     EXPECT_EQ(r.exit_code, 2) << options << ": " << r.err;
   }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Any rectified pair: LEFT RIGHT --range instead of rect.json (docs/sgm-match.md).
+
+// rect.json's range as sgm-match rounds it: "[floor(d_min), ceil(d_max)]".
+std::string rect_range(const fs::path& rect) {
+  const rectify::Rectification r = rectify::read_rectification(rect).rectification;
+  return std::to_string(int(std::floor(r.d_min))) + " " + std::to_string(int(std::ceil(r.d_max)));
+}
+
+fs::path rectified(const fs::path& rect, const char* side) {
+  const rectify::RectifiedPair pair = rectify::read_rectification(rect);
+  return side == std::string("left") ? pair.left_image : pair.right_image;
+}
+
+CommandResult match_images(const fs::path& left, const fs::path& right, const fs::path& out,
+                           const std::string& options) {
+  return run_tool("sgm-match", shell_quoted(left) + " " + shell_quoted(right) + " -o " +
+                                   shell_quoted(out) + " --quiet " + options);
+}
+
+bool same_bytes(const fs::path& a, const fs::path& b) {
+  return read_text(a) == read_text(b);
+}
+
+// The two images rpc-rectify wrote, given as LEFT RIGHT with rect.json's range, are the same
+// matching problem: the same disparity and confidence, byte for byte, and a sidecar without
+// rect.json among its inputs.
+TEST_F(SgmMatch, TwoRectifiedImagesMatchAsTheirRectJson) {
+  match("from_rect");
+  const CommandResult r = match_images(rectified(*rect_, "left"), rectified(*rect_, "right"),
+                                       output("from_images"), "--range " + rect_range(*rect_));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(same_bytes(output("from_rect"), output("from_images")));
+  EXPECT_TRUE(same_bytes(scratch_->path() / "from_rect.conf.tif",
+                         scratch_->path() / "from_images.conf.tif"));
+  const nlohmann::json doc = io::read_sidecar(scratch_->path() / "from_images.json", "disparity");
+  EXPECT_FALSE(doc["inputs"].contains("rectification"));
+  EXPECT_TRUE(doc["inputs"].contains("left_image"));
+  EXPECT_EQ(doc["params"]["band"], "mean");
+  // The range is the one asked for: a narrower one changes the result.
+  ASSERT_EQ(match_images(rectified(*rect_, "left"), rectified(*rect_, "right"), output("narrow"),
+                         "--range 80 100")
+                .exit_code,
+            0);
+  EXPECT_FALSE(same_bytes(output("from_rect"), output("narrow")));
+
+  // Scored against a GT in another dataset's convention (-999 for none, right pixel at u + d),
+  // here the disparity itself written that way: exact once eval-disparity is told both.
+  ImageF gt = io::read_raster(output("from_images"));
+  for (float& v : gt.values()) v = std::isfinite(v) ? -v : -999.0f;
+  io::WriteOptions undeclared;
+  undeclared.nodata = 1e30;
+  io::write_raster(output("us3d_gt"), gt, undeclared);
+  const auto epe = [&](const std::string& options) {
+    const fs::path report = scratch_->path() / "score.json";
+    const CommandResult e =
+        run_tool("eval-disparity", "--pred " + shell_quoted(output("from_images")) + " --gt " +
+                                       shell_quoted(output("us3d_gt")) + " -o " +
+                                       shell_quoted(report) + " --quiet " + options);
+    EXPECT_EQ(e.exit_code, 0) << e.err;
+    return nlohmann::json::parse(read_text(report))["global"];
+  };
+  const nlohmann::json told = epe("--gt-nodata -999 --gt-sign negated");
+  EXPECT_EQ(told["epe"].get<double>(), 0.0);
+  EXPECT_EQ(told["good1"].get<double>(), 1.0);
+  EXPECT_GT(epe("")["epe"].get<double>(), 50.0);  // as it is: signs and -999 all wrong
+}
+
+// A three-band pair [v, 2v, noise]: census sees only the order of values, so band 1 and band 2
+// are the grey pair's problem exactly (the same bytes), while the mean, which the noise band
+// disturbs, is not.
+TEST_F(SgmMatch, MultibandPairMatchesTheMeanOrTheBandAskedFor) {
+  match("grey");
+  const auto three_bands = [&](const char* side) {
+    const ImageF grey = io::read_raster(rectified(*rect_, side));
+    ImageF rgb(grey.width(), grey.height(), 3);
+    for (int y = 0; y < grey.height(); ++y)
+      for (int x = 0; x < grey.width(); ++x) {
+        rgb(x, y, 0) = grey(x, y);
+        rgb(x, y, 1) = 2 * grey(x, y);
+        rgb(x, y, 2) = std::isfinite(grey(x, y)) ? float((x * 7919 + y * 104729) % 997) : NAN;
+      }
+    const fs::path path = scratch_->path() / (std::string("rgb_") + side + ".tif");
+    io::write_raster(path, rgb);
+    return path;
+  };
+  const fs::path left = three_bands("left"), right = three_bands("right");
+  const std::string range = "--range " + rect_range(*rect_);
+  for (const char* band : {"1", "2"}) {
+    const fs::path out = scratch_->path() / (std::string("band") + band + ".tif");
+    ASSERT_EQ(match_images(left, right, out, range + " --band " + band).exit_code, 0);
+    EXPECT_TRUE(same_bytes(output("grey"), out)) << "band " << band;
+  }
+  ASSERT_EQ(match_images(left, right, output("mean"), range).exit_code, 0);
+  EXPECT_FALSE(same_bytes(output("grey"), output("mean")));
+  const CommandResult r = match_images(left, right, output("band4"), range + " --band 4");
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  EXPECT_NE(r.err.find("band 4"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(output("band4")));
+}
+
+// No data in the inputs: a declared nodata, or --nodata for a file that declares none, is no
+// data (NaN disparity there); without either the same values are matched as pixels.
+TEST_F(SgmMatch, NodataOfAnImagePairIsHonoured) {
+  ImageF left = io::read_raster(rectified(*rect_, "left"));
+  const int x0 = left.width() / 2, y0 = left.height() / 2;
+  for (int y = y0; y < y0 + 40; ++y)
+    for (int x = x0; x < x0 + 40; ++x) left(x, y) = -5;  // a value no pixel of the scene has
+  io::WriteOptions declared;
+  declared.nodata = -5;
+  const fs::path with_nodata = scratch_->path() / "left_nodata.tif";
+  const fs::path without = scratch_->path() / "left_plain.tif";
+  io::write_raster(with_nodata, left, declared);
+  io::WriteOptions none;
+  none.nodata = 1e30;  // declared, but no pixel has it
+  io::write_raster(without, left, none);
+  const fs::path right = rectified(*rect_, "right");
+  const std::string range = "--range " + rect_range(*rect_);
+  const auto nan_in_block = [&](const fs::path& disparity) {
+    const ImageF d = io::read_raster(disparity);
+    int nan = 0;
+    for (int y = y0 + 4; y < y0 + 36; ++y)
+      for (int x = x0 + 4; x < x0 + 36; ++x) nan += !std::isfinite(d(x, y));
+    return nan / (32.0 * 32.0);
+  };
+  ASSERT_EQ(match_images(with_nodata, right, output("declared"), range).exit_code, 0);
+  EXPECT_EQ(nan_in_block(output("declared")), 1.0);
+  ASSERT_EQ(match_images(without, right, output("given"), range + " --nodata -5").exit_code, 0);
+  EXPECT_EQ(nan_in_block(output("given")), 1.0);
+  EXPECT_TRUE(same_bytes(output("declared"), output("given")));
+  ASSERT_EQ(match_images(without, right, output("plain"), range).exit_code, 0);
+  EXPECT_FALSE(same_bytes(output("declared"), output("plain")));  // the block was matched
+}
+
+TEST_F(SgmMatch, AnImagePairIsRefusedWhenItIsNotOne) {
+  const fs::path left = rectified(*rect_, "left");
+  const fs::path small = scratch_->path() / "small.tif";
+  io::write_raster(small, ImageF(100, 80, 1, 1.f));
+  const auto expect = [&](const std::string& args, int code, const std::string& says) {
+    const CommandResult r =
+        run_tool("sgm-match", args + " --quiet -o " + shell_quoted(output("refused")));
+    EXPECT_EQ(r.exit_code, code) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(says), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;  // one error: line
+    EXPECT_FALSE(fs::exists(output("refused")));
+  };
+  expect(shell_quoted(left) + " " + shell_quoted(small) + " --range 0 10", 3, "one size");
+  expect(shell_quoted(left) + " " + shell_quoted(left), 2, "--range MIN MAX");
+  expect(shell_quoted(left) + " --range 0 10", 2, "is not a rect.json");
+  expect(shell_quoted(left) + " " + shell_quoted(left) + " --range 10 0", 2, "MIN");
 }
 
 }  // namespace

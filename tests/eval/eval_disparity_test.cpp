@@ -1,15 +1,17 @@
 // eval-disparity's metrics (docs/design/evaluation.md §8) and the NPY files of the training layout.
 
+#include "diastereo/eval/eval_disparity.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
 
-#include "diastereo/eval/eval_disparity.hpp"
 #include "diastereo/eval/npy.hpp"
 #include "diastereo/io/atomic_file.hpp"
 #include "diastereo/io/file.hpp"
+#include "diastereo/io/raster.hpp"
 #include "support/test_support.hpp"
 
 namespace diastereo::eval {
@@ -69,6 +71,38 @@ TEST(DisparityMetrics, KittiPngIsDividedBy256WithZeroInvalid) {
   ASSERT_TRUE(cv::imwrite((dir / "g8.png").string(), png8));
   EXPECT_EQ(diastereo::test::error_from([&] { read_disparity_gt(dir / "g8.png"); }).kind(),
             ErrorKind::Input);
+}
+
+// A GT in another dataset's convention (US3D / DFC2019 Track 2 style: -999 where there is none,
+// undeclared; the right pixel at u + d): read as it is, -999 is a disparity and every sign is
+// wrong, which the metrics show; read with its nodata and negated, it scores our prediction
+// exactly.
+TEST(DisparityMetrics, GtOfAnotherConventionIsReadWithItsNodataAndSign) {
+  ScratchDir dir;
+  ImageF gt(3, 2, 1, -12.0f), pred(3, 2, 1, 12.0f);
+  gt(1, 0) = -999.0f;
+  io::WriteOptions undeclared;
+  undeclared.nodata = 1e30;  // declared, but not -999
+  io::write_raster(dir / "gt.tif", gt, undeclared);
+
+  const ImageF as_is = read_disparity_gt(dir / "gt.tif");
+  EXPECT_FLOAT_EQ(as_is(1, 0), -999.0f);
+  EXPECT_EQ(disparity_metrics(pred, as_is).valid_gt, 6);
+  EXPECT_NEAR(disparity_metrics(pred, as_is).epe, (5 * 24.0 + 1011) / 6, 1e-9);
+
+  GtReading reading;
+  reading.nodata = -999;
+  reading.negate = true;
+  const ImageF read = read_disparity_gt(dir / "gt.tif", reading);
+  EXPECT_TRUE(std::isnan(read(1, 0)));
+  EXPECT_FLOAT_EQ(read(0, 0), 12.0f);
+  const DisparityMetrics m = disparity_metrics(pred, read);
+  EXPECT_EQ(m.valid_gt, 5);
+  EXPECT_DOUBLE_EQ(m.epe, 0.0);
+
+  reading.nodata = NAN;
+  EXPECT_EQ(diastereo::test::error_from([&] { read_disparity_gt(dir / "gt.tif", reading); }).kind(),
+            ErrorKind::Usage);
 }
 
 TEST(Npy, HeaderIsVersion1AlignedTo64AndTheDataFollowsInCOrder) {

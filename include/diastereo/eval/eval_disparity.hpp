@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -21,9 +22,21 @@ namespace diastereo::eval {
 
 inline constexpr const char* kDisparityEvaluationKind = "disparity_evaluation";
 
+// How a GT disparity file is read, for datasets that are not in our convention
+// (docs/eval-disparity.md, "GT of other datasets").
+struct GtReading {
+  // A no-data value the file does not declare (US3D / DFC2019 Track 2 use -999); a declared
+  // nodata, NaN, and 0 in a KITTI PNG always count as invalid.
+  std::optional<double> nodata;
+  // The GT's sign against ours (left (u, v) matches right (u - d, v)): a GT where the right
+  // pixel is (u + d, v) is negated on reading.
+  bool negate = false;
+};
+
 // .png: uint16 / 256 with 0 → NaN; .npy / .iio: a one-channel NPY array (the training layout's
-// disparity/, read_npy_image); anything else: band 1 as float; non-finite → NaN.
-ImageF read_disparity_gt(const std::filesystem::path& path);
+// disparity/, read_npy_image); anything else: band 1 as float; non-finite → NaN. Then
+// `reading`: its nodata → NaN, and the sign.
+ImageF read_disparity_gt(const std::filesystem::path& path, const GtReading& reading = {});
 
 struct DisparityMetrics {
   long valid_gt = 0, compared = 0;
@@ -52,6 +65,7 @@ struct EvalDisparityJob {
   std::vector<DisparityPair> pairs;
   std::filesystem::path output;     // metrics JSON (sidecar kind "disparity_evaluation")
   std::filesystem::path pairs_csv;  // optional: file,epe,rmse,good1,good3,good5,...
+  GtReading gt;                     // how every GT file is read
 };
 
 // Pairs from a CSV with a header naming `pred` (or `prediction`) and `gt` columns, optional
