@@ -325,6 +325,28 @@ TEST_F(MonsterInfer, TwoRectifiedImagesRunAsTheirRectJson) {
   EXPECT_FALSE(fs::exists(output("no_range")));
 }
 
+// The runners are a library loaded when the model is (net/runners.hpp): one that is missing, or
+// a file that is not one, is a resource error (exit 4) that names it, and nothing is written.
+TEST_F(MonsterInfer, AMissingRunnerLibraryIsAResourceError) {
+  const auto with_runners = [&](const std::string& library) {
+    return run_command("DIASTEREO_TORCH_RUNNERS=" + shell_quoted(library) + " " +
+                       std::string(DIASTEREO_BIN_DIR) + "/monster-infer " + shell_quoted(*rect_) +
+                       " --model " + shell_quoted(*model_) + " -o " +
+                       shell_quoted(output("no_runners")) + " --device cpu --quiet");
+  };
+  const fs::path missing = scratch_->path() / "nowhere" / "libdiastereo_torch.so";
+  CommandResult r = with_runners(missing.string());
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find(missing.string()), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("DIASTEREO_TORCH_RUNNERS"), std::string::npos) << r.err;
+  const fs::path not_runners = scratch_->path() / "not_a_library.so";
+  write_text(not_runners, "not an ELF file");
+  r = with_runners(not_runners.string());
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  EXPECT_NE(r.err.find("cannot load the LibTorch runners"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(output("no_runners")));
+}
+
 }  // namespace
 }  // namespace diastereo::test
 
