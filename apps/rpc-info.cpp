@@ -35,6 +35,10 @@ void print_summary(const json& s, std::ostream& out) {
   else
     out << "Image size:  unknown (RPC domain x " << d["x_min"] << " .. " << d["x_max"] << ", y "
         << d["y_min"] << " .. " << d["y_max"] << ")\n";
+  if (s.contains("crop_offset") && !s["crop_offset"].is_null())
+    out << "Crop:        of the product the RPC file describes, at pixel offset ("
+        << s["crop_offset"]["x"] << ", " << s["crop_offset"]["y"]
+        << ") (the image's geotransform; included in the offsets)\n";
   if (s.contains("correction") && !s["correction"].is_null())
     out << "Correction:  dx " << s["correction"]["dx_px"] << " px, dy " << s["correction"]["dy_px"]
         << " px against " << s["correction"]["reference"].get<std::string>()

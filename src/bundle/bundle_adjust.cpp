@@ -56,7 +56,7 @@ std::vector<Loaded> load_images(const BundleJob& job) {
     const BundleImage& e = job.images[k];
     match::MatchImage header = match::read_match_image(e.image, Window{0, 0, 1, 1});
     images[k].size = header.full_size;
-    images[k].rpc = e.rpc.empty() ? rpc::read_rpc_from_raster(e.image) : rpc::read_rpc(e.rpc);
+    images[k].rpc = rpc::image_rpc(e.image, e.rpc);
   }
   const std::array<double, 2> h = heights(job, images[0].rpc);
   const std::array<int, 2> ref_size = images[0].size;

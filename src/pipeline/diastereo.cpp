@@ -50,6 +50,8 @@ json range_summary(const std::vector<UnitReport>& units) {
 // The shifts and residuals of bundle.json, for run.json (null without bundle adjustment).
 json bundle_summary(const json& report) {
   if (report.is_null()) return nullptr;
+  // Skipped (on by default, too few tie points): the reason, and nothing was corrected.
+  if (report.contains("skipped")) return {{"skipped", report.at("skipped")}};
   json images = json::array();
   for (const json& image : report.at("images"))
     images.push_back({{"rpc", "bundle/" + image.at("rpc").get<std::string>()},

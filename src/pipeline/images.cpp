@@ -64,7 +64,7 @@ Tile clip_to_image(const Box& b, std::array<int, 2> size) {
 
 SceneImages::SceneImages(const Config& config) : config_(config) {
   for (const ImageEntry& e : config.images) {
-    rpcs_.push_back(e.rpc.empty() ? rpc::read_rpc_from_raster(e.image) : rpc::read_rpc(e.rpc));
+    rpcs_.push_back(rpc::image_rpc(e.image, e.rpc));
     const io::RasterInfo info = io::raster_info(e.image);
     sizes_.push_back({info.width, info.height});
   }

@@ -19,7 +19,7 @@ namespace {
 namespace fs = std::filesystem;
 
 rpc::RpcModel load_rpc(const fs::path& image, const fs::path& rpc_file) {
-  return rpc_file.empty() ? rpc::read_rpc_from_raster(image) : rpc::read_rpc(rpc_file);
+  return rpc::image_rpc(image, rpc_file);
 }
 
 // The matchers read band 1; an image of several bands (RGB, RGBN, a stack) would be matched on

@@ -156,6 +156,18 @@ std::optional<ImageCorrection> sidecar_correction(const json& document, const st
   return c;
 }
 
+// Where the model's image sits in the product the model first described (rpc::image_rpc):
+// kept, so that a sidecar of a crop's model is not shifted to the crop a second time.
+std::optional<std::array<double, 2>> sidecar_crop_offset(const json& document,
+                                                         const std::string& source) {
+  const auto it = document.find("crop_offset");
+  if (it == document.end() || it->is_null()) return std::nullopt;
+  if (!it->is_array() || it->size() != 2)
+    throw_input_error(source, ": JSON field crop_offset = ", it->dump(), "; expected [x, y]");
+  return std::array<double, 2>{number((*it)[0], "crop_offset[0]", source),
+                               number((*it)[1], "crop_offset[1]", source)};
+}
+
 void check_schema(const json& document, const std::string& source) {
   const json& schema = document["schema"];
   if (!schema.is_string() || schema.get<std::string>() != kRpcJsonSchema)
@@ -178,6 +190,7 @@ RpcModel sidecar_from_json(const json& document, const std::string& source) {
       optional_string(document, "source_format", source).value_or(format_name::kDiastereoJson);
   model.image_size = sidecar_image_size(document, source);
   model.correction = sidecar_correction(document, source);
+  model.crop_offset = sidecar_crop_offset(document, source);
   return model;
 }
 
@@ -218,6 +231,7 @@ json to_json(const RpcModel& model) {
                    {"sensor", model.sensor},
                    {"source_format", model.format}};
   if (model.image_size) document["image_size"] = *model.image_size;
+  if (model.crop_offset) document["crop_offset"] = *model.crop_offset;
   if (model.correction)
     document["correction"] = {{"dx_px", model.correction->dx_px},
                               {"dy_px", model.correction->dy_px},

@@ -22,7 +22,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-enum class Content { Empty, Binary, Json, Xml, RpcText, Rpb, OtherText };
+enum class Content { Empty, Binary, Json, Xml, OssimGeom, RpcText, Rpb, OtherText };
 
 // Enough to classify every RPC text format; large images are never read whole.
 constexpr std::size_t kSniffBytes = 64 * 1024;
@@ -96,6 +96,7 @@ Content classify(std::string_view prefix) {
   const std::string_view text = detail::trim(detail::without_utf8_bom(prefix));
   if (text.front() == '{' || text.front() == '[') return Content::Json;
   if (text.front() == '<') return Content::Xml;
+  if (detail::looks_like_ossim_keyword_list(text)) return Content::OssimGeom;
   return classify_text(text);
 }
 
@@ -145,8 +146,9 @@ std::string supported_formats_text() {
   return "JSON (rpcm keys: DFC2019 files, diastereo.rpc sidecars); DigitalGlobe XML "
          "(<isd><RPB>); DIMAP XML (Pleiades, SPOT 6/7, Pleiades Neo: RPC_*.XML or DIM_*.XML); "
          "ENMAP metadata XML (one model per band); RPC text 'KEY: value' (_RPC.TXT, IKONOS, "
-         "Planet, SkySat); DigitalGlobe .RPB; any image GDAL reads RPCs from (GeoTIFF or NITF "
-         "RPC tags, .RPB or _RPC.TXT beside it)";
+         "Planet, SkySat); DigitalGlobe .RPB; OSSIM keyword list (.geom: OTB, CARS, shareloc); "
+         "any image GDAL reads RPCs from (GeoTIFF or NITF RPC tags, .RPB or _RPC.TXT beside "
+         "it), or with a .geom beside it";
 }
 
 RpcModel read_rpc(const fs::path& path, const ReadOptions& options) {
@@ -162,6 +164,8 @@ RpcModel read_rpc(const fs::path& path, const ReadOptions& options) {
     case Content::RpcText:
       return read_single_model(path, options, format_name::kRpcText, read_rpc_text);
     case Content::Rpb: return read_single_model(path, options, format_name::kRpb, read_rpb);
+    case Content::OssimGeom:
+      return read_single_model(path, options, format_name::kOssimGeom, read_ossim_geom);
     case Content::Binary:
     case Content::OtherText: break;
   }

@@ -81,6 +81,9 @@ RpcModel validated(RpcModel model, const std::string& source);
 // Parsers of in-memory content (the detector has read the file already).
 RpcModel rpc_text_from_string(std::string_view content, const std::string& source);
 RpcModel rpb_from_string(std::string_view content, const std::string& source);
+RpcModel ossim_from_string(std::string_view content, const std::string& source);
+// A "type:  ossim…" line: an OSSIM keyword list (.geom), whatever else it holds.
+bool looks_like_ossim_keyword_list(std::string_view text);
 
 // A parsed XML document, destroyed with it.
 struct XmlDeleter {
@@ -97,6 +100,12 @@ std::string xml_name(const CPLXMLNode* element);
 // error when it opens but has no valid RPC metadata.
 std::optional<RpcModel> rpc_from_gdal_raster(const std::filesystem::path& image,
                                              std::string* gdal_message = nullptr);
+
+// <name>.geom (or <name>.tif.geom) beside `image`, when there is one.
+std::optional<std::filesystem::path> geom_beside(const std::filesystem::path& image);
+// `model`, of the product `image` is a crop of, shifted to the crop (rpc::image_rpc), with the
+// image's size.
+RpcModel shifted_to_crop(RpcModel model, const std::filesystem::path& image);
 
 // The text of the element or attribute at `path` under `parent`, or nullptr.
 const char* xml_value(const CPLXMLNode* parent, const std::string& path);

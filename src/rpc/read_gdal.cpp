@@ -86,11 +86,15 @@ std::optional<RpcModel> rpc_from_gdal_raster(const std::filesystem::path& image,
   if (!dataset) return std::nullopt;
   const auto handle = static_cast<GDALDatasetH>(dataset.get());
   CSLConstList rpc = GDALGetMetadata(handle, "RPC");
-  if (!rpc || !*rpc)
+  if (!rpc || !*rpc) {
+    // The OSSIM keyword list OTB and CARS keep beside an image (GDAL does not read it).
+    if (const std::optional<std::filesystem::path> geom = geom_beside(image))
+      return shifted_to_crop(read_ossim_geom(*geom), image);
     throw_input_error(source, ": GDAL opens it (",
                       GDALGetDriverShortName(GDALGetDatasetDriver(handle)),
-                      " driver) but finds no RPC metadata: no RPC tags, and no .RPB, _RPC.TXT "
-                      "or RPC_*.XML beside it");
+                      " driver) but finds no RPC metadata: no RPC tags, and no .RPB, _RPC.TXT, "
+                      "RPC_*.XML or .geom beside it");
+  }
   RpcModel model = rpc_from_metadata(metadata_map(rpc), source);
   model.image_size = std::array<int, 2>{GDALGetRasterXSize(handle), GDALGetRasterYSize(handle)};
   return model;

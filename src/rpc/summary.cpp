@@ -83,6 +83,14 @@ nlohmann::json summary_json(const RpcModel& m, const std::string& file) {
                 {"from_image_size", d.from_image_size}}},
               {"rpc", to_json(m)["rpc"]}};
   if (m.image_size) out["image_size"] = *m.image_size;
+  out["crop_offset"] =
+      m.crop_offset
+          ? json{{"x", (*m.crop_offset)[0]},
+                 {"y", (*m.crop_offset)[1]},
+                 {"meaning",
+                  "the image is a crop of the product the RPC describes (its geotransform is a "
+                  "pure pixel offset, the CNES convention): the model is shifted by this origin"}}
+          : json(nullptr);
   out["correction"] = m.correction ? json{{"dx_px", m.correction->dx_px},
                                           {"dy_px", m.correction->dy_px},
                                           {"reference", m.correction->reference}}

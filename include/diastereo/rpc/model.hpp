@@ -46,6 +46,9 @@ struct RpcModel {
   std::string format;  // the format it was read from, e.g. "DigitalGlobe XML"
   std::optional<std::array<int, 2>> image_size;  // [width, height] when the source knows it
   std::optional<ImageCorrection> correction;     // set by bundle-adjust (bundle/bundle.hpp)
+  // Set when the model was read for a crop of the product it describes and shifted to the crop
+  // (rpc::image_rpc, the CNES pixel-offset convention): the crop's origin in product pixels.
+  std::optional<std::array<double, 2>> crop_offset;
 
   friend bool operator==(const RpcModel&, const RpcModel&) = default;
 

@@ -1,0 +1,110 @@
+// The CNES Ventoux pair as CNES tools ship it (../shared/data/cnes_ventoux): two crops whose
+// geotransforms are pixel offsets into their products, each with the product's RPC as an OSSIM
+// keyword list beside it. rpc-info and diastereo take them as they are (docs/rpc-info.md,
+// "OSSIM .geom and CNES crops").
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "diastereo/io/raster.hpp"
+#include "support/test_support.hpp"
+
+namespace diastereo::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(CnesVentoux, RpcInfoReadsTheCropWithTheGeomBesideIt) {
+  DIASTEREO_REQUIRE_DATA(left, "cnes_ventoux/left_image.tif");
+  const CommandResult r = run_tool("rpc-info", shell_quoted(left));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("OSSIM keyword list"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("pixel offset (5000.0, 5000.0)"), std::string::npos) << r.out;
+  const CommandResult json = run_tool("rpc-info", shell_quoted(left) + " --json");
+  ASSERT_EQ(json.exit_code, 0) << json.err;
+  const nlohmann::json doc = nlohmann::json::parse(json.out);
+  EXPECT_EQ(doc["crop_offset"]["x"], 5000.0);
+  EXPECT_EQ(doc["image_size"], nlohmann::json({500, 500}));
+
+  ScratchDir dir;
+  write_text(dir / "grid.geom", "type:  ossimCoarseGridModel\n");
+  const CommandResult grid = run_tool("rpc-info", shell_quoted(dir / "grid.geom"));
+  EXPECT_EQ(grid.exit_code, 3) << grid.err;
+  EXPECT_NE(grid.err.find("ossimCoarseGridModel"), std::string::npos) << grid.err;
+}
+
+// The DSM of one order against the other's on their common cells.
+double median_difference(const fs::path& a_path, const fs::path& b_path, long* common) {
+  const ImageF a = io::read_raster(a_path), b = io::read_raster(b_path);
+  const auto ga = *io::raster_info(a_path).geotransform, gb = *io::raster_info(b_path).geotransform;
+  const int dx = int(std::lround((gb[0] - ga[0]) / ga[1]));
+  const int dy = int(std::lround((gb[3] - ga[3]) / ga[5]));
+  std::vector<double> d;
+  for (int y = 0; y < b.height(); ++y)
+    for (int x = 0; x < b.width(); ++x) {
+      const int xa = x + dx, ya = y + dy;
+      if (xa < 0 || ya < 0 || xa >= a.width() || ya >= a.height()) continue;
+      if (std::isfinite(a(xa, ya)) && std::isfinite(b(x, y))) d.push_back(a(xa, ya) - b(x, y));
+    }
+  *common = static_cast<long>(d.size());
+  if (d.empty()) return NAN;
+  std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());
+  return d[d.size() / 2];
+}
+
+// End to end from the .tif + .geom as they are. The two products' RPCs disagree by ~4.8 px
+// (bundle-adjust measures 2.4 px RMS before, 0.1 px after), so the pair needs the adjustment
+// (on by request here: no DEM). Listed in either order, the DSMs agree on their common cells
+// (measured: median 0.014 m, 90 % within 0.5 m).
+TEST(CnesVentoux, PairRunsEndToEndInEitherOrder) {
+  DIASTEREO_REQUIRE_DATA(left, "cnes_ventoux/left_image.tif");
+  DIASTEREO_REQUIRE_DATA(right, "cnes_ventoux/right_image.tif");
+  ScratchDir dir;
+  const auto run = [&](const fs::path& first, const fs::path& second, const std::string& name) {
+    const nlohmann::json config = {{"images", {first.string(), second.string()}},
+                                   {"bundle_adjust", true},
+                                   {"output", (dir / name).string()}};
+    write_text(dir / (name + ".json"), config.dump());
+    const CommandResult r =
+        run_tool("diastereo", "run " + shell_quoted(dir / (name + ".json")) + " --quiet");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return dir / name / "dsm.tif";
+  };
+  const fs::path forward = run(left, right, "forward"), backward = run(right, left, "backward");
+  ASSERT_TRUE(fs::exists(forward) && fs::exists(backward));
+  long common = 0;
+  const double median = median_difference(forward, backward, &common);
+  EXPECT_GT(common, 40000);
+  EXPECT_LT(std::abs(median), 0.1);
+  const nlohmann::json log = nlohmann::json::parse(read_text(dir / "forward" / "run.json"));
+  EXPECT_LT(log["bundle_adjustment"]["rms_after_px"].get<double>(), 0.3);
+}
+
+// The biased right model (line_off moved by 60 lines) is beyond what the tie-point search
+// reaches; the adjustment, on by default with a DEM, is skipped with its reason in run.json and
+// the unit fails naming its checks (exit 5), rather than the run stopping on an internal error.
+TEST(CnesVentoux, ASkippedAdjustmentIsReported) {
+  DIASTEREO_REQUIRE_DATA(left, "cnes_ventoux/left_image.tif");
+  DIASTEREO_REQUIRE_DATA(right, "cnes_ventoux/right_image.tif");
+  DIASTEREO_REQUIRE_DATA(biased, "cnes_ventoux/right_image_bias.geom");
+  DIASTEREO_REQUIRE_DATA(dem, "cnes_ventoux/N44E005.hgt");
+  ScratchDir dir;
+  const nlohmann::json config = {
+      {"images",
+       {{{"image", left.string()}}, {{"image", right.string()}, {"rpc", biased.string()}}}},
+      {"dem", dem.string()},
+      {"dem_vertical", "egm96"},
+      {"output", (dir / "out").string()}};
+  write_text(dir / "run.json", config.dump());
+  const CommandResult r =
+      run_tool("diastereo", "run " + shell_quoted(dir / "run.json") + " --quiet");
+  EXPECT_EQ(r.exit_code, 5) << r.err;
+  EXPECT_EQ(r.err.find("json.exception"), std::string::npos) << r.err;
+  const nlohmann::json log = nlohmann::json::parse(read_text(dir / "out" / "run.json"));
+  EXPECT_TRUE(log["bundle_adjustment"].contains("skipped")) << log["bundle_adjustment"];
+}
+
+}  // namespace
+}  // namespace diastereo::test
