@@ -8,7 +8,10 @@
 #   3. runs monster-infer on real rectified Pléiades tiles that fit each shape, in fp32 and bf16,
 #      3 times each, and times the forward (the sidecar's tiles[].seconds);
 #   4. compares the C++ fp32 disparity with the paper's inference in Python on the same GPU;
-#   5. runs the .pt2 path when both sides have it.
+#   5. runs the .pt2 path when both sides have it;
+#   6. fine-tunes MonSter-vitl (scripts/finetune_monster.py) for 50 steps of 4 random 512x512
+#      crops in bf16 on one GPU, from the random weights of step 2, on a small synthetic set in
+#      make_dataset.py's layout: seconds per step and peak GPU memory (docs/finetune.md).
 # Writes one JSON report (default gpu_check/report.json) and prints it. Each step has its own
 # time limit, and a failed step is recorded, not fatal, so the report always comes out; the
 # whole script is meant to finish within 8 minutes on one H100.
@@ -122,6 +125,55 @@ json.dump({\"max_abs_px\": worst, \"pixels\": kept}, open(out / \"parity.json\",
 print(worst, kept)
 '"
 
+# The fine-tuning step: a synthetic training set in make_dataset.py's layout (textured
+# 640x640 pairs, disparity 64 px, NaN where the match leaves the image; two AOIs, one held out
+# for validation), then 50 steps of the paper's configuration but its length.
+step finetune 420 bash -c "
+  '$python' - '$out/finetune_data' <<'PY'
+import csv, sys
+from pathlib import Path
+import numpy as np
+import torch
+root = Path(sys.argv[1])
+for d in ('L', 'R', 'disparity'):
+    (root / d).mkdir(parents=True, exist_ok=True)
+rows = {'synchronic': [], 'diachronic': []}
+for k in range(6):
+    g = torch.Generator().manual_seed(k)
+    base = torch.nn.functional.interpolate(torch.rand(1, 3, 80, 88, generator=g), scale_factor=8,
+                                           mode='bilinear', align_corners=False)[0] * 255
+    left, right = base[:, :640, :640], base[:, :640, 64:704]
+    disparity = np.full((640, 640, 1), 64.0, np.float32)
+    disparity[:, :64] = np.nan
+    aoi = 'GPU_001' if k < 4 else 'GPU_002'
+    name = f'{aoi}_{2 * k + 1:03d}_RGB-{aoi}_{2 * k + 2:03d}_RGB'
+    np.save(root / 'L' / f'{name}.npy', left.permute(1, 2, 0).numpy().astype(np.float32))
+    np.save(root / 'R' / f'{name}.npy', right.permute(1, 2, 0).numpy().astype(np.float32))
+    np.save(root / 'disparity' / f'{name}.npy', disparity)
+    for d in ('L', 'R', 'disparity'):
+        (root / d / f'{name}.npy').rename(root / d / f'{name}.iio')
+    rows['synchronic' if k % 2 else 'diachronic'].append(name.split('-'))
+with open(root / 'sinchronic_pairs.csv', 'w', newline='') as f:
+    w = csv.writer(f); w.writerow(['left_image', 'right_image'])
+    w.writerows([[l + '.tif', r + '.tif'] for l, r in rows['synchronic']])
+with open(root / 'diachronic_pairs.csv', 'w', newline='') as f:
+    w = csv.writer(f); w.writerow(['left_image', 'right_image', 'num_sift_matches'])
+    w.writerows([[l + '.tif', r + '.tif', 10] for l, r in rows['diachronic']])
+PY
+  ckpt='$out/monster_vitl_random.pth'
+  if [ ! -f \"\$ckpt\" ]; then
+    cd '$root/tests/stereo_net' && '$python' -c '
+import sys; from pathlib import Path; sys.path.insert(0, \".\"); import monster_parity as mp
+e, m = mp.export_module(mp.third_party(\"DIASTEREO_MONSTER_REPO\", \"MonSter\"))
+mp.random_checkpoint(e, m, Path(sys.argv[1]), \"vitl\")' \"\$ckpt\"
+  fi
+  repo=\"\${DIASTEREO_MONSTER_REPO:-$root/../shared/third_party/MonSter}\"
+  rm -rf '$out/finetune'
+  '$python' '$root/scripts/finetune_monster.py' --monster-repo \"\$repo\" --checkpoint \"\$ckpt\" \
+    --encoder vitl --dataset '$out/finetune_data' --out '$out/finetune' --steps 50 --batch 4 \
+    --crop 512 512 --device cuda --precision bf16 --val-aois GPU_002 --val-every 0 \
+    --save-every 50 --log-every 10 --workers 4"
+
 if ls "$out"/monster_vitl_aoti_512x512.pt2 >/dev/null 2>&1; then
   step infer_pt2_512 180 "$bin/monster-infer" "$out/rect512/rect.json" \
     --model "$out/monster_vitl_aoti_512x512.pt2" --device cuda --quiet -o "$out/disp_pt2_512.tif"
@@ -155,6 +207,18 @@ if (out / "parity.json").exists():
     report["cpp_vs_python_fp32"] = json.loads((out / "parity.json").read_text())
 if (out / "disp_pt2_512.json").exists():
     report["pt2_forward_s"] = json.loads((out / "disp_pt2_512.json").read_text())["tiles"][0]["seconds"]
+log = out / "finetune" / "log.csv"
+if log.exists():
+    import csv
+    rows = list(csv.DictReader(open(log)))
+    timed = [float(r["seconds"]) for r in rows[5:]]  # after the warm-up steps
+    val = [r for r in csv.DictReader(open(out / "finetune" / "val.csv")) if r["split"] == "all"]
+    report["finetune_vitl_512_bf16"] = {
+        "steps": len(rows), "batch": 4,
+        "s_per_step_median": statistics.median(timed) if timed else None,
+        "peak_memory_gib": max(float(r["peak_memory_gib"] or 0) for r in rows),
+        "first_loss": float(rows[0]["loss"]), "last_loss": float(rows[-1]["loss"]),
+        "val_epe": float(val[-1]["epe"]) if val else None}
 (out / "report.json").write_text(json.dumps(report, indent=2))
 print(json.dumps(report, indent=2))
 EOF

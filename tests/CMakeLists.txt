@@ -80,3 +80,24 @@ add_test(NAME e2e.slurm
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/slurm_test.sh" "${PROJECT_BINARY_DIR}/bin")
 set_tests_properties(e2e.slurm PROPERTIES LABELS e2e TIMEOUT 600 SKIP_RETURN_CODE 77
                                           PROCESSORS 2)
+# scripts/finetune_monster.py on the real MonSter-vits with random weights, on a tiny synthetic
+# DFC dataset (docs/finetune.md, "Tests"): /usr/bin/python3 for Debian's python3-torch (a
+# pyenv/venv python3 earlier on PATH would hide it); skipped (77) without torch or MonSter's
+# sources. The cases share one work folder through fixtures: the dataset first, the export
+# after the overfit run whose checkpoint it exports.
+find_program(DIASTEREO_FINETUNE_PYTHON NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(DIASTEREO_FINETUNE_PYTHON NAMES python3)
+set(_finetune_work "${PROJECT_BINARY_DIR}/tests/finetune")
+foreach(_case dataset overfit resume export errors)
+  add_test(NAME finetune.${_case}
+           COMMAND ${DIASTEREO_FINETUNE_PYTHON} "${CMAKE_CURRENT_SOURCE_DIR}/scripts/finetune_test.py"
+                   ${_case} "${_finetune_work}")
+  set_tests_properties(finetune.${_case} PROPERTIES
+                       LABELS "python" TIMEOUT 600 SKIP_RETURN_CODE 77 PROCESSORS 2
+                       ENVIRONMENT "DIASTEREO_BIN_DIR=${PROJECT_BINARY_DIR}/bin;DIASTEREO_DEFAULT_TEST_DATA=${DIASTEREO_TEST_DATA};DIASTEREO_DEFAULT_THIRD_PARTY=${DIASTEREO_THIRD_PARTY};PYTHONDONTWRITEBYTECODE=1")
+endforeach()
+set_tests_properties(finetune.dataset PROPERTIES FIXTURES_SETUP finetune_dataset)
+set_tests_properties(finetune.overfit PROPERTIES FIXTURES_REQUIRED finetune_dataset
+                                                 FIXTURES_SETUP finetune_overfit)
+set_tests_properties(finetune.resume finetune.errors PROPERTIES FIXTURES_REQUIRED finetune_dataset)
+set_tests_properties(finetune.export PROPERTIES FIXTURES_REQUIRED "finetune_dataset;finetune_overfit")
