@@ -15,6 +15,16 @@ namespace fs = std::filesystem;
 
 namespace {
 
+bool opens_as_raster(const fs::path& path) {
+  if (path.extension() == ".json") return false;
+  try {
+    io::raster_info(path);
+    return true;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
 void check_source(const PairSource& s) {
   const bool images = !s.left.empty() || !s.right.empty();
   if (!s.rectification.empty() && images)
@@ -62,11 +72,12 @@ ResolvedPair from_images(const PairSource& s) {
 PairSource pair_source(const std::vector<fs::path>& paths) {
   PairSource source;
   if (paths.size() == 1) {
-    // An image alone would fail later as "not valid JSON"; say what was meant instead.
-    if (paths[0].extension() != ".json")
+    // An image alone would fail later as "not valid JSON"; say what was meant instead. Anything
+    // else is read as rect.json, whose reader names what is wrong with it (exit 3).
+    if (opens_as_raster(paths[0]))
       throw_usage_error(paths[0].string(),
-                        " is not a rect.json: to match two images rectified elsewhere give both, "
-                        "LEFT RIGHT, with the disparity range (--range MIN MAX)");
+                        " is an image, not a rect.json: to match two images rectified elsewhere "
+                        "give both, LEFT RIGHT, with the disparity range (--range MIN MAX)");
     source.rectification = paths[0];
   } else if (paths.size() == 2)
     source.left = paths[0], source.right = paths[1];

@@ -386,7 +386,7 @@ TEST_F(SgmMatch, AnImagePairIsRefusedWhenItIsNotOne) {
   };
   expect(shell_quoted(left) + " " + shell_quoted(small) + " --range 0 10", 3, "one size");
   expect(shell_quoted(left) + " " + shell_quoted(left), 2, "--range MIN MAX");
-  expect(shell_quoted(left) + " --range 0 10", 2, "is not a rect.json");
+  expect(shell_quoted(left) + " --range 0 10", 2, "is an image, not a rect.json");
   expect(shell_quoted(left) + " " + shell_quoted(left) + " --range 10 0", 2, "MIN");
 }
 
