@@ -37,12 +37,17 @@ json anchor_to_dem(const io::DemSource& source, const Grid& grid, std::vector<Im
   json groups = json::array();
   for (std::size_t g = 0; g < dsms.size(); ++g) {
     const DemOffset o = cells.offset_of(dsms[g]);
-    if (o.cells > 0)
+    const bool enough = o.cells >= kMinAnchorCells;
+    if (enough)
       for (float& v : dsms[g].values()) v = static_cast<float>(v - o.offset_m);
-    groups.push_back({{"group", g},
-                      {"offset_removed_m", o.cells > 0 ? o.offset_m : 0.0},
-                      {"dem_cells", o.cells},
-                      {"mad_m", o.mad_m}});
+    json group = {{"group", g},
+                  {"offset_removed_m", enough ? o.offset_m : 0.0},
+                  {"dem_cells", o.cells},
+                  {"mad_m", o.mad_m}};
+    if (!enough)
+      group["skipped"] = cat(o.cells, " DEM cells under this DSM, fewer than the ", kMinAnchorCells,
+                             " an offset needs (it would be ", o.offset_m, " m): none removed");
+    groups.push_back(group);
   }
   return {{"dem", source.file.string()}, {"vertical", dem.vertical()}, {"groups", groups}};
 }

@@ -82,6 +82,38 @@ TEST(CnesVentoux, PairRunsEndToEndInEitherOrder) {
   EXPECT_LT(log["bundle_adjustment"]["rms_after_px"].get<double>(), 0.3);
 }
 
+// With the SRTM tile as DEM (the default then: bundle adjustment with the DEM as height gauge),
+// the crops' DSMs cover 4 or 5 of its 90-m cells: too few for the merge's DSM-onto-DEM offset,
+// whose value was the terrain's luck (−5.1 m in one order, −2.4 m in the other: the two DSMs
+// were 3.0 m apart). It is skipped with its reason, and the orders agree within 0.5 m (measured:
+// median 0.29 m, from the adjustment's gauge).
+TEST(CnesVentoux, ADemOfFewCellsUnderTheDsmMovesNoOrder) {
+  DIASTEREO_REQUIRE_DATA(left, "cnes_ventoux/left_image.tif");
+  DIASTEREO_REQUIRE_DATA(right, "cnes_ventoux/right_image.tif");
+  DIASTEREO_REQUIRE_DATA(dem, "cnes_ventoux/N44E005.hgt");
+  ScratchDir dir;
+  const auto run = [&](const fs::path& first, const fs::path& second, const std::string& name) {
+    const nlohmann::json config = {{"images", {first.string(), second.string()}},
+                                   {"dem", dem.string()},
+                                   {"dem_vertical", "egm96"},
+                                   {"output", (dir / name).string()}};
+    write_text(dir / (name + ".json"), config.dump());
+    const CommandResult r =
+        run_tool("diastereo", "run " + shell_quoted(dir / (name + ".json")) + " --quiet");
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    return dir / name / "dsm.tif";
+  };
+  const fs::path forward = run(left, right, "forward"), backward = run(right, left, "backward");
+  ASSERT_TRUE(fs::exists(forward) && fs::exists(backward));
+  long common = 0;
+  EXPECT_LT(std::abs(median_difference(forward, backward, &common)), 0.5);
+  EXPECT_GT(common, 40000);
+  const nlohmann::json log = nlohmann::json::parse(read_text(dir / "forward" / "run.json"));
+  const nlohmann::json& merge = log["absolute_height"]["pairs"][0]["merge"];
+  EXPECT_TRUE(merge.contains("skipped")) << merge;
+  EXPECT_EQ(merge["offset_removed_m"], 0.0);
+}
+
 // The biased right model (line_off moved by 60 lines) is beyond what the tie-point search
 // reaches; the adjustment, on by default with a DEM, is skipped with its reason in run.json and
 // the unit fails naming its checks (exit 5), rather than the run stopping on an internal error.

@@ -16,6 +16,12 @@
 
 namespace diastereo::dsm {
 
+// Fewer DEM cells under a DSM than this give no offset: the median of a handful of 30–90 m cells
+// against a DSM of a few hundred metres is the terrain's luck, not the DSM's level (the CNES
+// Ventoux crops sit on 4 or 5 SRTM cells, whose medians differ by 2.7 m with the order of the
+// images; 25 cells bring a 2 m DEM error down to ~0.5 m on the median).
+inline constexpr std::size_t kMinAnchorCells = 25;
+
 struct DemOffset {
   double offset_m = 0;    // median over the DEM cells of mean(DSM in the cell) − DEM
   double mad_m = 0;       // 1.4826 · MAD of those differences
