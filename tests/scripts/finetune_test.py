@@ -192,7 +192,11 @@ def export(work: Path) -> None:
     needs(work, "overfit_last.txt")
     checkpoint = work / "overfit" / "checkpoints" / (work / "overfit_last.txt").read_text().strip()
     if not tool("monster-infer").is_file():
-        skip(f"no monster-infer in {tool('')} (a build without LibTorch)")
+        skip(f"no monster-infer in {tool('')}")
+    version = subprocess.run([str(tool("monster-infer")), "--version"], capture_output=True,
+                             text=True).stdout
+    if "LibTorch none" in version:
+        skip("monster-infer of a build without LibTorch: it cannot run the export")
     model = work / "finetuned.pt"
     started = time.time()
     run([sys.executable, ROOT / "scripts" / "export_monster.py", "--monster-repo", repo,
