@@ -70,10 +70,11 @@ MatchResult learned_candidates(const MatchImage& left, const MatchImage& right,
     throw_usage_error(
         "learned matching needs a model file (the option model: an export of "
         "scripts/export_lightglue.py)");
-  if (!std::filesystem::exists(options.model))
-    throw_input_error(options.model, ": model file not found");
   try {
+    // A build without LibTorch says so first: the model file is not what is missing.
     const net::TorchRunners& runners = net::torch_runners();
+    if (!std::filesystem::exists(options.model))
+      throw_input_error(options.model, ": model file not found");
     const auto extractor =
         runners.keypoints(options.model, options.device, {options.max_keypoints, ""});
     const auto matcher = runners.matcher(options.model, options.device, {});
