@@ -54,6 +54,18 @@ double median_difference(const fs::path& a_path, const fs::path& b_path, long* c
   return d[d.size() / 2];
 }
 
+// `diastereo run` on the pair in the order given, with `config` for the rest; its DSM.
+fs::path run_pair(const fs::path& dir, const fs::path& first, const fs::path& second,
+                  const std::string& name, nlohmann::json config) {
+  config["images"] = {first.string(), second.string()};
+  config["output"] = (dir / name).string();
+  write_text(dir / (name + ".json"), config.dump());
+  const CommandResult r =
+      run_tool("diastereo", "run " + shell_quoted(dir / (name + ".json")) + " --quiet");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return dir / name / "dsm.tif";
+}
+
 // End to end from the .tif + .geom as they are. The two products' RPCs disagree by ~4.8 px
 // (bundle-adjust measures 2.4 px RMS before, 0.1 px after), so the pair needs the adjustment
 // (on by request here: no DEM). Listed in either order, the DSMs agree on their common cells
@@ -62,17 +74,9 @@ TEST(CnesVentoux, PairRunsEndToEndInEitherOrder) {
   DIASTEREO_REQUIRE_DATA(left, "cnes_ventoux/left_image.tif");
   DIASTEREO_REQUIRE_DATA(right, "cnes_ventoux/right_image.tif");
   ScratchDir dir;
-  const auto run = [&](const fs::path& first, const fs::path& second, const std::string& name) {
-    const nlohmann::json config = {{"images", {first.string(), second.string()}},
-                                   {"bundle_adjust", true},
-                                   {"output", (dir / name).string()}};
-    write_text(dir / (name + ".json"), config.dump());
-    const CommandResult r =
-        run_tool("diastereo", "run " + shell_quoted(dir / (name + ".json")) + " --quiet");
-    EXPECT_EQ(r.exit_code, 0) << r.err;
-    return dir / name / "dsm.tif";
-  };
-  const fs::path forward = run(left, right, "forward"), backward = run(right, left, "backward");
+  const nlohmann::json config = {{"bundle_adjust", true}};
+  const fs::path forward = run_pair(dir.path(), left, right, "forward", config);
+  const fs::path backward = run_pair(dir.path(), right, left, "backward", config);
   ASSERT_TRUE(fs::exists(forward) && fs::exists(backward));
   long common = 0;
   const double median = median_difference(forward, backward, &common);
@@ -92,18 +96,9 @@ TEST(CnesVentoux, ADemOfFewCellsUnderTheDsmMovesNoOrder) {
   DIASTEREO_REQUIRE_DATA(right, "cnes_ventoux/right_image.tif");
   DIASTEREO_REQUIRE_DATA(dem, "cnes_ventoux/N44E005.hgt");
   ScratchDir dir;
-  const auto run = [&](const fs::path& first, const fs::path& second, const std::string& name) {
-    const nlohmann::json config = {{"images", {first.string(), second.string()}},
-                                   {"dem", dem.string()},
-                                   {"dem_vertical", "egm96"},
-                                   {"output", (dir / name).string()}};
-    write_text(dir / (name + ".json"), config.dump());
-    const CommandResult r =
-        run_tool("diastereo", "run " + shell_quoted(dir / (name + ".json")) + " --quiet");
-    EXPECT_EQ(r.exit_code, 0) << r.err;
-    return dir / name / "dsm.tif";
-  };
-  const fs::path forward = run(left, right, "forward"), backward = run(right, left, "backward");
+  const nlohmann::json config = {{"dem", dem.string()}, {"dem_vertical", "egm96"}};
+  const fs::path forward = run_pair(dir.path(), left, right, "forward", config);
+  const fs::path backward = run_pair(dir.path(), right, left, "backward", config);
   ASSERT_TRUE(fs::exists(forward) && fs::exists(backward));
   long common = 0;
   EXPECT_LT(std::abs(median_difference(forward, backward, &common)), 0.5);
