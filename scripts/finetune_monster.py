@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import hashlib
 import json
 import logging
 import os
@@ -247,14 +246,6 @@ def quiet_monster_warnings() -> None:
 # The run folder
 
 
-def sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 22), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def resolved_options(args, world: int) -> dict:
     options = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
     options["dataset"] = str(args.dataset.expanduser().resolve())
@@ -289,7 +280,7 @@ def run_config(args, options, dataset, constructor, device_kind, resumed_from) -
             "python": sys.version.split()[0], "device": device_kind,
             "monster_constructor": constructor,
             "start_checkpoint": {"path": str(args.checkpoint.expanduser().resolve()),
-                                 "sha256": sha256(args.checkpoint)},
+                                 "sha256": export_monster.sha256(args.checkpoint)},
             "dataset": {"path": str(dataset.root), "pairs": dataset.counts(),
                         "pair_lists": [n for n in data.PAIR_LISTS.values()
                                        if (dataset.root / n).is_file()]},
