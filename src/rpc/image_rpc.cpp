@@ -24,9 +24,24 @@ std::optional<fs::path> geom_beside(const fs::path& image) {
   return std::nullopt;
 }
 
+namespace {
+
+std::optional<std::array<double, 2>> pixel_offset_of(const io::RasterInfo& info) {
+  if (!info.geotransform || !info.crs_wkt.empty()) return std::nullopt;
+  const std::array<double, 6>& g = *info.geotransform;
+  // GDAL's geotransform maps pixel corners: the crop's pixel centre (0.5, 0.5) is at
+  // (x0 + 0.5, y0 + 0.5) in product corner coordinates, the product's pixel centre (x0, y0).
+  const bool pixel_offset = g[1] == 1 && g[2] == 0 && g[4] == 0 && g[5] == 1;
+  if (!pixel_offset || (g[0] == 0 && g[3] == 0)) return std::nullopt;
+  if (!std::isfinite(g[0]) || !std::isfinite(g[3])) return std::nullopt;
+  return std::array<double, 2>{g[0], g[3]};
+}
+
+}  // namespace
+
 RpcModel shifted_to_crop(RpcModel model, const fs::path& image) {
-  const io::RasterInfo info = io::raster_info(image);
-  if (const auto offset = crop_pixel_offset(image)) {
+  const io::RasterInfo info = io::raster_info(image);  // opened once for the offset and the size
+  if (const auto offset = pixel_offset_of(info)) {
     model = cropped(model, (*offset)[0], (*offset)[1]);
     model.crop_offset = offset;
   }
@@ -37,15 +52,7 @@ RpcModel shifted_to_crop(RpcModel model, const fs::path& image) {
 }  // namespace detail
 
 std::optional<std::array<double, 2>> crop_pixel_offset(const fs::path& image) {
-  const io::RasterInfo info = io::raster_info(image);
-  if (!info.geotransform || !info.crs_wkt.empty()) return std::nullopt;
-  const std::array<double, 6>& g = *info.geotransform;
-  // GDAL's geotransform maps pixel corners: the crop's pixel centre (0.5, 0.5) is at
-  // (x0 + 0.5, y0 + 0.5) in product corner coordinates, the product's pixel centre (x0, y0).
-  const bool pixel_offset = g[1] == 1 && g[2] == 0 && g[4] == 0 && g[5] == 1;
-  if (!pixel_offset || (g[0] == 0 && g[3] == 0)) return std::nullopt;
-  if (!std::isfinite(g[0]) || !std::isfinite(g[3])) return std::nullopt;
-  return std::array<double, 2>{g[0], g[3]};
+  return detail::pixel_offset_of(io::raster_info(image));
 }
 
 namespace {

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <filesystem>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
@@ -77,6 +78,16 @@ void require_single_model(std::optional<int> model_index, const std::string& sou
                           const char* format);
 
 RpcModel validated(RpcModel model, const std::string& source);
+
+// "KEY: value" lines (RPC text, OSSIM keyword lists): each key once, its value untrimmed and the
+// line it is on; blank lines skipped, any other line without ':' an Input error.
+struct Entry {
+  std::string value;
+  int line = 0;
+};
+using Entries = std::map<std::string, Entry>;
+Entries text_entries(std::string_view content, const std::string& source);
+std::string lowercase(std::string_view text);
 
 // Parsers of in-memory content (the detector has read the file already).
 RpcModel rpc_text_from_string(std::string_view content, const std::string& source);

@@ -30,43 +30,14 @@ constexpr std::array<std::string_view, 7> kRpcTypes{
 constexpr std::array<int, 20> kRpc00aToRpc00b{0, 1,  2,  3,  4,  5,  6,  10, 7,  8,
                                               9, 11, 14, 17, 12, 15, 18, 13, 16, 19};
 
-using KeywordList = std::map<std::string, std::string, std::less<>>;
-
-KeywordList keyword_list(std::string_view content, const std::string& source) {
-  KeywordList keys;
-  int line_number = 0;
-  for (std::size_t start = 0; start <= content.size();) {
-    const std::size_t end = std::min(content.find('\n', start), content.size());
-    const std::string_view line = trim(content.substr(start, end - start));
-    ++line_number;
-    start = end + 1;
-    if (line.empty() || line.front() == '/' || line.front() == '#') continue;
-    const std::size_t colon = line.find(':');
-    if (colon == std::string_view::npos)
-      throw_input_error(source, ":", line_number, ": '", line.substr(0, 60),
-                        "' is not an OSSIM 'key: value' line");
-    keys.emplace(std::string(trim(line.substr(0, colon))),
-                 std::string(trim(line.substr(colon + 1))));
-  }
-  return keys;
-}
-
-const std::string& required(const KeywordList& keys, const std::string& key,
-                            const std::string& source) {
+std::string_view value_of(const Entries& keys, const std::string& key, const std::string& source) {
   const auto it = keys.find(key);
   if (it == keys.end()) throw_input_error(source, ": OSSIM keyword ", key, " is missing");
-  return it->second;
+  return trim(it->second.value);
 }
 
-std::string lowercase(std::string_view text) {
-  std::string out(text);
-  std::transform(out.begin(), out.end(), out.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
-  return out;
-}
-
-void require_rpc_type(const KeywordList& keys, const std::string& source) {
-  const std::string& type = required(keys, "type", source);
+void require_rpc_type(const Entries& keys, const std::string& source) {
+  const std::string type(value_of(keys, "type", source));
   if (std::find(kRpcTypes.begin(), kRpcTypes.end(), type) != kRpcTypes.end()) return;
   std::string known;
   for (std::string_view t : kRpcTypes) known += (known.empty() ? "" : ", ") + std::string(t);
@@ -74,31 +45,31 @@ void require_rpc_type(const KeywordList& keys, const std::string& source) {
                     known);
 }
 
-bool uses_rpc00a_order(const KeywordList& keys, const std::string& source) {
-  const auto it = keys.find("polynomial_format");
-  if (it == keys.end()) return false;  // OSSIM's default, B, when the key is absent
-  if (it->second == "A") return true;
-  if (it->second == "B") return false;
-  throw_input_error(source, ": polynomial_format is '", it->second, "', expected A or B");
+bool uses_rpc00a_order(const Entries& keys, const std::string& source) {
+  if (!keys.contains("polynomial_format")) return false;  // OSSIM's default, B, when absent
+  const std::string_view format = value_of(keys, "polynomial_format", source);
+  if (format == "A") return true;
+  if (format == "B") return false;
+  throw_input_error(source, ": polynomial_format is '", format, "', expected A or B");
 }
 
 // line_num_coeff_00 … _19 (OSSIM's keys are the GDAL names in lower case).
-Polynomial coefficients(const KeywordList& keys, std::string_view gdal_name, bool rpc00a,
+Polynomial coefficients(const Entries& keys, std::string_view gdal_name, bool rpc00a,
                         const std::string& source) {
   Polynomial out{};
   const std::string stem = lowercase(gdal_name);
   for (int i = 0; i < 20; ++i) {
     const std::string key = stem + (i < 10 ? "_0" : "_") + std::to_string(i);
-    out[rpc00a ? kRpc00aToRpc00b[i] : i] = parse_number(required(keys, key, source), source, key);
+    out[rpc00a ? kRpc00aToRpc00b[i] : i] = parse_number(value_of(keys, key, source), source, key);
   }
   return out;
 }
 
-std::optional<std::array<int, 2>> image_size(const KeywordList& keys, const std::string& source) {
-  const auto samples = keys.find("number_samples"), lines = keys.find("number_lines");
-  if (samples == keys.end() || lines == keys.end()) return std::nullopt;
-  return std::array<int, 2>{parse_positive_int(samples->second, source, "number_samples"),
-                            parse_positive_int(lines->second, source, "number_lines")};
+std::optional<std::array<int, 2>> image_size(const Entries& keys, const std::string& source) {
+  if (!keys.contains("number_samples") || !keys.contains("number_lines")) return std::nullopt;
+  return std::array<int, 2>{
+      parse_positive_int(value_of(keys, "number_samples", source), source, "number_samples"),
+      parse_positive_int(value_of(keys, "number_lines", source), source, "number_lines")};
 }
 
 }  // namespace
@@ -115,17 +86,17 @@ bool looks_like_ossim_keyword_list(std::string_view text) {
 }
 
 RpcModel ossim_from_string(std::string_view content, const std::string& source) {
-  const KeywordList keys = keyword_list(without_utf8_bom(content), source);
+  const Entries keys = text_entries(without_utf8_bom(content), source);
   require_rpc_type(keys, source);
   const bool rpc00a = uses_rpc00a_order(keys, source);
   RpcModel model;
   for (const ScalarField& f : kScalarFields) {
     const std::string key = lowercase(f.gdal);
-    model.*f.member = parse_number(required(keys, key, source), source, key);
+    model.*f.member = parse_number(value_of(keys, key, source), source, key);
   }
   for (const PolynomialField& f : kPolynomialFields)
     model.*f.member = coefficients(keys, f.gdal, rpc00a, source);
-  if (const auto it = keys.find("sensor"); it != keys.end()) model.sensor = it->second;
+  if (keys.contains("sensor")) model.sensor = std::string(value_of(keys, "sensor", source));
   model.image_size = image_size(keys, source);
   model.format = format_name::kOssimGeom;
   return validated(std::move(model), source);

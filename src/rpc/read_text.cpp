@@ -12,13 +12,6 @@
 
 namespace diastereo::rpc {
 namespace detail {
-namespace {
-
-struct Entry {
-  std::string value;
-  int line = 0;
-};
-using Entries = std::map<std::string, Entry>;
 
 std::string lowercase(std::string_view text) {
   std::string out(text);
@@ -27,6 +20,8 @@ std::string lowercase(std::string_view text) {
   return out;
 }
 
+namespace {
+
 void add_entry(Entries& entries, std::string key, std::string_view value, int line,
                const std::string& source) {
   const auto [it, inserted] = entries.try_emplace(key, Entry{std::string(value), line});
@@ -34,6 +29,8 @@ void add_entry(Entries& entries, std::string key, std::string_view value, int li
     throw_input_error(source, ": RPC field ", key, " appears twice (lines ", it->second.line,
                       " and ", line, ")");
 }
+
+}  // namespace
 
 // ---------------------------------------------------------------- "KEY: value" text
 
@@ -56,6 +53,8 @@ Entries text_entries(std::string_view content, const std::string& source) {
   }
   return entries;
 }
+
+namespace {
 
 // `name` is the key as the format spells it, for the message; `key` is how it is stored.
 const Entry& required(const Entries& entries, const std::string& key, const std::string& source,
