@@ -43,7 +43,9 @@ export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 export LSAN_OPTIONS="suppressions=$root/tests/fuzz/lsan.supp:print_suppressions=0"
 # --unit-only runs every unit test, those that render synthetic scenes included (about two
 # minutes of the stage with the ray marcher plain; instrumented it would be ten times that).
-if [ $unit_only = 1 ]; then ctest_args+=(-LE "e2e"); else ctest_args+=(-E "e2e\.slurm"); fi
+# The Python tests (label python: fine-tuning, export, parity) run no instrumented code of ours:
+# the sanitizer build skips them (3 minutes of CI).
+if [ $unit_only = 1 ]; then ctest_args+=(-LE "e2e|python"); else ctest_args+=(-E "e2e\.slurm" -LE python); fi
 (cd "$build" && ctest --output-on-failure --parallel "$jobs" "${ctest_args[@]}")
 # The bad-input matrix is where crashes hide, and it renders nothing: --unit-only keeps it (about
 # a minute; its LibTorch case and pixel-type DSM comparison are skipped in this build).

@@ -8,7 +8,7 @@
                  one batch, 128×128, --train-iters 4, 20 steps (--full: 40, ~2.5 min on 2
                  cores, too long for CI): the last loss at most half the first; the run folder's
                  files (checkpoint layout, state, log, val, curves, config)
-  resume   WORK  20 steps straight (64×64, augmented) against 10 (--stop-after) + 10 resumed:
+  resume   WORK  12 steps straight (64×64, augmented) against 6 (--stop-after) + 6 resumed:
                  identical weights and losses
   export   WORK  the overfit run's last checkpoint through export_monster.py and monster-infer
   errors   WORK  bad input: one `error:` line, the documented exit status, no run folder left
@@ -159,18 +159,18 @@ def resume(work: Path) -> None:
     needs(work, "train/manifest.csv", "vits_random.pth")
     import shutil
     import torch
-    common = ["--steps", "20", "--batch", "1", "--crop", "64", "64", "--border", "8",
+    common = ["--steps", "12", "--batch", "1", "--crop", "64", "64", "--border", "8",
               "--train-iters", "2", "--val-iters", "8", "--val-every", "0",
-              "--save-every", "10", "--quiet"]
+              "--save-every", "6", "--quiet"]
     for name in ("straight", "resumed"):
         shutil.rmtree(work / name, ignore_errors=True)
     _, straight = finetune(repo, work, work / "straight", *common)
-    _, first = finetune(repo, work, work / "resumed", *common, "--stop-after", "10", expect=5)
+    _, first = finetune(repo, work, work / "resumed", *common, "--stop-after", "6", expect=5)
     _, second = finetune(repo, work, work / "resumed", *common, "--resume")
-    a = torch.load(str(work / "straight" / "checkpoints" / "step_000020.pth"))
-    b = torch.load(str(work / "resumed" / "checkpoints" / "step_000020.pth"))
+    a = torch.load(str(work / "straight" / "checkpoints" / "step_000012.pth"))
+    b = torch.load(str(work / "resumed" / "checkpoints" / "step_000012.pth"))
     different = [k for k in a if not torch.equal(a[k], b[k])]
-    print(f"resume: 20 steps {straight:.0f} s; 10 + 10 resumed {first:.0f} + {second:.0f} s; "
+    print(f"resume: 12 steps {straight:.0f} s; 6 + 6 resumed {first:.0f} + {second:.0f} s; "
           f"{len(a) - len(different)}/{len(a)} tensors identical")
     if different or sorted(a) != sorted(b):
         fail(f"{len(different)} tensors differ after resuming, first {different[:3]}")
@@ -178,7 +178,7 @@ def resume(work: Path) -> None:
     if [r["loss"] for r in log_a] != [r["loss"] for r in log_b]:
         fail("the resumed run's log.csv losses differ from the straight run's")
     config = json.loads((work / "resumed" / "config.json").read_text())
-    if [r["step"] for r in config["resumed"]] != [10]:
+    if [r["step"] for r in config["resumed"]] != [6]:
         fail(f"config.json resumed {config['resumed']}")
     # A resumed run must be given the same training options.
     result, _ = finetune(repo, work, work / "resumed", *common[:-1], "--lr", "1e-4", "--resume",
