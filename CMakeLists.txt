@@ -38,7 +38,10 @@ if(DIASTEREO_SANITIZE AND NOT DIASTEREO_SANITIZE_RENDERER)
 endif()
 # The network runners' interface and their LibTorch library (loaded on first use).
 include(DiastereoTorch)
-diastereo_add_module(match DEPS diastereo_rpc diastereo_io diastereo_net_api ${OpenCV_LIBS} Eigen3::Eigen)
+# Masks (mask/mask.hpp): raster and vector files placed in an image's grid through its RPC.
+diastereo_add_module(mask DEPS diastereo_rpc diastereo_io GDAL::GDAL ${OpenCV_LIBS})
+target_include_directories(diastereo_mask SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+diastereo_add_module(match DEPS diastereo_mask diastereo_rpc diastereo_io diastereo_net_api ${OpenCV_LIBS} Eigen3::Eigen)
 target_include_directories(diastereo_match SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 diastereo_add_module(rectify DEPS diastereo_match diastereo_rpc diastereo_io Eigen3::Eigen)
 diastereo_add_module(bundle DEPS diastereo_match diastereo_rpc diastereo_io Eigen3::Eigen)
@@ -52,7 +55,7 @@ endif()
 # filters.cpp) live only inside inlined code of this module; no vector crosses a call between
 # objects, so the compilers' notes on their calling convention do not apply (GCC and clang).
 target_compile_options(diastereo_stereo PRIVATE -Wno-psabi)
-diastereo_add_module(dsm DEPS diastereo_io diastereo_core Eigen3::Eigen nlohmann_json::nlohmann_json)
+diastereo_add_module(dsm DEPS diastereo_mask diastereo_io diastereo_core Eigen3::Eigen nlohmann_json::nlohmann_json)
 # DSM scoring against ground truth (eval-mae, eval-table, eval-disparity): rasters alone.
 diastereo_add_module(eval DEPS diastereo_io diastereo_core ${OpenCV_LIBS} Eigen3::Eigen)
 target_include_directories(diastereo_eval SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})

@@ -8,6 +8,7 @@
 #include "diastereo/bundle/options.hpp"
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
+#include "diastereo/mask/mask.hpp"
 
 namespace {
 
@@ -16,7 +17,7 @@ using namespace diastereo;
 struct Options {
   bundle::BundleJob job;
   std::vector<std::string> images;
-  std::vector<std::string> rpcs;
+  std::vector<std::string> rpcs, masks;
   std::vector<int> roi;
   std::vector<double> altitude_range;
 };
@@ -29,7 +30,21 @@ int run(Options& opt, const cli::Context& ctx) {
   for (std::size_t k = 0; k < opt.images.size(); ++k) {
     const std::string rpc = opt.rpcs.empty() ? "-" : opt.rpcs[k];
     job.images.push_back(
-        {opt.images[k], rpc == "-" ? std::filesystem::path() : std::filesystem::path(rpc)});
+        {opt.images[k], rpc == "-" ? std::filesystem::path() : std::filesystem::path(rpc), {}});
+  }
+  for (const std::string& m : opt.masks) {  // "K=FILE[:GROW]", K the image's 0-based index
+    const std::size_t eq = m.find('=');
+    std::size_t k = opt.images.size();
+    try {
+      if (eq != std::string::npos && eq > 0) k = std::stoul(m.substr(0, eq));
+    } catch (const std::exception&) {
+    }
+    if (k >= opt.images.size())
+      throw_usage_error("--mask ", m,
+                        ": expected K=FILE or K=FILE:GROW with K the index of one "
+                        "of the ",
+                        opt.images.size(), " images (0-based)");
+    job.images[k].masks.push_back(mask::parse_mask_argument(m.substr(eq + 1), "--mask"));
   }
   if (opt.roi.size() == 4) job.roi = Window{opt.roi[0], opt.roi[1], opt.roi[2], opt.roi[3]};
   if (opt.altitude_range.size() == 2)
@@ -70,6 +85,9 @@ int main(int argc, char** argv) {
   tool.add_input("IMAGES", opt.images, "The images; the first is the reference");
   tool.add_output(opt.job.output_dir, "Output folder");
   app.add_option("--rpc", opt.rpcs, "One RPC file per image ('-': the image's own metadata)");
+  app.add_option("--mask", opt.masks,
+                 "K=FILE[:GROW]: a mask of image K (0-based; repeat for several), no tie point "
+                 "on it (docs/masks.md)");
   app.add_option("--roi", opt.roi, "X Y W H: the area of the first image to tie (default: all)")
       ->expected(4);
   app.add_option("--altitude-range", opt.altitude_range,

@@ -9,6 +9,7 @@
 #include "diastereo/dsm/options.hpp"
 #include "diastereo/dsm/rasterize_dsm.hpp"
 #include "diastereo/dsm/sources.hpp"
+#include "diastereo/mask/mask.hpp"
 
 namespace {
 
@@ -16,7 +17,7 @@ using namespace diastereo;
 
 struct Options {
   dsm::RasterizeJob job;
-  std::vector<std::string> inputs;
+  std::vector<std::string> inputs, masks;
   std::string crs, t_srs;
 };
 
@@ -36,6 +37,7 @@ std::vector<std::vector<std::filesystem::path>> groups_of(const std::vector<std:
 int run(Options& opt, const cli::Context& ctx) {
   dsm::RasterizeJob& job = opt.job;
   job.groups = groups_of(opt.inputs);
+  job.masks = mask::parse_mask_arguments(opt.masks, "--mask");
   if (!opt.crs.empty()) job.crs_epsg = dsm::parse_epsg(opt.crs, "--crs");
   if (!opt.t_srs.empty()) job.t_srs_epsg = dsm::parse_epsg(opt.t_srs, "--t-srs");
   const auto progress = ctx.progress("rasterize-dsm");
@@ -89,6 +91,10 @@ int main(int argc, char** argv) {
   app.add_option("--count", job.count, "Also write the number of points per cell (uint32 GeoTIFF)");
   app.add_option("--quicklook", job.quicklook,
                  "Also write a hillshaded colour PNG with scale bar and legend");
+  app.add_option("--mask", opt.masks,
+                 "Blank the DSM where this mask covers it, FILE or FILE:GROW (repeat for several): "
+                 "polygons in any CRS, a georeferenced raster or one of the DSM's grid "
+                 "(non-zero = blanked); docs/masks.md");
   app.add_option("--crs", opt.crs, "CRS of clouds whose PLY has no CRS comment (EPSG code)");
   app.add_option("--t-srs", opt.t_srs,
                  "Output CRS (EPSG code; default: --like's, else the first cloud's)");

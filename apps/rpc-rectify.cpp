@@ -4,6 +4,7 @@
 
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
+#include "diastereo/mask/mask.hpp"
 #include "diastereo/rectify/options.hpp"
 #include "diastereo/rectify/rpc_rectify.hpp"
 
@@ -14,6 +15,7 @@ using namespace diastereo;
 struct Options {
   rectify::RectifyJob job;
   std::vector<double> roi, alt_range;
+  std::vector<std::string> left_masks, right_masks;
 };
 
 int run(Options& opt, const cli::Context& ctx) {
@@ -21,6 +23,8 @@ int run(Options& opt, const cli::Context& ctx) {
   if (opt.roi.size() == 4) job.options.roi = Box{opt.roi[0], opt.roi[1], opt.roi[2], opt.roi[3]};
   if (opt.alt_range.size() == 2)
     job.options.h_min = opt.alt_range[0], job.options.h_max = opt.alt_range[1];
+  job.left_masks = mask::parse_mask_arguments(opt.left_masks, "--left-mask");
+  job.right_masks = mask::parse_mask_arguments(opt.right_masks, "--right-mask");
   if (const std::string w = io::dem_datum_warning(job.dem); !w.empty())
     std::cerr << "warning: " << w << '\n';
   const auto progress = ctx.progress();
@@ -75,6 +79,10 @@ int main(int argc, char** argv) {
       ->expected(4);
   app.add_option("--alt-range", opt.alt_range, "Altitude range MIN MAX (m, ellipsoidal)")
       ->expected(2);
+  app.add_option("--left-mask", opt.left_masks,
+                 "Mask of the left image, FILE or FILE:GROW (repeat for several): a raster "
+                 "(non-zero = excluded) or polygons; its pixels are no data (docs/masks.md)");
+  app.add_option("--right-mask", opt.right_masks, "Mask of the right image (as --left-mask)");
   tool.add_dem(opt.job.dem,
                "the altitude range over the ROI (±100 m), and the survey's heights checked "
                "against it (survey.json dem_check)");

@@ -23,6 +23,7 @@ struct Options {
   std::optional<double> lon, lat, size_m, gsd_m;
   std::optional<int> epsg;
   bool hilly = false, water = false, rgb = false;
+  int clouds = 0, cloud_view = -1;
   bool write_xyz = false, quicklook = false;
   std::string layout = "plain";
   std::string aoi = "SYN_001";
@@ -82,6 +83,13 @@ synth::DatasetSpec resolve_spec(const Options& opt) {
     if (opt.rgb) v.rgb = true;
     if (!opt.rpc_bias.empty() && i > 0)
       v.rpc_bias_x_px = opt.rpc_bias[0], v.rpc_bias_y_px = opt.rpc_bias[1];
+  }
+  if (opt.clouds > 0) {  // in one view: the last unless --cloud-view says which
+    const int k = opt.cloud_view >= 0 ? opt.cloud_view : static_cast<int>(spec.views.size()) - 1;
+    if (k >= static_cast<int>(spec.views.size()))
+      throw_usage_error("--cloud-view ", k, ": the preset has ", spec.views.size(),
+                        " views (0-based)");
+    spec.views[std::size_t(k)].clouds = opt.clouds;
   }
   for (const std::string& text : opt.view_bias) {
     const std::vector<double> f = numbers_of(text, "--view-bias", spec.views.size());
@@ -143,6 +151,13 @@ int main(int argc, char** argv) {
                  "Projected CRS of the scene (default: UTM zone of the centre)");
   app.add_flag("--hilly", opt.hilly, "Terrain with tens of metres of relief");
   app.add_flag("--water", opt.water, "Add a pond");
+  app.add_option("--clouds", opt.clouds,
+                 "Clouds (and their shadows) over one view, their outlines written as "
+                 "<view>.clouds.geojson")
+      ->check(CLI::Range(0, 20));
+  app.add_option("--cloud-view", opt.cloud_view,
+                 "The view with the clouds (0-based; default: last)")
+      ->check(CLI::NonNegativeNumber);
   app.add_flag("--rgb", opt.rgb, "3-band RGB views instead of panchromatic");
   app.add_option("--rpc-bias", opt.rpc_bias,
                  "Pointing error X Y (pixels) written into the RPCs of all views but the first")

@@ -31,6 +31,7 @@ struct Loaded {
   rpc::RpcModel rpc;
   std::array<int, 2> size{0, 0};
   Window window;
+  mask::ImageMask mask;
   std::vector<Point2> points;
   match::Features features;
   Chip chip;  // the matching band of the window, for the refinement
@@ -59,6 +60,14 @@ std::vector<Loaded> load_images(const BundleJob& job) {
     images[k].rpc = rpc::image_rpc(e.image, e.rpc);
   }
   const std::array<double, 2> h = heights(job, images[0].rpc);
+  for (std::size_t k = 0; k < job.images.size(); ++k)
+    if (!job.images[k].masks.empty()) {
+      mask::Placement placement;
+      placement.rpc = images[k].rpc;
+      placement.height = 0.5 * (h[0] + h[1]);
+      placement.dem = job.dem;
+      images[k].mask = mask::ImageMask(job.images[k].masks, images[k].size, placement);
+    }
   const std::array<int, 2> ref_size = images[0].size;
   images[0].window = job.roi.value_or(Window{0, 0, ref_size[0], ref_size[1]});
   for (std::size_t k = 1; k < images.size(); ++k)
@@ -68,7 +77,8 @@ std::vector<Loaded> load_images(const BundleJob& job) {
 }
 
 void detect(const BundleJob& job, Loaded& image, const fs::path& path) {
-  match::MatchImage chip = match::read_match_image(path, image.window);
+  match::MatchImage chip =
+      match::read_match_image(path, image.window, match::RpcNeed::None, image.mask);
   match::FeatureOptions options;
   options.method = match::FeatureMethod::Sift;
   options.max_keypoints = job.max_keypoints;

@@ -243,6 +243,25 @@ json registration_json(const FusedDsm& fused) {
 
 // The table's options as they ran (dsm/options.hpp), with the grid they gave and the settings
 // the table does not hold.
+// The cells the masks cover become NaN in the DSM and the spread (the counts keep what was
+// measured there). Returns how many had a height.
+std::size_t blank_masked_cells(const std::vector<mask::MaskFile>& masks, const Grid& grid,
+                               GroupResult& result) {
+  if (masks.empty()) return 0;
+  mask::Placement placement;
+  placement.grid = mask::GridPlacement{grid.geotransform(), grid.crs()};
+  const mask::ImageMask m(masks, {grid.width, grid.height}, placement);
+  const ImageU8 excluded = m.excluded(Window{0, 0, grid.width, grid.height});
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < excluded.size(); ++i) {
+    if (!excluded.data()[i]) continue;
+    count += std::isfinite(result.dsm.data()[i]);
+    result.dsm.data()[i] = NAN;
+    if (result.fused && !result.fused->spread.empty()) result.fused->spread.data()[i] = NAN;
+  }
+  return count;
+}
+
 json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
   json params = rasterize_options().params(job);
   params["resolution"] = {grid.dx, grid.dy};
@@ -253,6 +272,7 @@ json params_json(const RasterizeJob& job, const Grid& grid, int threads) {
   params["t_srs"] = job.t_srs_epsg > 0 ? json(job.t_srs_epsg) : json(nullptr);
   params["chunk_points"] = job.chunk_points;
   params["threads"] = threads;
+  params["masks"] = mask::to_json(job.masks);
   return params;
 }
 
@@ -305,6 +325,7 @@ json run_rasterize_dsm(const RasterizeJob& job, const io::Provenance& provenance
   for (const auto& group : groups) stats.resize(stats.size() + group.size());
   GroupResult result = rasterize_all(job, groups, grid, crs, stats, progress);
   const std::size_t filled = fill_small_holes(result.dsm, job.fill_holes);
+  const std::size_t masked = blank_masked_cells(job.masks, grid, result);
 
   std::size_t cells_with_data = 0;
   float lowest = std::numeric_limits<float>::infinity(), highest = -lowest;
@@ -348,7 +369,8 @@ json run_rasterize_dsm(const RasterizeJob& job, const io::Provenance& provenance
                    {"cells", grid.cells()},
                    {"cells_with_data", cells_with_data},
                    {"filled_fraction", double(cells_with_data) / double(grid.cells())},
-                   {"hole_cells_filled", filled}};
+                   {"hole_cells_filled", filled},
+                   {"masked_cells", masked}};
   doc["height_range_m"] = {lowest, highest};
   json files = {{"dsm", io::path_for_sidecar(sidecar, fs::absolute(job.output))}};
   auto optional_file = [&](const fs::path& path, bool written) {

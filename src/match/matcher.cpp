@@ -83,7 +83,7 @@ Features chip_features(const MatchImage& image, const FeatureOptions& options) {
 }  // namespace
 
 MatchImage read_match_image(const std::filesystem::path& path, const std::optional<Window>& window,
-                            RpcNeed need) {
+                            RpcNeed need, const mask::ImageMask& masks) {
   const io::RasterInfo info = io::raster_info(path);
   MatchImage image;
   image.name = path.string();
@@ -97,6 +97,7 @@ MatchImage read_match_image(const std::filesystem::path& path, const std::option
   read.bands = info.band_count() == 3 ? std::vector<int>{1, 2, 3} : std::vector<int>{1};
   read.window = area;
   image.pixels = io::read_raster(path, read);
+  masks.blank(image.pixels, area);
   image.origin = {area.x, area.y};
   image.rpc = read_rpc_as_needed(path, need);
   return image;

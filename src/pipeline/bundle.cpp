@@ -16,7 +16,7 @@ Config with_bundle_adjustment(const Config& config, bool recompute,
                               nlohmann::json* report) {
   if (!config.bundle_adjust_on()) return config;
   bundle::BundleJob job;
-  for (const ImageEntry& e : config.images) job.images.push_back({e.image, e.rpc});
+  for (const ImageEntry& e : config.images) job.images.push_back({e.image, e.rpc, e.masks});
   const Tile roi = SceneImages(config).roi_in(0);
   job.roi = Window{roi.x, roi.y, roi.w, roi.h};
   job.altitude_range = config.altitude_range;

@@ -19,6 +19,19 @@ using nlohmann::json;
 
 using Section = io::JsonSection;
 
+// "masks": a file name, or a list of file names and {"file", "grow_px", "height"} objects.
+std::vector<mask::MaskFile> parse_masks(Section& s, const char* key, const fs::path& base) {
+  std::vector<mask::MaskFile> masks;
+  const json* value = s.find(key);
+  if (!value || value->is_null()) return masks;
+  const std::string where = s.source() + ": " + s.pointer() + "/" + key;
+  if (value->is_string()) return {mask::mask_file_from_json(*value, base, where)};
+  if (!value->is_array()) s.fail(key, "a mask file or a list of them");
+  for (std::size_t i = 0; i < value->size(); ++i)
+    masks.push_back(mask::mask_file_from_json((*value)[i], base, where + "/" + std::to_string(i)));
+  return masks;
+}
+
 std::vector<ImageEntry> parse_images(Section& top, const fs::path& base) {
   if (!top.has("images") || !top.at("images").is_array() || top.at("images").size() < 2)
     top.fail("images", "a list of at least 2 images");
@@ -34,6 +47,7 @@ std::vector<ImageEntry> parse_images(Section& top, const fs::path& base) {
       s.path("image", e.image, base);
       s.path("rpc", e.rpc, base);
       s.get("date", e.date);
+      e.masks = parse_masks(s, "masks", base);
       s.check_no_unknown_keys();
       if (e.image.empty()) s.fail("image", "the path of the image");
     }
@@ -95,6 +109,7 @@ void parse_matcher(Section s, Config::Matcher& m, const fs::path& base) {
 void parse_dsm(Section s, Config::Dsm& d, const fs::path& base) {
   dsm::rasterize_options().read(s, d.raster, base);
   s.get("quicklook", d.quicklook);
+  d.raster.masks = parse_masks(s, "masks", base);
   s.check_no_unknown_keys();
 }
 
@@ -250,7 +265,8 @@ json to_json(const Config& c) {
   for (const ImageEntry& e : c.images)
     images.push_back({{"image", e.image.string()},
                       {"rpc", io::optional_path_json(e.rpc)},
-                      {"date", e.date.empty() ? json(nullptr) : json(e.date)}});
+                      {"date", e.date.empty() ? json(nullptr) : json(e.date)},
+                      {"masks", mask::to_json(e.masks)}});
   json roi = nullptr;
   if (c.roi) roi = {{"x", c.roi->x}, {"y", c.roi->y}, {"w", c.roi->w}, {"h", c.roi->h}};
   if (!c.roi_geojson.empty()) roi = {{"geojson", c.roi_geojson.string()}};
@@ -263,7 +279,8 @@ json to_json(const Config& c) {
   rectify::rectify_options().write(c.rectification, rectification);
   stereo::sgm_options().write(c.matcher.sgm, matcher);
   stereo::monster_options().write(c.matcher.monster, matcher);
-  json triangulation = json::object(), dsm = {{"quicklook", c.dsm.quicklook}};
+  json triangulation = json::object(),
+       dsm = {{"quicklook", c.dsm.quicklook}, {"masks", mask::to_json(c.dsm.raster.masks)}};
   triangulate::triangulate_options().write(c.triangulation, triangulation);
   dsm::rasterize_options().write(c.dsm.raster, dsm);
   json tiles = json::object();

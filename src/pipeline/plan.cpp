@@ -143,6 +143,13 @@ Plan make_plan(const Config& config) {
   return plan;
 }
 
+json mask_digests(const Config& config, int image) {
+  json digests = json::array();
+  for (const mask::MaskFile& m : config.images[image].masks)
+    digests.push_back(fs::is_regular_file(m.file) ? json(io::sha256_file(m.file)) : json());
+  return digests;
+}
+
 std::string unit_fingerprint(const Plan& plan, const Unit& unit) {
   json c = to_json(plan.config);
   for (const char* key : {"output", "threads", "parallel_units", "dsm", "pairs", "schema"})
@@ -154,12 +161,15 @@ std::string unit_fingerprint(const Plan& plan, const Unit& unit) {
     const fs::path& rpc = plan.config.images[image].rpc;
     return rpc.empty() || !fs::exists(rpc) ? json(nullptr) : json(io::sha256_file(rpc));
   };
-  const json subject = {{"unit", unit_json(unit)},
-                        {"left", img[unit.left]},
-                        {"right", img[unit.right]},
-                        {"rpc_sha256", {rpc_digest(unit.left), rpc_digest(unit.right)}},
-                        {"config", c},
-                        {"epsg", plan.config.dsm.raster.t_srs_epsg}};
+  const json subject = {
+      {"unit", unit_json(unit)},
+      {"left", img[unit.left]},
+      {"right", img[unit.right]},
+      {"rpc_sha256", {rpc_digest(unit.left), rpc_digest(unit.right)}},
+      {"mask_sha256",
+       {mask_digests(plan.config, unit.left), mask_digests(plan.config, unit.right)}},
+      {"config", c},
+      {"epsg", plan.config.dsm.raster.t_srs_epsg}};
   return stable_hash(subject.dump());
 }
 

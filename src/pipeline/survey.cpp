@@ -36,6 +36,8 @@ rectify::RectifyJob pair_rectify_job(const Config& c, int left, int right) {
   job.right = c.images[right].image;
   job.left_rpc = c.images[left].rpc;
   job.right_rpc = c.images[right].rpc;
+  job.left_masks = c.images[left].masks;
+  job.right_masks = c.images[right].masks;
   job.dem = c.dem;
   if (c.matcher.method == "monster") job.warp = "paper";
   if (c.altitude_range)
@@ -76,14 +78,16 @@ std::string survey_fingerprint(const Plan& plan, const SurveyBlock& block) {
   const int left = block.left, right = block.right;
   const json c = to_json(plan.config);
   const Box& box = block.region;
-  const json subject = {{"left", c["images"][left]},
-                        {"right", c["images"][right]},
-                        {"rectification", c["rectification"]},
-                        {"altitude_range", c["altitude_range"]},
-                        {"dem", c["dem"]},
-                        {"dem_vertical", c["dem_vertical"]},
-                        {"context", survey_context_px(plan.config)},
-                        {"region", {box.x, box.y, box.width, box.height}}};
+  const json subject = {
+      {"left", c["images"][left]},
+      {"right", c["images"][right]},
+      {"rectification", c["rectification"]},
+      {"altitude_range", c["altitude_range"]},
+      {"dem", c["dem"]},
+      {"dem_vertical", c["dem_vertical"]},
+      {"context", survey_context_px(plan.config)},
+      {"mask_sha256", {mask_digests(plan.config, left), mask_digests(plan.config, right)}},
+      {"region", {box.x, box.y, box.width, box.height}}};
   return stable_hash(subject.dump());
 }
 
@@ -120,9 +124,9 @@ rectify::PairSurvey pair_survey(const Plan& plan, const SurveyBlock& block,
   const rectify::PairInputs pair = rectify::read_pair_inputs(job);
   rectify::resolve_dem_range(job, pair);
   match::MatchStats stats;
-  rectify::PairSurvey survey =
-      rectify::survey_pair(pair, rectify::survey_options(job, pair), rectify::make_canvas_warp(job),
-                           rectify::make_rectified_matcher(job, stats), execution);
+  rectify::PairSurvey survey = rectify::survey_pair(
+      pair, rectify::survey_options(job, pair), rectify::make_canvas_warp(job, pair),
+      rectify::make_rectified_matcher(job, stats), execution);
   survey.matcher = job.matcher;
   survey.match_stats = match::to_json(stats);
   rectify::check_survey_against_dem(job, pair, survey);

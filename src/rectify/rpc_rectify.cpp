@@ -82,9 +82,19 @@ void write_rectified(const fs::path& path, const ImageF& image, WarpMode mode,
     io::write_raster(path, image, w);
     return;
   }
+  // Masked pixels (NaN) are written as 0 and declared no data; the grey levels then start at 1
+  // so that none of them reads as no data (a shift of one level on the darkest pixels only).
+  // Without masks the bytes are the paper's, 0 outside the image included.
+  const bool has_masked = std::any_of(image.values().begin(), image.values().end(),
+                                      [](float v) { return std::isnan(v); });
   ImageU8 bytes(image.width(), image.height(), image.bands());
-  for (std::size_t i = 0; i < image.size(); ++i)
-    bytes.data()[i] = static_cast<std::uint8_t>(image.data()[i]);
+  for (std::size_t i = 0; i < image.size(); ++i) {
+    const float v = image.data()[i];
+    bytes.data()[i] = std::isnan(v) ? 0
+                      : has_masked  ? static_cast<std::uint8_t>(std::max(1.0f, v))
+                                    : static_cast<std::uint8_t>(v);
+  }
+  if (has_masked) w.nodata = 0;
   io::write_raster(path, bytes, w);
 }
 
@@ -97,14 +107,39 @@ nlohmann::json params_json(const RectifyJob& job, const RectifyOptions& o) {
   params["dem"] = job.dem.file.string();
   params["dem_vertical"] = job.dem.vertical;
   params["tile_range"] = job.tile_range == TileRange::Local ? "local" : "pair";
+  params["left_masks"] = mask::to_json(job.left_masks);
+  params["right_masks"] = mask::to_json(job.right_masks);
   return params;
 }
 
 }  // namespace
 
+namespace {
+
+mask::ImageMask place_masks(const std::vector<mask::MaskFile>& files, const rpc::RpcModel& model,
+                            std::array<int, 2> size, const RectifyJob& job) {
+  if (files.empty()) return {};
+  mask::Placement placement;
+  placement.rpc = model;
+  placement.height = job.options.h_min && job.options.h_max
+                         ? 0.5 * (*job.options.h_min + *job.options.h_max)
+                         : model.alt_offset;
+  placement.dem = job.dem;
+  return mask::ImageMask(files, size, placement);
+}
+
+}  // namespace
+
 PairInputs read_pair_inputs(const RectifyJob& job) {
-  return {load_rpc(job.left, job.left_rpc), load_rpc(job.right, job.right_rpc),
-          image_size(job.left), image_size(job.right)};
+  PairInputs pair{load_rpc(job.left, job.left_rpc),
+                  load_rpc(job.right, job.right_rpc),
+                  image_size(job.left),
+                  image_size(job.right),
+                  {},
+                  {}};
+  pair.left_mask = place_masks(job.left_masks, pair.left_rpc, pair.left_size, job);
+  pair.right_mask = place_masks(job.right_masks, pair.right_rpc, pair.right_size, job);
+  return pair;
 }
 
 SurveyOptions survey_options(const RectifyJob& job, const PairInputs& pair) {
@@ -137,16 +172,18 @@ void check_survey_against_dem(const RectifyJob& job, const PairInputs& pair, Pai
   survey.dem_check = check_against_dem(survey.matches, pair.left_rpc, dem);
 }
 
-CanvasWarp make_canvas_warp(const RectifyJob& job) {
-  return [left = job.left, right = job.right](int image, const Homography& h, int w, int hh) {
-    return warp_file(image == 0 ? left : right, h, w, hh, WarpMode::Float);
+CanvasWarp make_canvas_warp(const RectifyJob& job, const PairInputs& pair) {
+  return [left = job.left, right = job.right, lm = pair.left_mask, rm = pair.right_mask](
+             int image, const Homography& h, int w, int hh) {
+    return warp_file(image == 0 ? left : right, h, w, hh, WarpMode::Float, image == 0 ? lm : rm);
   };
 }
 
-PreliminaryWarp make_preliminary_warp(const RectifyJob& job) {
-  return [left = job.left, right = job.right](const Rectification& r) {
-    return std::pair{warp_file(left, r.h_left, r.width, r.height, WarpMode::Float),
-                     warp_file(right, r.h_right, r.width, r.height, WarpMode::Float)};
+PreliminaryWarp make_preliminary_warp(const RectifyJob& job, const PairInputs& pair) {
+  return [left = job.left, right = job.right, lm = pair.left_mask,
+          rm = pair.right_mask](const Rectification& r) {
+    return std::pair{warp_file(left, r.h_left, r.width, r.height, WarpMode::Float, lm),
+                     warp_file(right, r.h_right, r.width, r.height, WarpMode::Float, rm)};
   };
 }
 
@@ -161,7 +198,7 @@ Rectification rematched_tile(const PairInputs& pair, RectifyOptions options,
   options.h_min = lo;
   options.h_max = hi;
   match::MatchStats stats;
-  Rectification r = rectify_pair(pair, options, make_preliminary_warp(job),
+  Rectification r = rectify_pair(pair, options, make_preliminary_warp(job, pair),
                                  make_rectified_matcher(job, stats), execution);
   r.range_source = r.fallback.empty() ? "pair range, own matches" : "pair range";
   return r;
@@ -187,7 +224,7 @@ RectifiedPair run_rpc_rectify(const RectifyJob& job, const io::Provenance& prove
   if (job.survey) {
     survey = *job.survey;
   } else {
-    survey = survey_pair(pair, survey_options(resolved, pair), make_canvas_warp(job),
+    survey = survey_pair(pair, survey_options(resolved, pair), make_canvas_warp(job, pair),
                          make_rectified_matcher(job, stats), execution);
     survey.matcher = job.matcher;
     survey.match_stats = match::to_json(stats);
@@ -213,10 +250,12 @@ RectifiedPair run_rpc_rectify(const RectifyJob& job, const io::Provenance& prove
                        mode,
                        job.matcher,
                        survey.match_stats};
-  write_rectified(result.left_image, warp_file(job.left, r.h_left, r.width, r.height, mode), mode,
+  write_rectified(result.left_image,
+                  warp_file(job.left, r.h_left, r.width, r.height, mode, pair.left_mask), mode,
                   job.raster_format);
-  write_rectified(result.right_image, warp_file(job.right, r.h_right, r.width, r.height, mode),
-                  mode, job.raster_format);
+  write_rectified(result.right_image,
+                  warp_file(job.right, r.h_right, r.width, r.height, mode, pair.right_mask), mode,
+                  job.raster_format);
   write_rectification(job.out_dir / "rect.json", result, params_json(resolved, options),
                       provenance);
   return result;

@@ -70,6 +70,23 @@ ImageF to_byte_range(const ImageF& img) {
   return out;
 }
 
+// Paper mode draws no data as 0, a grey level like any other (the paper's outside): canvas
+// pixels whose bilinear support meets a masked source pixel are made NaN again here.
+void blank_masked_on_canvas(ImageF& out, const ImageF& window, const Homography& to_canvas) {
+  const Homography inverse = to_canvas.inverse();
+  const auto masked = [&](int c, int r) {
+    return c >= 0 && r >= 0 && c < window.width() && r < window.height() &&
+           std::isnan(window(c, r, 0));
+  };
+  for (int v = 0; v < out.height(); ++v)
+    for (int u = 0; u < out.width(); ++u) {
+      const Point2 p = inverse.apply(Point2{double(u), double(v)});
+      const int ix = static_cast<int>(std::floor(p.x)), iy = static_cast<int>(std::floor(p.y));
+      if (masked(ix, iy) || masked(ix + 1, iy) || masked(ix, iy + 1) || masked(ix + 1, iy + 1))
+        for (int b = 0; b < out.bands(); ++b) out(u, v, b) = kNaN;
+    }
+}
+
 }  // namespace
 
 const NameTable<WarpMode>& warp_mode_names() {
@@ -97,7 +114,7 @@ ImageF warp_image(const ImageF& source, const Homography& source_to_canvas, int 
 }
 
 ImageF warp_file(const std::filesystem::path& path, const Homography& source_to_canvas, int width,
-                 int height, WarpMode mode) {
+                 int height, WarpMode mode, const mask::ImageMask& mask) {
   const io::RasterInfo info = io::raster_info(path);
   const Homography inverse = source_to_canvas.inverse();
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
@@ -115,10 +132,13 @@ ImageF warp_file(const std::filesystem::path& path, const Homography& source_to_
     return ImageF(width, height, info.band_count(), mode == WarpMode::Float ? kNaN : 0.0f);
   io::ReadOptions read;
   read.window = Window{wx0, wy0, wx1 - wx0, wy1 - wy0};
-  const ImageF window = io::read_raster(path, read);
+  ImageF window = io::read_raster(path, read);
+  const std::size_t masked = mask.blank(window, *read.window);
   // Window pixel (i, j) is source pixel (i + wx0, j + wy0).
-  return warp_image(window, source_to_canvas * Homography::translation(wx0, wy0), width, height,
-                    mode);
+  const Homography to_canvas = source_to_canvas * Homography::translation(wx0, wy0);
+  ImageF out = warp_image(window, to_canvas, width, height, mode);
+  if (mode == WarpMode::Paper && masked > 0) blank_masked_on_canvas(out, window, to_canvas);
+  return out;
 }
 
 }  // namespace diastereo::rectify

@@ -78,7 +78,7 @@ void visit_view(ViewSpec& v, Visitor&& f) {
   f("sun_elevation_deg", v.sun_elevation_deg), f("sun_azimuth_deg", v.sun_azimuth_deg),
       f("season", v.season);
   f("wet_ground", v.wet_ground), f("cars_seed", v.cars_seed),
-      f("building_absent", v.building_absent);
+      f("building_absent", v.building_absent), f("clouds", v.clouds);
   f("width", v.width), f("height", v.height), f("gsd_m", v.gsd_m), f("gain", v.gain),
       f("offset_dn", v.offset_dn);
   f("haze", v.haze), f("noise_dn", v.noise_dn), f("supersampling", v.supersampling),

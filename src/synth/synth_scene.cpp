@@ -17,6 +17,7 @@
 #include "diastereo/rpc/fit.hpp"
 #include "diastereo/rpc/json.hpp"
 #include "diastereo/rpc/write.hpp"
+#include "diastereo/synth/clouds.hpp"
 #include "diastereo/synth/heightfield.hpp"
 #include "diastereo/synth/noise.hpp"
 
@@ -193,10 +194,26 @@ json write_view(const Scene& scene, const ViewSpec& v, const WriteSpec& out,
   rad.gain = v.gain, rad.offset_dn = v.offset_dn, rad.haze = v.haze, rad.noise_dn = v.noise_dn;
   rad.supersampling = v.supersampling, rad.rgb = v.rgb;
   rad.noise_seed = hash_combine(scene.spec.seed, static_cast<std::int64_t>(index), 0x501);
-  const RenderedView rendered =
+  RenderedView rendered =
       render_view(scene, surface, field, geometry.camera, geometry.sun, rad, execution);
   const FittedRpcs rpcs = fit_view_rpcs(scene, v, geometry.camera);
   const rpc::RpcModel& written = rpcs.written ? rpcs.written->model : rpcs.exact.model;
+  if (v.clouds < 0 || v.clouds > 20)
+    throw_usage_error("view ", v.name, ": clouds must be 0 to 20, got ", v.clouds);
+  json cloud_file = nullptr;
+  if (v.clouds > 0) {
+    // The exact camera draws them; the mask is what the product ships: outlines on the ground
+    // through the written RPC (with its pointing error), at the scene's ground height.
+    const std::vector<CloudBlob> clouds =
+        place_clouds(v.width, v.height, v.clouds,
+                     hash_combine(scene.spec.seed, static_cast<std::int64_t>(index), 0xc1),
+                     geometry.sun.azimuth_deg);
+    draw_clouds(rendered.image, clouds);
+    cloud_file = v.name + ".clouds.geojson";
+    io::write_file_atomically(
+        out.out_dir / cloud_file.get<std::string>(),
+        clouds_geojson(clouds, written, scene.spec.ground_height_m).dump(1) + "\n");
+  }
 
   io::WriteOptions image_options;
   image_options.use(out.raster_format);
@@ -206,6 +223,7 @@ json write_view(const Scene& scene, const ViewSpec& v, const WriteSpec& out,
   io::write_raster(out.out_dir / image_name, rendered.image, image_options);
 
   json files = {{"image", image_name}};
+  if (!cloud_file.is_null()) files["clouds"] = cloud_file;
   if (rpcs.written) {
     const json true_rpc = rpc::to_json(rpcs.exact.model);
     io::write_file_atomically(out.out_dir / (v.name + ".true_rpc.json"), true_rpc.dump(2) + "\n");

@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 
 Plan plan_over(const fs::path& left, const std::vector<Tile>& tiles, const fs::path& out) {
   Plan plan;
-  plan.config.images = {{left, {}, ""}, {left, {}, ""}};
+  plan.config.images = {{left, {}, "", {}}, {left, {}, "", {}}};
   plan.config.output = out;
   plan.pairs = {{0, 1}};
   for (const Tile& t : tiles)

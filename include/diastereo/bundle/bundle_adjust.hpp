@@ -13,6 +13,7 @@
 #include "diastereo/core/execution.hpp"
 #include "diastereo/io/dem.hpp"
 #include "diastereo/io/sidecar.hpp"
+#include "diastereo/mask/mask.hpp"
 #include "diastereo/match/features.hpp"
 
 namespace diastereo::bundle {
@@ -22,6 +23,8 @@ inline constexpr const char* kBundleKind = "bundle";
 struct BundleImage {
   std::filesystem::path image;
   std::filesystem::path rpc;  // empty: the image's own RPC metadata
+  // Its masks (mask/mask.hpp): no tie point on them (a cloud's keypoints would tie the cloud).
+  std::vector<mask::MaskFile> masks;
 };
 
 struct BundleJob {

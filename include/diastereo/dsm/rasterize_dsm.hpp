@@ -17,6 +17,7 @@
 #include "diastereo/io/dem.hpp"
 #include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
+#include "diastereo/mask/mask.hpp"
 
 namespace diastereo::dsm {
 
@@ -46,6 +47,9 @@ struct RasterizeJob {
   AccumulateOptions accumulate;
   FusionOptions fusion;
   int fill_holes = 0;  // fill NaN holes of at most this many cells (0: off)
+  // Areas blanked after the fusion and the hole filling (mask/mask.hpp, docs/masks.md): vector
+  // files in any CRS, rasters georeferenced or on the DSM's own grid.
+  std::vector<mask::MaskFile> masks;
   // DSMs are COGs unless asked otherwise: the format GIS clients and web maps read directly.
   io::OutputFormat raster_format{"COG", {}};
   double memory_limit_mb = 8192;

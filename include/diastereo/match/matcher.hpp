@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
+#include "diastereo/mask/mask.hpp"
 #include "diastereo/match/descriptor_match.hpp"
 #include "diastereo/match/features.hpp"
 #include "diastereo/match/filters.hpp"
@@ -33,9 +34,10 @@ enum class RpcNeed { None, IfPresent, Required };
 // Reads `window` of `path` (all of it when empty) with the bands matching uses (1, or 1-3 of a
 // 3-band image) and, as asked, its RPC. Error(Input) for a missing file or a required RPC that
 // the image does not have; Error(Usage) for a window outside the image.
+// `masks` (placed on this image) make their pixels no data: no keypoint is detected on them.
 MatchImage read_match_image(const std::filesystem::path& path,
                             const std::optional<Window>& window = std::nullopt,
-                            RpcNeed rpc = RpcNeed::None);
+                            RpcNeed rpc = RpcNeed::None, const mask::ImageMask& masks = {});
 
 // A whole in-memory image.
 MatchImage in_memory_image(ImageF pixels, std::string name = "image");

@@ -13,6 +13,7 @@
 #include "diastereo/dsm/rasterize_dsm.hpp"
 #include "diastereo/io/dem.hpp"
 #include "diastereo/io/options.hpp"
+#include "diastereo/mask/mask.hpp"
 #include "diastereo/rectify/rpc_rectify.hpp"
 #include "diastereo/stereo/monster_infer.hpp"
 #include "diastereo/stereo/sgm.hpp"
@@ -24,6 +25,9 @@ struct ImageEntry {
   std::filesystem::path image;
   std::filesystem::path rpc;  // empty: the image's own RPC metadata
   std::string date;           // ISO 8601, optional (pair selection by date)
+  // Clouds, water, anything to leave out (docs/masks.md): their pixels are no data for every
+  // stage that reads the image, so they take no part in matching and give no points.
+  std::vector<mask::MaskFile> masks;
 };
 
 struct Roi {
@@ -92,7 +96,7 @@ struct Config {
     // of its four neighbours (the sweep: completeness +1.2 to +8 points and MAE −0.002 to
     // −0.017 m per row; the paper's configs set 0, its protocol fills nothing).
     dsm::RasterizeJob raster = merge_defaults();
-    bool quicklook = true;  // dsm.png beside dsm.tif
+    bool quicklook = true;  // dsm.png beside dsm.tif (raster.masks: the "masks" key)
 
     static dsm::RasterizeJob merge_defaults() {
       dsm::RasterizeJob job;

@@ -55,6 +55,9 @@ std::string stable_hash(const std::string& text);
 // The unit's fingerprint: what must match for its outputs to be reused (the unit and every
 // config key that changes its result).
 std::string unit_fingerprint(const Plan& plan, const Unit& unit);
+// The sha256 of each of image i's mask files (null for a missing one): an edited mask
+// recomputes what read it.
+nlohmann::json mask_digests(const Config& config, int image);
 
 nlohmann::json to_json(const Plan& plan);
 void write_plan(const std::filesystem::path& path, const Plan& plan,

@@ -16,6 +16,7 @@
 #include "diastereo/core/execution.hpp"
 #include "diastereo/core/homography.hpp"
 #include "diastereo/core/image.hpp"
+#include "diastereo/mask/mask.hpp"
 #include "diastereo/match/epipolar.hpp"
 #include "diastereo/match/types.hpp"
 #include "diastereo/rpc/model.hpp"
@@ -75,6 +76,7 @@ using RectifiedMatcher = std::function<match::Matches(const ImageF& left, const 
 struct PairInputs {
   rpc::RpcModel left_rpc, right_rpc;
   std::array<int, 2> left_size{}, right_size{};  // [width, height] of the source images
+  mask::ImageMask left_mask, right_mask;         // excluded source pixels (none by default)
 };
 
 // The left-image box of what the right image sees at height h (not clipped to the left image).

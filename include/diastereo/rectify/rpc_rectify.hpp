@@ -23,7 +23,10 @@ namespace diastereo::rectify {
 struct RectifyJob {
   std::filesystem::path left, right;          // source images
   std::filesystem::path left_rpc, right_rpc;  // empty: the images' own RPC metadata
-  std::filesystem::path out_dir;              // receives left.tif, right.tif, rect.json
+  // Each image's masks (mask/mask.hpp, docs/masks.md): their pixels become no data as the images
+  // are read, for the survey, the matching and the rectified images alike.
+  std::vector<mask::MaskFile> left_masks, right_masks;
+  std::filesystem::path out_dir;  // receives left.tif, right.tif, rect.json
   // Optional: the altitude range from a reference DEM, and the survey's heights checked
   // against it (survey.json's dem_check; dem_range.hpp).
   io::DemSource dem;
@@ -51,7 +54,8 @@ struct RectifyJob {
 
 // The survey options a job implies (its altitude range, gate, minimum matches, region).
 SurveyOptions survey_options(const RectifyJob& job, const PairInputs& pair);
-// The pair of the job: both RPCs and image sizes.
+// The pair of the job: both RPCs and image sizes, and the masks placed on both images (ground
+// masks at the middle of the job's altitude range, or the DEM's heights).
 PairInputs read_pair_inputs(const RectifyJob& job);
 // The matcher the job names, on a rectified pair in memory; `stats` receives its counts.
 RectifiedMatcher make_rectified_matcher(const RectifyJob& job, match::MatchStats& stats);
@@ -60,9 +64,9 @@ void resolve_dem_range(RectifyJob& job, const PairInputs& pair);
 // With a DEM, the survey's matches checked against it (survey.dem_check); `roi` the region.
 void check_survey_against_dem(const RectifyJob& job, const PairInputs& pair, PairSurvey& survey);
 // The preliminary/overview warp of the job's two images (float, windowed reads).
-PreliminaryWarp make_preliminary_warp(const RectifyJob& job);
+PreliminaryWarp make_preliminary_warp(const RectifyJob& job, const PairInputs& pair);
 // The same for one image at a time, on canvases of any size (the survey's).
-CanvasWarp make_canvas_warp(const RectifyJob& job);
+CanvasWarp make_canvas_warp(const RectifyJob& job, const PairInputs& pair);
 
 // Runs the job; returns the rectified pair written (rect.json = out_dir / "rect.json").
 // Warnings (e.g. the altitude-range fallback) are in pair.rectification.fallback.

@@ -16,6 +16,7 @@
 #include "diastereo/core/homography.hpp"
 #include "diastereo/core/image.hpp"
 #include "diastereo/core/names.hpp"
+#include "diastereo/mask/mask.hpp"
 
 namespace diastereo::rectify {
 
@@ -26,8 +27,11 @@ const NameTable<WarpMode>& warp_mode_names();  // float, paper
 ImageF warp_image(const ImageF& source, const Homography& source_to_canvas, int width, int height,
                   WarpMode mode);
 
-// Reads only the window of `path` that the canvas needs (all bands), then warps it.
+// Reads only the window of `path` that the canvas needs (all bands), blanks what `mask`
+// excludes there, then warps it. Masked source pixels give NaN on the canvas in both modes (in
+// paper mode wherever the bicubic support of a canvas pixel meets one: write_paper_rectified
+// then writes them as its declared no data).
 ImageF warp_file(const std::filesystem::path& path, const Homography& source_to_canvas, int width,
-                 int height, WarpMode mode);
+                 int height, WarpMode mode, const mask::ImageMask& mask = {});
 
 }  // namespace diastereo::rectify
