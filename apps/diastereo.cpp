@@ -8,6 +8,7 @@
 
 #include "diastereo/cli/tool.hpp"
 #include "diastereo/core/error.hpp"
+#include "diastereo/pipeline/report.hpp"
 #include "diastereo/pipeline/survey.hpp"
 
 namespace {
@@ -139,7 +140,23 @@ int merge(const Options& opt, const cli::Context& ctx) {
     return kExitPartial;
   }
   if (!ctx.quiet()) std::cerr << "DSM " << (plan.config.output / "dsm.tif").string() << '\n';
+  try {  // for reading the run, not part of its result (as in `run`)
+    pipeline::write_report(plan.config.output);
+  } catch (const Error& e) {
+    std::cerr << "warning: report.html not written: " << e.what() << '\n';
+  }
   return r.missing.empty() ? 0 : report_failures(r.missing, &plan);
+}
+
+int report(const Options& opt, const cli::Context& ctx) {
+  pipeline::write_report(opt.out);
+  if (!ctx.quiet())
+    std::cerr << (fs::path(opt.out) / pipeline::kReportFile).string()
+              << (fs::exists(fs::path(opt.out) / pipeline::kStacItemFile)
+                      ? std::string(", ") + pipeline::kStacItemFile
+                      : std::string(" (no DSM: no STAC item)"))
+              << '\n';
+  return 0;
 }
 
 }  // namespace
@@ -154,7 +171,7 @@ int main(int argc, char** argv) {
        "Exit code 5 when some units failed (listed, and the others still done). For batch "
        "systems: `plan` lists the units, `run-unit` runs one (SLURM_ARRAY_TASK_ID when --index "
        "is not given), `survey` makes the pairs' surveys the units share, `merge` makes the DSM "
-       "once they are done.",
+       "once they are done. `report` makes report.html and dsm.stac.json again.",
        "diastereo run config.json\n"
        "  diastereo plan config.json -o out/plan.json && diastereo run-unit out/plan.json "
        "--index 0 && diastereo merge out/plan.json"});
@@ -183,6 +200,9 @@ int main(int argc, char** argv) {
   CLI::App* merge_cmd = app.add_subcommand("merge", "Rasterize and fuse the units of a plan");
   merge_cmd->add_option("PLAN", opt.plan, "plan.json")->required()->check(CLI::ExistingFile);
   merge_cmd->add_flag("--partial", opt.partial, "Merge the complete units even if some are not");
+  CLI::App* report_cmd = app.add_subcommand(
+      "report", "Make report.html and dsm.stac.json of an output folder again (docs/report.md)");
+  report_cmd->add_option("OUT", opt.out, "Output folder of a run (holds run.json)")->required();
   for (CLI::App* cmd : {run_cmd, plan_cmd}) {
     cmd->add_option("--dem", opt.dem, "Reference DEM (overrides the config's \"dem\")")
         ->check(CLI::ExistingFile);
@@ -203,6 +223,7 @@ int main(int argc, char** argv) {
     if (plan_cmd->parsed()) return plan(opt, ctx);
     if (unit_cmd->parsed()) return run_unit(opt, ctx);
     if (survey_cmd->parsed()) return survey(opt, ctx);
+    if (report_cmd->parsed()) return report(opt, ctx);
     return merge(opt, ctx);
   });
 }

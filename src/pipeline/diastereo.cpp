@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/pipeline/report.hpp"
 #include "diastereo/pipeline/survey.hpp"
 
 namespace diastereo::pipeline {
@@ -212,6 +213,13 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
                       {"total", std::chrono::duration<double>(Clock::now() - start).count()}};
   doc["peak_memory_mib"] = peak_memory_mib();
   io::write_sidecar(config.output / "run.json", doc);
+  // The report is for reading the run, not part of its result: a failure to write it is said,
+  // and the run's status stays the units' (docs/report.md).
+  try {
+    write_report(config.output);
+  } catch (const Error& e) {
+    std::cerr << "warning: report.html not written: " << e.what() << '\n';
+  }
   if (!merge_error.empty() && report.failed().empty()) throw_input_error(merge_error);
   return report;
 }

@@ -60,14 +60,13 @@ std::string summary(const RunFolder& f) {
 
 std::string provenance(const RunFolder& f) {
   const json& doc = f.run.is_object() ? f.run : f.dsm;
-  json rows = json::object();
-  rows["output folder"] = f.name;
-  for (const char* key : {"tool_version", "created_utc", "command_line"})
-    if (doc.is_object() && doc.contains(key)) rows[key] = doc[key];
+  Rows rows = {{"output folder", f.name}};
   if (f.run.is_object())
-    rows["config"] = f.run.value("inputs", json::object()).value("config", json());
-  if (!f.run.is_object())
-    rows["run.json"] = "none: made from plan.json and the units' records (a batch run)";
+    rows.emplace_back("config", f.run.value("inputs", json::object()).value("config", json()));
+  else
+    rows.emplace_back("run.json", "none: made from plan.json and the units' records (a batch run)");
+  for (const char* key : {"created_utc", "tool_version", "command_line"})
+    if (doc.is_object() && doc.contains(key)) rows.emplace_back(key, doc[key]);
   return key_value_table(rows);
 }
 
@@ -85,22 +84,22 @@ std::string dsm_section(const RunFolder& f) {
     html += "<p class=\"none\">no quicklook (dsm.png) in this folder</p>\n";
   const json& d = f.dsm;
   const json grid = d.value("grid", json::object());
-  json rows = {{"file", "dsm.tif"},
-               {"cells (width, height)", grid.value("size", json())},
-               {"resolution (m)", grid.value("resolution", json())},
-               {"CRS", d.value("crs", json())},
-               {"height range (m)", d.value("height_range_m", json())},
-               {"aggregation", d.value("aggregation", json())},
-               {"fusion of the pairs", d.value("fusion", json())},
-               {"pairs merged", d.value("pairs", json())}};
   const json counts = d.value("counts", json::object());
-  rows["cells with a height"] = counts.value("filled_fraction", json());
-  rows["points in the grid"] = counts.value("points_in_grid", json());
   json files = json::array();
   const json products = d.value("files", json::object());
   for (const auto& [name, file] : products.items())
     if (file.is_string()) files.push_back(file);
-  rows["files"] = files;
+  const Rows rows = {{"file", "dsm.tif"},
+                     {"cells (width, height)", grid.value("size", json())},
+                     {"resolution (m)", grid.value("resolution", json())},
+                     {"CRS", d.value("crs", json())},
+                     {"height range (m)", d.value("height_range_m", json())},
+                     {"share of cells with a height", counts.value("filled_fraction", json())},
+                     {"points in the grid", counts.value("points_in_grid", json())},
+                     {"aggregation", d.value("aggregation", json())},
+                     {"fusion of the pairs", d.value("fusion", json())},
+                     {"pairs merged", d.value("pairs", json())},
+                     {"files", files}};
   return html + key_value_table(rows);
 }
 
@@ -145,16 +144,14 @@ std::string masks_section(const RunFolder& f) {
 
 std::string timings_section(const RunFolder& f) {
   if (!f.run.is_object()) return "<p class=\"none\">no run.json: no stage timings</p>\n";
-  json rows = json::object();
+  Rows rows;
   const json timings = f.run.value("timings_s", json::object());
-  for (const auto& [stage, seconds] : timings.items()) {
-    if (!seconds.is_object()) {
-      rows[stage + " (s)"] = seconds;
-      continue;
-    }
-    for (const auto& [inner, s] : seconds.items()) rows[stage + ": " + inner + " (s)"] = s;
-  }
-  rows["peak memory (MiB)"] = f.run.value("peak_memory_mib", json());
+  for (const char* stage : {"bundle_adjustment", "survey", "units", "merge", "total"})
+    if (timings.contains(stage)) rows.emplace_back(std::string(stage) + " (s)", timings[stage]);
+  const json summed = timings.value("stages_summed_over_units", json::object());
+  for (const auto& [stage, seconds] : summed.items())
+    rows.emplace_back(stage + ", summed over the units (s)", seconds);
+  rows.emplace_back("peak memory (MiB)", f.run.value("peak_memory_mib", json()));
   return key_value_table(rows);
 }
 

@@ -91,11 +91,17 @@ std::string json_table(const json& rows, const std::string& empty) {
   return html + "</table>\n";
 }
 
-std::string key_value_table(const json& object) {
+std::string key_value_table(const Rows& rows) {
   std::string html = "<table class=\"kv\">\n";
-  for (const auto& [key, value] : object.items())
+  for (const auto& [key, value] : rows)
     html += "<tr><th>" + html_escape(key) + "</th><td>" + cell_text(value) + "</td></tr>\n";
   return html + "</table>\n";
+}
+
+std::string key_value_table(const json& object) {
+  Rows rows;
+  for (const auto& [key, value] : object.items()) rows.emplace_back(key, value);
+  return key_value_table(rows);
 }
 
 }  // namespace diastereo::pipeline::report_detail

@@ -6,6 +6,8 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
+#include <utility>
+#include <vector>
 
 namespace diastereo::pipeline::report_detail {
 
@@ -26,7 +28,10 @@ std::string cell_text(const nlohmann::json& value);
 // appearance); `empty` as a paragraph when there is no row.
 std::string json_table(const nlohmann::json& rows, const std::string& empty);
 
-// One object's keys and values as a two-column table.
+// One object's keys and values as a two-column table (in the object's order: by key).
 std::string key_value_table(const nlohmann::json& object);
+// The rows in the order given.
+using Rows = std::vector<std::pair<std::string, nlohmann::json>>;
+std::string key_value_table(const Rows& rows);
 
 }  // namespace diastereo::pipeline::report_detail
