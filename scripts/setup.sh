@@ -18,6 +18,8 @@ PACKAGES=(
   # GDAL's Python bindings: the tests' raster checks and GDAL's own COG validator
   # (tests/e2e/raster_formats_test.sh).
   python3-gdal
+  # tests/e2e/report_test.sh renders report.html headless (--screenshot, --dump-dom).
+  chromium
   # scripts/sanitize.sh and scripts/fuzz.sh: clang with libFuzzer and the sanitizer runtimes,
   # and LLVM's OpenMP runtime for clang's -fopenmp.
   clang-14 libclang-rt-14-dev libomp-14-dev

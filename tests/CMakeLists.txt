@@ -72,6 +72,11 @@ set_tests_properties(docs.cited_files PROPERTIES LABELS docs TIMEOUT 60)
 add_test(NAME e2e.raster_formats
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/raster_formats_test.sh" "${PROJECT_BINARY_DIR}/bin")
 set_tests_properties(e2e.raster_formats PROPERTIES LABELS e2e TIMEOUT 600)
+# report.html of the demo's diachronic case (a failed tile) in headless chromium; 77 = skipped
+# when chromium is not installed (scripts/setup.sh installs it).
+add_test(NAME e2e.report
+         COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/report_test.sh" "${PROJECT_BINARY_DIR}/bin")
+set_tests_properties(e2e.report PROPERTIES LABELS e2e TIMEOUT 180 SKIP_RETURN_CODE 77)
 add_test(NAME e2e.reproduce
          COMMAND bash "${CMAKE_CURRENT_SOURCE_DIR}/e2e/reproduce_test.sh" "${PROJECT_BINARY_DIR}/bin"
                  "${PROJECT_SOURCE_DIR}")
