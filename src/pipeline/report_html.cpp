@@ -20,6 +20,9 @@ table{border-collapse:collapse;margin:.5em 0 1em}
 td,th{border:1px solid #bbb;padding:2px 6px;text-align:left;vertical-align:top}
 th{background:#eee}table.kv th{width:14em}
 .none{color:#555;font-style:italic}
+.scroll{overflow-x:auto;max-width:100%}
+table.tiles td:nth-child(2),table.tiles td:nth-child(3),table.tiles td:nth-child(4){white-space:nowrap}
+.scroll td{min-width:3em;max-width:24em}
 .alert{border:2px solid #d55e00;padding:.5em;background:#fff3ea}
 img.dsm{max-width:100%;max-height:520px;border:1px solid #999;image-rendering:pixelated}
 svg.tilemap{width:480px;max-width:100%;height:auto;display:block;margin:.5em 0}

@@ -79,7 +79,8 @@ std::string json_table(const json& rows, const std::string& empty) {
     if (row.is_object())
       for (const auto& [key, value] : row.items())
         if (std::find(keys.begin(), keys.end(), key) == keys.end()) keys.push_back(key);
-  std::string html = "<table>\n<tr>";
+  // Wide tables (the surveys) scroll inside the page instead of running off its edge.
+  std::string html = "<div class=\"scroll\"><table>\n<tr>";
   for (const std::string& key : keys) html += "<th>" + html_escape(key) + "</th>";
   html += "</tr>\n";
   for (const json& row : rows) {
@@ -88,7 +89,7 @@ std::string json_table(const json& rows, const std::string& empty) {
       html += "<td>" + cell_text(row.is_object() ? row.value(key, json()) : json()) + "</td>";
     html += "</tr>\n";
   }
-  return html + "</table>\n";
+  return html + "</table></div>\n";
 }
 
 std::string key_value_table(const Rows& rows) {
