@@ -156,6 +156,23 @@ TEST(RunReport, MasksAsATableOrNone) {
     EXPECT_NE(html.find(cell), std::string::npos) << cell;
 }
 
+TEST(RunReport, PairOffsetsAndAgreement) {
+  ScratchDir dir;
+  const json registration = {
+      {"offsets",
+       {{{"group", 0}, {"offset_m", 0.25}, {"common_cells", 900}, {"registered", true}},
+        {{"group", 1}, {"offset_m", -0.75}, {"common_cells", 900}, {"registered", true}}}},
+      {"offset_added_m", 0.125},
+      {"agreement_before", {{{"pairs", {0, 1}}, {"median_m", 1.0}, {"p90_abs_m", 2.5}}}},
+      {"agreement_after", {{{"pairs", {0, 1}}, {"median_m", 0.0}, {"p90_abs_m", 0.625}}}}};
+  write_run(dir.path(), "dsm.tif", {{"pair_agreement", registration}});
+  const std::string html = report_html(dir.path());
+  EXPECT_EQ(html.find("no pair agreement"), std::string::npos);
+  for (const char* text : {"<td>-0.75</td>", "Offset added to all: 0.125 m", "<td>2.5</td>",
+                           "<td>0.625</td>", "Agreement after registration"})
+    EXPECT_NE(html.find(text), std::string::npos) << text;
+}
+
 TEST(RunReport, AllFailedRunSaysSoAndHasNoStacItem) {
   ScratchDir dir;
   write_run(dir.path(), nullptr, {{"merge_error", "merge: no unit of the plan is complete"}});
