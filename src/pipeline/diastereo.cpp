@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/pipeline/images.hpp"
 #include "diastereo/pipeline/report.hpp"
 #include "diastereo/pipeline/survey.hpp"
 
@@ -198,6 +199,7 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
   doc["units"] = units;
   doc["tiles"] = range_summary(report.units);
   doc["failed"] = report.failed();
+  doc["masks"] = mask_summary(plan.config);
   doc["dsm"] = report.merge.dsm.is_null() ? json(nullptr) : json("dsm.tif");
   // The pairs' agreement before and after height registration (dsm.json has the offsets too):
   // the first thing to read when several pairs disagree.

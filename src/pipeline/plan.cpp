@@ -122,6 +122,12 @@ std::vector<std::array<int, 2>> select_pairs(const Config& c) {
 Plan make_plan(const Config& config) {
   Plan plan{config, select_pairs(config), {}};
   const SceneImages images(config);
+  // Every mask opened and placed once here, so that a bad one stops the run before any work
+  // (exit 3) rather than failing every unit that reads its image.
+  for (int i = 0; i < static_cast<int>(config.images.size()); ++i) image_masks(config, images, i);
+  for (const mask::MaskFile& m : config.dsm.raster.masks)
+    if (!fs::is_regular_file(m.file))
+      throw_input_error(config.source, ": /dsm/masks: ", m.file.string(), ": mask file not found");
   if (plan.config.dsm.raster.t_srs_epsg == 0) {  // one CRS for every unit, resolved once
     const Tile r = images.roi_in(0);
     plan.config.dsm.raster.t_srs_epsg = triangulate::default_epsg(

@@ -224,6 +224,15 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
           [&] { triangulate_unit(plan, u, p, provenance, execution); });
   };
   try {
+    // A tile its reference image's masks cover has nothing to match: it fails as a tile does
+    // (exit 5, the others go on), saying why, before any work.
+    if (const std::string masked = fully_masked_tile(plan, u); !masked.empty()) {
+      report.status = "failed";
+      report.error = masked;
+      report.exit_code = kExitPartial;
+      write_record(plan, u, p, report, provenance);
+      return report;
+    }
     const rectify::PairSurvey survey =
         pair_survey(plan, survey_block(plan, u), provenance, execution);
     if (const std::string off = dem_disagreement(plan.config, survey, u.left, u.right);

@@ -204,6 +204,19 @@ Rectification rematched_tile(const PairInputs& pair, RectifyOptions options,
   return r;
 }
 
+// A tile its masks cover entirely has nothing to match: said as such (the pipeline's unit then
+// fails with this reason, exit 5), not as a matcher's "no valid disparity".
+void refuse_fully_masked(const ImageF& image, const mask::ImageMask& mask, const fs::path& path) {
+  if (mask.empty()) return;
+  for (float v : image.values())
+    if (std::isfinite(v)) return;
+  std::string files;
+  for (const mask::MaskFile& f : mask.files())
+    files += (files.empty() ? "" : ", ") + f.file.filename().string();
+  throw_input_error(path.string(), ": its masks (", files,
+                    ") exclude every pixel of this tile: nothing left to match");
+}
+
 }  // namespace
 
 RectifiedPair run_rpc_rectify(const RectifyJob& job, const io::Provenance& provenance,
@@ -250,12 +263,12 @@ RectifiedPair run_rpc_rectify(const RectifyJob& job, const io::Provenance& prove
                        mode,
                        job.matcher,
                        survey.match_stats};
-  write_rectified(result.left_image,
-                  warp_file(job.left, r.h_left, r.width, r.height, mode, pair.left_mask), mode,
-                  job.raster_format);
-  write_rectified(result.right_image,
-                  warp_file(job.right, r.h_right, r.width, r.height, mode, pair.right_mask), mode,
-                  job.raster_format);
+  const ImageF left = warp_file(job.left, r.h_left, r.width, r.height, mode, pair.left_mask);
+  const ImageF right = warp_file(job.right, r.h_right, r.width, r.height, mode, pair.right_mask);
+  refuse_fully_masked(left, pair.left_mask, job.left);
+  refuse_fully_masked(right, pair.right_mask, job.right);
+  write_rectified(result.left_image, left, mode, job.raster_format);
+  write_rectified(result.right_image, right, mode, job.raster_format);
   write_rectification(job.out_dir / "rect.json", result, params_json(resolved, options),
                       provenance);
   return result;

@@ -39,3 +39,19 @@ class SceneImages {
 };
 
 }  // namespace diastereo::pipeline
+
+namespace diastereo::pipeline {
+
+// run.json's "masks": one row per mask file of every image (its kind, grow, height and the share
+// of that image's ROI it excludes) and one per DSM mask; empty when the config has none.
+nlohmann::json mask_summary(const Config& config);
+
+// The masks of image i placed on it: ground masks at the middle of its altitude range (or on
+// the config's DEM).
+mask::ImageMask image_masks(const Config& config, const SceneImages& images, int i);
+
+// Why the unit has nothing to match when its reference image's masks cover its whole tile
+// (empty otherwise).
+std::string fully_masked_tile(const Plan& plan, const Unit& unit);
+
+}  // namespace diastereo::pipeline
