@@ -1,4 +1,5 @@
-// rasterize-dsm: point clouds (PLY, or triangulate's pointcloud sidecars) → a georeferenced DSM.
+// rasterize-dsm: point clouds (PLY, LAS, or triangulate's pointcloud sidecars) → a georeferenced
+// DSM.
 
 #include <iomanip>
 #include <iostream>
@@ -56,8 +57,9 @@ int run(Options& opt, const cli::Context& ctx) {
 int main(int argc, char** argv) {
   cli::Tool tool(
       {"rasterize-dsm",
-       "Rasterizes point clouds (binary or ASCII PLY with a 'comment crs EPSG:<code>' line, or "
-       "the pointcloud sidecars of triangulate) onto a north-up grid: the union of the clouds' "
+       "Rasterizes point clouds (binary or ASCII PLY with a 'comment crs EPSG:<code>' line, LAS "
+       "1.0 to 1.4 with their CRS as WKT or GeoTIFF keys (LAZ is not supported), or the "
+       "pointcloud sidecars of triangulate) onto a north-up grid: the union of the clouds' "
        "bounds aligned to multiples of --resolution (s2p's rule), --bounds, or the grid and CRS "
        "of another raster (--like, e.g. the GT LiDAR DSM). Each cell takes the max (default, "
        "the paper's evaluation), mean (s2p), median or min of the heights of the points falling "
@@ -77,7 +79,7 @@ int main(int argc, char** argv) {
   dsm::RasterizeJob& job = opt.job;
   CLI::App& app = tool.app();
   app.add_option("INPUTS", opt.inputs,
-                 "PLY clouds or pointcloud sidecars; one argument per pair, tiles of a pair "
+                 "PLY or LAS clouds or pointcloud sidecars; one argument per pair, tiles of a pair "
                  "separated by commas")
       ->required();
   tool.add_output(job.output, "Output DSM GeoTIFF");
@@ -89,7 +91,8 @@ int main(int argc, char** argv) {
   app.add_option("--count", job.count, "Also write the number of points per cell (uint32 GeoTIFF)");
   app.add_option("--quicklook", job.quicklook,
                  "Also write a hillshaded colour PNG with scale bar and legend");
-  app.add_option("--crs", opt.crs, "CRS of clouds whose PLY has no CRS comment (EPSG code)");
+  app.add_option("--crs", opt.crs,
+                 "CRS of clouds that name none (PLY comment, LAS WKT) (EPSG code)");
   app.add_option("--t-srs", opt.t_srs,
                  "Output CRS (EPSG code; default: --like's, else the first cloud's)");
   tool.add_output_format(job.raster_format);

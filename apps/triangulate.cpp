@@ -1,5 +1,5 @@
 // triangulate: disparity (sgm-match, monster-infer) → heights, epipolar errors and a coloured
-// PLY point cloud, through the two RPCs of its rect.json.
+// point cloud (PLY, or LAS 1.4 with --format las), through the two RPCs of its rect.json.
 
 #include "diastereo/triangulate/triangulate.hpp"
 
@@ -53,12 +53,13 @@ int main(int argc, char** argv) {
        "linearisation, per-pixel convergence), then (lon, lat) = localize(p, h). Points farther "
        "than --max-epipolar-error-px from their epipolar curve are dropped. Writes the heights in "
        "the rectified-left grid (float32, metres above the WGS84 ellipsoid, NaN = none) with "
-       "the sidecar X.json, the epipolar errors X.epipolar.tif, and a binary PLY cloud in the "
-       "output CRS (UTM of the scene by default) coloured from the left image, with its "
-       "sidecar.",
+       "the sidecar X.json, the epipolar errors X.epipolar.tif, and a point cloud (binary PLY, "
+       "or LAS 1.4 with --format las) in the output CRS (UTM of the scene by default) coloured "
+       "from the left image, with its sidecar.",
        "triangulate rect/disp.json -o rect/height.tif\n"
        "  triangulate disp.json -o height.tif --border-trim 32 --t-srs EPSG:32617 "
-       "--filter-3d 5 50 --left-grid height_left.tif"});
+       "--filter-3d 5 50 --left-grid height_left.tif\n"
+       "  triangulate disp.json -o height.tif --format las   # cloud.las"});
   Options opt;
   triangulate::TriangulateJob& job = opt.job;
   CLI::App& app = tool.app();
@@ -68,7 +69,9 @@ int main(int argc, char** argv) {
   tool.add_output(job.output, "Output heights GeoTIFF (rectified-left grid)");
   app.add_option("--rect", job.rectification, "rect.json (default: the disparity sidecar's)")
       ->check(CLI::ExistingFile);
-  app.add_option("--cloud", job.cloud, "Output PLY (default: cloud.ply beside the heights)");
+  app.add_option("--cloud", job.cloud,
+                 "Output cloud (default: cloud.ply, or cloud.las with --format las, beside the "
+                 "heights)");
   app.add_flag("--no-cloud", opt.no_cloud, "Do not write the point cloud");
   app.add_flag("--no-colours", opt.no_colours, "Write the cloud without colours");
   app.add_option("--epipolar-error", job.epipolar_error,

@@ -1,8 +1,11 @@
 #include "diastereo/dsm/sources.hpp"
 
+#include <cctype>
+#include <fstream>
 #include <limits>
 
 #include "diastereo/core/error.hpp"
+#include "diastereo/io/las.hpp"
 #include "diastereo/io/sidecar.hpp"
 
 namespace diastereo::dsm {
@@ -24,20 +27,40 @@ fs::path ply_of(const fs::path& input) {
   return io::resolve_from_sidecar(input, io::sidecar_field<std::string>(doc, "/cloud", input));
 }
 
+// By its signature, or its name (so that a damaged .las file gets the LAS reader's message).
+bool is_las(const fs::path& file) {
+  std::string extension = file.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension == ".las" || extension == ".laz") return true;
+  std::ifstream in(file, std::ios::binary);
+  char signature[4] = {};
+  in.read(signature, 4);
+  return in && std::string(signature, 4) == "LASF";
+}
+
 }  // namespace
 
 CloudSource open_source(const fs::path& input, int fallback_epsg) {
   CloudSource source;
   source.given = input;
   source.ply = ply_of(input);
-  const io::PlyReader reader(source.ply);
-  source.count = reader.count();
-  source.epsg = reader.epsg();
+  source.las = is_las(source.ply);
+  if (source.las) {
+    const io::LasReader reader(source.ply);
+    source.count = reader.count();
+    source.epsg = reader.epsg();
+  } else {
+    const io::PlyReader reader(source.ply);
+    source.count = reader.count();
+    source.epsg = reader.epsg();
+  }
   if (source.epsg == 0) {
     if (fallback_epsg <= 0)
       throw_input_error(source.ply.string(),
-                        ": the PLY has no \"comment crs EPSG:<code>\" header line; give the CRS "
-                        "of its coordinates with --crs EPSG");
+                        source.las ? ": the LAS file has no CRS EPSG code (WKT VLR or GeoTIFF "
+                                     "keys); give the CRS of its coordinates with --crs EPSG"
+                                   : ": the PLY has no \"comment crs EPSG:<code>\" header line; "
+                                     "give the CRS of its coordinates with --crs EPSG");
     source.epsg = fallback_epsg;
     source.crs_from_option = true;
   }
@@ -52,15 +75,22 @@ void stream_points(const CloudSource& source, int target_epsg, const std::string
   if (source.epsg != target_epsg)
     transform =
         std::make_unique<io::CrsTransform>("EPSG:" + std::to_string(source.epsg), target_crs);
+  const auto transformed_visit = [&](std::vector<double>& xyz) {
+    if (transform)
+      for (std::size_t i = 0; i < xyz.size() / 3; ++i)
+        if (!transform->forward(xyz[3 * i], xyz[3 * i + 1]))
+          xyz[3 * i] = std::numeric_limits<double>::quiet_NaN();
+    visit(xyz);
+  };
+  if (source.las) {
+    io::LasReader reader(source.ply);
+    io::LasPoints chunk;
+    while (reader.read(chunk, chunk_points) > 0) transformed_visit(chunk.xyz);
+    return;
+  }
   io::PlyReader reader(source.ply);
   io::PlyCloud chunk;
-  while (reader.read(chunk, chunk_points) > 0) {
-    if (transform)
-      for (std::size_t i = 0; i < chunk.size(); ++i)
-        if (!transform->forward(chunk.xyz[3 * i], chunk.xyz[3 * i + 1]))
-          chunk.xyz[3 * i] = std::numeric_limits<double>::quiet_NaN();
-    visit(chunk.xyz);
-  }
+  while (reader.read(chunk, chunk_points) > 0) transformed_visit(chunk.xyz);
 }
 
 }  // namespace diastereo::dsm

@@ -186,7 +186,21 @@ io::OptionTable<Config::Tiles> make_tiles_options() {
   return t;
 }
 
+io::OptionTable<Config::PointCloud> make_point_cloud_options() {
+  io::OptionTable<Config::PointCloud> t;
+  t.name(
+      {.key = "format",
+       .help = "Every unit's cloud as ply (binary PLY) or las (LAS 1.4, point format 7, with "
+               "the pair index)"},
+      [](auto& p) -> auto& { return p.format; }, io::cloud_format_names());
+  return t;
+}
+
 }  // namespace
+
+const io::OptionTable<Config::PointCloud>& point_cloud_options() {
+  return io::table_of<make_point_cloud_options>();
+}
 
 const io::OptionTable<Config>& config_options() {
   return io::table_of<make_config_options>();
@@ -222,6 +236,8 @@ Config parse_config(const json& doc, const fs::path& base_dir, const std::string
   parse_section(top.child("triangulation"),
                 [&](Section& s) { triangulate::triangulate_options().read(s, c.triangulation); });
   parse_dsm(top.child("dsm"), c.dsm, base);
+  parse_section(top.child("point_cloud"),
+                [&](Section& s) { point_cloud_options().read(s, c.point_cloud); });
   top.path("output", c.output, base);
   if (!top.has("output")) c.output = (base / "out").lexically_normal();
   top.has("schema");  // the resolved config carries these two; they are accepted back
@@ -266,8 +282,9 @@ json to_json(const Config& c) {
   json triangulation = json::object(), dsm = {{"quicklook", c.dsm.quicklook}};
   triangulate::triangulate_options().write(c.triangulation, triangulation);
   dsm::rasterize_options().write(c.dsm.raster, dsm);
-  json tiles = json::object();
+  json tiles = json::object(), point_cloud = json::object();
   tiles_options().write(c.tiles, tiles);
+  point_cloud_options().write(c.point_cloud, point_cloud);
   json doc = {{"schema", "diastereo.config"},
               {"images", images},
               {"roi", roi},
@@ -280,6 +297,7 @@ json to_json(const Config& c) {
               {"tiles", tiles},
               {"triangulation", triangulation},
               {"dsm", dsm},
+              {"point_cloud", point_cloud},
               {"output", c.output.string()}};
   config_options().write(c, doc);
   // What the rules resolve to, so that a resolved config runs the same without them.

@@ -25,14 +25,26 @@ struct UnitPaths {
   fs::path dir, rect, disparity, heights, cloud, cloud_sidecar, record;
 };
 
-UnitPaths paths_of(const fs::path& dir) {
+// The cloud's name follows the config's point_cloud.format: cloud.ply or cloud.las.
+std::string cloud_name(const Plan& plan) {
+  return "cloud" + io::extension_of(plan.config.point_cloud.format);
+}
+
+UnitPaths paths_of(const Plan& plan, const fs::path& dir) {
   return {dir,
           dir / "rect" / "rect.json",
           dir / "disp.tif",
           dir / "height.tif",
-          dir / "cloud.ply",
+          dir / cloud_name(plan),
           dir / "cloud.json",
           dir / "unit.json"};
+}
+
+// The unit's pair's place in the plan's pair list: the LAS cloud's pair_index.
+int pair_index_of(const Plan& plan, const Unit& u) {
+  const auto at =
+      std::find(plan.pairs.begin(), plan.pairs.end(), std::array<int, 2>{u.left, u.right});
+  return at == plan.pairs.end() ? 0 : static_cast<int>(at - plan.pairs.begin());
 }
 
 // A stage runs when asked to, when an earlier one ran, or when any of its outputs is missing.
@@ -99,6 +111,8 @@ void triangulate_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
   job.disparity = io::sidecar_path_for(p.disparity);
   job.output = p.heights;
   job.cloud = p.cloud;
+  job.cloud_format = plan.config.point_cloud.format;
+  job.pair_index = pair_index_of(plan, u);
   job.t_srs = "EPSG:" + std::to_string(plan.config.dsm.raster.t_srs_epsg);
   // Each unit owns the points of its own tile pixels (round(p) inside, edges included), so
   // neighbouring tiles neither overlap nor leave a gap: no seam, no double count.
@@ -111,19 +125,22 @@ void triangulate_unit(const Plan& plan, const Unit& u, const UnitPaths& p,
 // The outputs an `ok` record vouches for, with their sizes and SHA-256: a file truncated or
 // damaged after the record was written (disk trouble, a copy cut short) no longer matches, and
 // the unit is recomputed instead of merged.
-constexpr const char* kVouchedOutputs[] = {"disp.tif", "height.tif", "cloud.ply", "cloud.json"};
+std::vector<std::string> vouched_outputs(const Plan& plan) {
+  return {"disp.tif", "height.tif", cloud_name(plan), "cloud.json"};
+}
 
-json output_digests(const fs::path& dir) {
+json output_digests(const Plan& plan, const fs::path& dir) {
   json files = json::object();
-  for (const char* name : kVouchedOutputs)
+  for (const std::string& name : vouched_outputs(plan))
     files[name] = {{"bytes", fs::file_size(dir / name)}, {"sha256", io::sha256_file(dir / name)}};
   return files;
 }
 
-bool outputs_match(const json& record, const fs::path& dir) {
+bool outputs_match(const Plan& plan, const json& record, const fs::path& dir) {
   const json files = record.value("outputs", json::object());
-  if (!files.is_object() || files.size() != std::size(kVouchedOutputs)) return false;
-  for (const char* name : kVouchedOutputs) {
+  const std::vector<std::string> names = vouched_outputs(plan);
+  if (!files.is_object() || files.size() != names.size()) return false;
+  for (const std::string& name : names) {
     const fs::path file = dir / name;
     std::error_code error;
     const std::uintmax_t bytes = fs::file_size(file, error);
@@ -146,7 +163,7 @@ void write_record(const Plan& plan, const Unit& u, const UnitPaths& p, const Uni
   doc["checks"] = r.checks;
   doc["range_source"] = r.range_source.empty() ? json(nullptr) : json(r.range_source);
   doc["cloud"] = r.status == "ok" ? json("cloud.json") : json(nullptr);
-  doc["outputs"] = r.status == "ok" ? output_digests(p.dir) : json(nullptr);
+  doc["outputs"] = r.status == "ok" ? output_digests(plan, p.dir) : json(nullptr);
   io::write_sidecar(p.record, doc);
 }
 
@@ -173,7 +190,7 @@ RecordCheck check_record(const Plan& plan, const Unit& unit, const UnitPaths& p)
     const json doc = io::read_sidecar(p.record, kUnitKind);
     if (doc.value("fingerprint", "") != unit_fingerprint(plan, unit)) return {};
     if (doc.value("status", "") != "ok") return {false, true};
-    const bool intact = outputs_match(doc, p.dir);
+    const bool intact = outputs_match(plan, doc, p.dir);
     return {intact, intact};
   } catch (const Error&) {
     return {};  // a damaged record: recompute
@@ -183,7 +200,7 @@ RecordCheck check_record(const Plan& plan, const Unit& unit, const UnitPaths& p)
 }  // namespace
 
 bool unit_complete(const Plan& plan, const Unit& unit) {
-  return check_record(plan, unit, paths_of(unit_folder(plan, unit))).complete;
+  return check_record(plan, unit, paths_of(plan, unit_folder(plan, unit))).complete;
 }
 
 UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
@@ -194,7 +211,7 @@ UnitReport run_unit(const Plan& plan, int index, const RunOptions& options,
   const Unit& u = plan.units[index];
   UnitReport report{index, u.dir, "ok", "", 0, json::object(), json::object(), ""};
   const bool only_merge = options.from && *options.from == Stage::Merge;
-  const UnitPaths p = paths_of(unit_folder(plan, u));
+  const UnitPaths p = paths_of(plan, unit_folder(plan, u));
   const RecordCheck record = check_record(plan, u, p);
   if (!options.force && (!options.from || only_merge) && record.complete) {
     report.status = "skipped";

@@ -72,6 +72,17 @@ io::OptionTable<TriangulateJob> make_triangulate_options() {
                "curves of a 16-px lattice, ~30x faster, same heights to ~1e-4 m)",
        .in_config = false},
       [](auto& j) -> auto& { return j.options.exact; });
+  t.name(
+      {.key = "format",
+       .help = "Point cloud file format: ply (binary PLY) or las (LAS 1.4, point format 7; LAZ "
+               "is not supported)",
+       .in_config = false},
+      [](auto& j) -> auto& { return j.cloud_format; }, io::cloud_format_names());
+  t.field(
+      {.key = "pair_index",
+       .help = "The LAS cloud's pair_index of every point (and its point source ID)",
+       .in_config = false},
+      [](auto& j) -> auto& { return j.pair_index; }, io::from_to(0, 65535));
   return t;
 }
 

@@ -1,7 +1,9 @@
 #include "diastereo/triangulate/products.hpp"
 
+#include <algorithm>
 #include <cmath>
 
+#include "diastereo/io/las.hpp"
 #include "diastereo/io/quicklook.hpp"
 
 namespace diastereo::triangulate {
@@ -30,7 +32,56 @@ Point2 apply_or_nan(const Homography& H, double x, double y) {
   return {(H(0, 0) * x + H(0, 1) * y + H(0, 2)) / w, (H(1, 0) * x + H(1, 1) * y + H(1, 2)) / w};
 }
 
+// The pixel's grey value as LAS intensity: a panchromatic image's own digital number (11 or 12
+// bits for Pléiades, WorldView), the mean of the bands of a colour one.
+std::uint16_t intensity_of(const ImageF& image, int u, int v) {
+  double sum = 0;
+  for (int b = 0; b < image.bands(); ++b) sum += image(u, v, b);
+  const double grey = sum / image.bands();
+  if (!std::isfinite(grey)) return 0;
+  return static_cast<std::uint16_t>(std::clamp(std::round(grey), 0.0, 65535.0));
+}
+
+io::LasLayout las_layout(int epsg) {
+  io::LasLayout layout;
+  layout.epsg = epsg;
+  layout.extras = {{"epipolar_error", io::LasExtraType::Float32, "epipolar error (px)"},
+                   {"pair_index", io::LasExtraType::UInt16, "stereo pair index"}};
+  layout.system_identifier = "diastereo triangulate";
+  return layout;
+}
+
+// Rows per chunk: ~64 k points of a 1000-px-wide tile, a 2.7 MB buffer at most per 1000 px.
+constexpr int kRowsPerChunk = 64;
+
 }  // namespace
+
+std::uint64_t write_las_cloud(const std::filesystem::path& path, const RectifiedPoints& points,
+                              const ImageF& colours, int pair_index) {
+  const ImageU8 stretched = colours.empty() ? ImageU8() : io::stretch_to_u8(colours, 1, 99);
+  const int w = points.height.width(), h = points.height.height();
+  io::LasWriter writer(path, las_layout(points.epsg));
+  io::LasPoints chunk;
+  chunk.extras.resize(2);
+  for (int v0 = 0; v0 < h; v0 += kRowsPerChunk) {
+    chunk.clear();
+    for (int v = v0; v < std::min(h, v0 + kRowsPerChunk); ++v)
+      for (int u = 0; u < w; ++u) {
+        if (!std::isfinite(points.height(u, v))) continue;
+        chunk.xyz.insert(chunk.xyz.end(), {points.x(u, v), points.y(u, v), points.height(u, v)});
+        chunk.extras[0].push_back(points.epipolar_error(u, v));
+        chunk.extras[1].push_back(pair_index);
+        chunk.point_source.push_back(static_cast<std::uint16_t>(pair_index));
+        if (stretched.empty()) continue;
+        chunk.intensity.push_back(intensity_of(colours, u, v));
+        for (int c = 0; c < 3; ++c)  // 8 → 16 bits: 255 becomes 65535
+          chunk.rgb.push_back(257 * stretched(u, v, std::min(c, stretched.bands() - 1)));
+      }
+    writer.write(chunk);
+  }
+  writer.close();
+  return writer.count();
+}
 
 io::PlyCloud make_cloud(const RectifiedPoints& points, const ImageF& colours) {
   io::PlyCloud cloud;

@@ -122,6 +122,42 @@ void write_float(const fs::path& path, const ImageF& image, const TriangulateJob
   io::write_raster(path, image, w);
 }
 
+// A cloud named with the other format's extension would be misread by every later tool.
+void check_cloud_extension(const TriangulateJob& job, const fs::path& cloud) {
+  if (!job.write_cloud) return;
+  const std::string expected = io::extension_of(job.cloud_format);
+  const std::string given = cloud.extension().string();
+  if (given != expected && (given == ".ply" || given == ".las" || given == ".laz"))
+    throw_usage_error("the cloud ", cloud.string(), " has the extension ", given,
+                      " but --format is ", io::cloud_format_names().name(job.cloud_format),
+                      " (expected ", expected, given == ".laz" ? "; LAZ is not supported" : "",
+                      ")");
+}
+
+// Checked before any work, so that a cloud that cannot be written leaves no heights behind
+// either. The heights' own folder is created; a cloud given elsewhere must name a folder that
+// exists (a typo there should not create folders).
+void check_cloud_folder(const TriangulateJob& job, const fs::path& cloud) {
+  if (!job.write_cloud) return;
+  const fs::path folder = cloud.has_parent_path() ? cloud.parent_path() : fs::path(".");
+  const fs::path heights_folder = job.output.has_parent_path() ? job.output.parent_path() : ".";
+  std::error_code ec;
+  if (fs::absolute(folder).lexically_normal() != fs::absolute(heights_folder).lexically_normal() &&
+      !fs::is_directory(folder, ec))
+    throw_usage_error("the cloud ", cloud.string(), " cannot be written: its folder ",
+                      folder.string(), " does not exist");
+}
+
+// The cloud in the job's format; returns the number of points written.
+std::uint64_t write_cloud(const TriangulateJob& job, const fs::path& cloud,
+                          const RectifiedPoints& points, const ImageF& colours) {
+  if (job.cloud_format == io::CloudFormat::Las)
+    return write_las_cloud(cloud, points, colours, job.pair_index);
+  const io::PlyCloud ply = make_cloud(points, colours);
+  io::write_ply(cloud, ply);
+  return ply.size();
+}
+
 void check_no_collision(const TriangulateJob& job, const fs::path& cloud) {
   if (job.write_cloud && io::sidecar_path_for(cloud) == io::sidecar_path_for(job.output))
     throw_usage_error("the heights ", job.output.string(), " and the cloud ", cloud.string(),
@@ -136,8 +172,8 @@ fs::path epipolar_error_path_for(const fs::path& heights) {
   return p.replace_extension(".epipolar.tif");
 }
 
-fs::path cloud_path_for(const fs::path& heights) {
-  return heights.parent_path() / "cloud.ply";
+fs::path cloud_path_for(const fs::path& heights, io::CloudFormat format) {
+  return heights.parent_path() / ("cloud" + io::extension_of(format));
 }
 
 int parse_epsg(const std::string& crs) {
@@ -154,7 +190,10 @@ nlohmann::json run_triangulate(const TriangulateJob& job, const io::Provenance& 
                                const Execution& execution) {
   triangulate_options().validate(job);
   const Clock::time_point start = Clock::now();
-  const fs::path cloud = job.cloud.empty() ? cloud_path_for(job.output) : job.cloud;
+  const fs::path cloud =
+      job.cloud.empty() ? cloud_path_for(job.output, job.cloud_format) : job.cloud;
+  check_cloud_extension(job, cloud);
+  check_cloud_folder(job, cloud);
   check_no_collision(job, cloud);
   const Inputs in = locate_inputs(job);
   const rectify::RectifiedPair pair = rectify::read_rectification(in.rectification);
@@ -202,9 +241,8 @@ nlohmann::json run_triangulate(const TriangulateJob& job, const io::Provenance& 
 
   if (job.write_cloud) {
     const Clock::time_point tc = Clock::now();
-    const io::PlyCloud ply =
-        make_cloud(points, job.colours ? io::read_raster(pair.left_image) : ImageF());
-    io::write_ply(cloud, ply);
+    const std::uint64_t count =
+        write_cloud(job, cloud, points, job.colours ? io::read_raster(pair.left_image) : ImageF());
     nlohmann::json doc = io::make_sidecar(
         kPointCloudKind, provenance,
         {{"disparity", inputs["disparity"]},
@@ -212,7 +250,8 @@ nlohmann::json run_triangulate(const TriangulateJob& job, const io::Provenance& 
         params_json(job, options.epsg, filter.gsd_m));
     doc.update(common);
     doc["cloud"] = io::path_for_sidecar(io::sidecar_path_for(cloud), fs::absolute(cloud));
-    doc["count"] = ply.size();
+    doc["format"] = io::cloud_format_names().name(job.cloud_format);
+    doc["count"] = count;
     doc["timings_s"] = {{"write", seconds_since(tc)}};
     io::write_sidecar(io::sidecar_path_for(cloud), doc);
   }

@@ -1,6 +1,6 @@
 #pragma once
-// The point clouds a DSM is made from: PLY files or the "pointcloud" sidecars of triangulate,
-// each with its CRS, streamed chunk by chunk into the DSM's CRS.
+// The point clouds a DSM is made from: PLY or LAS files, or the "pointcloud" sidecars of
+// triangulate, each with its CRS, streamed chunk by chunk into the DSM's CRS.
 
 #include <filesystem>
 #include <functional>
@@ -16,16 +16,18 @@ namespace diastereo::dsm {
 inline constexpr const char* kPointCloudKind = "pointcloud";
 
 struct CloudSource {
-  std::filesystem::path given;   // as on the command line (PLY or sidecar)
-  std::filesystem::path ply;     // the PLY file itself
+  std::filesystem::path given;   // as on the command line (PLY, LAS or sidecar)
+  std::filesystem::path ply;     // the cloud file itself (PLY or LAS; the sidecars' "ply" key)
+  bool las = false;              // a LAS file (its "LASF" signature), else PLY
   int epsg = 0;                  // its CRS
   std::size_t count = 0;         // points in the file
-  bool crs_from_option = false;  // the PLY had no CRS comment; --crs gave it
+  bool crs_from_option = false;  // the file named no CRS; --crs gave it
 };
 
-// Opens the header of `input` (a .json "pointcloud" sidecar whose field "cloud" names the PLY,
-// or a PLY). A PLY without a CRS comment takes `fallback_epsg`; without either: Error(Input)
-// naming the file and --crs. Unknown EPSG codes are Error(Input).
+// Opens the header of `input` (a .json "pointcloud" sidecar whose field "cloud" names the
+// cloud, or a PLY or LAS file, told apart by their first bytes). A cloud without a CRS (PLY
+// comment, LAS WKT or GeoTIFF keys) takes `fallback_epsg`; without either: Error(Input) naming
+// the file and --crs. Unknown EPSG codes are Error(Input).
 CloudSource open_source(const std::filesystem::path& input, int fallback_epsg);
 
 // Checks that PROJ knows EPSG:<code> (Error(Input) naming `what` otherwise).

@@ -83,6 +83,11 @@ struct Config {
   // through triangulate::triangulate_options().
   triangulate::TriangulateJob triangulation;
 
+  // The file format of every unit's cloud (cloud.ply or cloud.las), which the merge reads back.
+  struct PointCloud {
+    io::CloudFormat format = io::CloudFormat::Ply;
+  } point_cloud;
+
   struct Dsm {
     // dsm::rasterize_options(). Three defaults are the pipeline's own, measured: the points
     // of a cell are averaged (s2p's rule; bench/accuracy_sweep.sh: MAE 0.495 → 0.471 m over the
@@ -113,6 +118,7 @@ struct Config {
 // stage's section has its stage's table.
 const io::OptionTable<Config>& config_options();
 const io::OptionTable<Config::Tiles>& tiles_options();
+const io::OptionTable<Config::PointCloud>& point_cloud_options();
 
 // Parses a config document; relative paths are resolved against `base_dir`. Error(Input) naming
 // `source` and the key for unknown keys, wrong types or impossible values.

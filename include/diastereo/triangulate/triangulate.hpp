@@ -1,8 +1,9 @@
 #pragma once
 // triangulate as a library call (the executable and the pipeline driver both use it): reads a
 // disparity and its rect.json, triangulates, optionally filters isolated points, and writes the
-// heights (rectified-left grid), the epipolar-error raster, the coloured PLY cloud and the
-// heights on the left image grid, each with its sidecar, data first and sidecars last.
+// heights (rectified-left grid), the epipolar-error raster, the coloured point cloud (PLY or
+// LAS 1.4) and the heights on the left image grid, each with its sidecar, data first and
+// sidecars last.
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "diastereo/core/execution.hpp"
+#include "diastereo/io/las.hpp"
 #include "diastereo/io/output_format.hpp"
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/triangulate/heights.hpp"
@@ -25,9 +27,11 @@ struct TriangulateJob {
   std::filesystem::path rectification;   // empty: the one the disparity's sidecar names
   std::filesystem::path output;          // height.tif; sidecar height.json
   std::filesystem::path epipolar_error;  // empty: X.epipolar.tif beside the output
-  std::filesystem::path cloud;           // empty: cloud.ply beside the output
+  std::filesystem::path cloud;           // empty: cloud.ply (cloud.las) beside the output
   bool write_cloud = true;
-  bool colours = true;              // from the rectified left image
+  io::CloudFormat cloud_format = io::CloudFormat::Ply;
+  int pair_index = 0;   // the LAS cloud's "pair_index" of every point (the pipeline's pair)
+  bool colours = true;  // from the rectified left image
   std::filesystem::path left_grid;  // optional: heights on the left image grid
   std::string t_srs;                // "EPSG:<code>"; empty: UTM of the ROI centre
   TriangulationOptions options;
@@ -38,9 +42,10 @@ struct TriangulateJob {
   bool allow_empty = false;
 };
 
-// X.tif → X.epipolar.tif; X.tif → cloud.ply in X's folder.
+// X.tif → X.epipolar.tif; X.tif → cloud.ply (cloud.las) in X's folder.
 std::filesystem::path epipolar_error_path_for(const std::filesystem::path& heights);
-std::filesystem::path cloud_path_for(const std::filesystem::path& heights);
+std::filesystem::path cloud_path_for(const std::filesystem::path& heights,
+                                     io::CloudFormat format = io::CloudFormat::Ply);
 
 // Parses "EPSG:<code>" (or a bare code); Error(Usage) otherwise.
 int parse_epsg(const std::string& crs);
