@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package diastereo's build and tests need. Idempotent (installs only
-# what is missing), non-interactive and quiet; fails loudly.
+# Installs every Debian 12 package diastereo's build and tests need, and the tests' one npm
+# tool (the independent LAS reader, tests/las/package-lock.json) into the build folder
+# ($DIASTEREO_BUILD_DIR, default build/). Idempotent (installs only what is missing),
+# non-interactive and quiet; fails loudly.
 set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 
 PACKAGES=(
   build-essential cmake git pkg-config
@@ -22,6 +26,21 @@ PACKAGES=(
   # and LLVM's OpenMP runtime for clang's -fopenmp.
   clang-14 libclang-rt-14-dev libomp-14-dev
 )
+# The LAS tests read our LAS files back with copc.js (npm; tests/e2e/las_test.cpp): Debian's
+# node and npm, unless a node with its npm is installed already (NodeSource's, which conflicts
+# with Debian's npm package).
+if ! command -v node >/dev/null || ! command -v npm >/dev/null; then
+  PACKAGES+=(nodejs npm)
+fi
+
+# copc.js at the version the lock file pins, into the build folder (nothing committed).
+install_las_reader() {
+  local dest="${DIASTEREO_BUILD_DIR:-$root/build}/tests/las_reader"
+  if ! bash "$root/tests/las/install_reader.sh" "$dest"; then
+    echo "setup: could not install the LAS reader (npm copc) into $dest" >&2
+    exit 1
+  fi
+}
 
 missing=()
 for p in "${PACKAGES[@]}"; do
@@ -32,6 +51,7 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "setup: all ${#PACKAGES[@]} packages already installed"
+  install_las_reader
   exit 0
 fi
 
@@ -52,4 +72,5 @@ if ! $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}" >/tmp/
   echo "setup: apt-get install failed (full log: /tmp/diastereo-setup.log)" >&2
   exit 1
 fi
+install_las_reader
 echo "setup: done"

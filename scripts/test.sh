@@ -17,7 +17,7 @@ while [ $# -gt 0 ]; do
 done
 
 if [ "$setup" -eq 1 ]; then
-  "$root/scripts/setup.sh"
+  DIASTEREO_BUILD_DIR="$build" "$root/scripts/setup.sh"
 fi
 
 jobs="$(nproc 2>/dev/null || echo 2)"

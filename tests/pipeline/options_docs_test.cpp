@@ -86,6 +86,7 @@ TEST(OptionDocs, EveryConfigRowHasItsLineInConfigMd) {
   ASSERT_GT(documented.size(), 40u);
   expect_config_rows_documented(config_options(), "", documented);
   expect_config_rows_documented(tiles_options(), "tiles", documented);
+  expect_config_rows_documented(point_cloud_options(), "point_cloud", documented);
   expect_config_rows_documented(rectify::rectify_options(), "rectification", documented);
   expect_config_rows_documented(stereo::sgm_options(), "matcher", documented);
   expect_config_rows_documented(stereo::monster_options(), "matcher", documented);
@@ -122,6 +123,7 @@ void expect_well_formed(const io::OptionTable<O>& table) {
 TEST(OptionDocs, TablesHaveOneSpellingPerOption) {
   expect_well_formed(config_options());
   expect_well_formed(tiles_options());
+  expect_well_formed(point_cloud_options());
   expect_well_formed(rectify::rectify_options());
   expect_well_formed(stereo::sgm_options());
   expect_well_formed(stereo::monster_options());
