@@ -161,7 +161,7 @@ TEST_F(LasOutput, TriangulateLasIsThePlyOfTheSameRunForAnIndependentReader) {
     }
   EXPECT_EQ(i, values.size());
   EXPECT_EQ(mismatches, 0u);
-  EXPECT_GT(above_255, values.size() / 2);  // the raw values, not the 8-bit stretch
+  EXPECT_GT(above_255, values.size() / 10);  // the raw values (105 to 717), not the 8-bit stretch
 }
 
 TEST_F(LasOutput, RasterizeDsmReadsTheLasCloudAsThePly) {

@@ -305,7 +305,7 @@ TEST(Las, RefusesMalformedFiles) {
   expect_input_error(damaged(dir, "version.las", [](std::string& b) { b[25] = 5; }), "version 1.5");
   expect_input_error(damaged(dir, "record.las", [](std::string& b) { b[105] = 20, b[106] = 0; }),
                      "shorter than format 7");
-  expect_input_error(damaged(dir, "vlr.las", [](std::string& b) { b[375 + 20] = char(0xff); }),
+  expect_input_error(damaged(dir, "vlr.las", [](std::string& b) { b[395] = b[396] = char(0xff); }),
                      "runs past the point data");
   expect_input_error(dir / "missing.las", "cannot open");
   // Our own file, whole, still reads: the damage above is what was refused.
