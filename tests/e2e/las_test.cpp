@@ -187,7 +187,9 @@ TEST_F(LasOutput, RasterizeDsmReadsTheLasCloudAsThePly) {
     close += std::abs(a.data()[k] - b.data()[k]) <= 0.001;  // a point may move 0.5 mm
   }
   EXPECT_GT(cells, 50000u);
-  EXPECT_GT(close, 0.999 * cells);
+  // A point within 0.5 mm of a cell edge may change cells (~0.2 % of the points per axis at
+  // 0.5 m cells), and with it the mean of two cells; every other cell is the same to 1 mm.
+  EXPECT_GT(close, 0.99 * cells);
   const json sidecar = io::read_sidecar(scratch_ / "las/dsm.json", "dsm");
   EXPECT_EQ(sidecar["sources"][0]["epsg"], 32740);
 }
@@ -254,7 +256,7 @@ TEST_F(PipelineLas, RunWithLasCloudsMergesTheSameDsm) {
     close += std::abs(a.data()[k] - b.data()[k]) <= 0.001;
   }
   EXPECT_GT(cells, 1000u);
-  EXPECT_GT(close, 0.999 * cells);
+  EXPECT_GT(close, 0.99 * cells);  // as above: points on a cell edge may change cells
 
   DIASTEREO_REQUIRE_LAS_READER();
   const CommandResult read = compare_with_reader(las_unit / "cloud.las", ply_unit / "cloud.ply", 0);

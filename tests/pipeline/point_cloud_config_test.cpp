@@ -25,8 +25,8 @@ std::string error_of(const json& extra) {
 }
 
 TEST(PointCloudConfig, DefaultIsPlyAndLasIsRead) {
-  EXPECT_EQ(parse({}).point_cloud.format, io::CloudFormat::Ply);
-  EXPECT_EQ(to_json(parse({}))["point_cloud"], json({{"format", "ply"}}));
+  EXPECT_EQ(parse(json::object()).point_cloud.format, io::CloudFormat::Ply);
+  EXPECT_EQ(to_json(parse(json::object()))["point_cloud"], json({{"format", "ply"}}));
   const Config las = parse({{"point_cloud", {{"format", "las"}}}});
   EXPECT_EQ(las.point_cloud.format, io::CloudFormat::Las);
   // The resolved config reads back to the same.
