@@ -183,7 +183,10 @@ std::string wkt_of_epsg(int epsg) {
 int epsg_of_wkt(const std::string& wkt) {
   detail::GdalErrorCapture errors;
   SrsHandle srs(OSRNewSpatialReference(nullptr));
-  if (wkt.empty() || OSRSetFromUserInput(srs.get(), wkt.c_str()) != OGRERR_NONE) return 0;
+  // WKT only: OSRSetFromUserInput would also open a file or a URL a damaged file names.
+  std::string text = wkt;
+  char* at = text.data();
+  if (wkt.empty() || OSRImportFromWkt(srs.get(), &at) != OGRERR_NONE) return 0;
   const char* authority = OSRGetAuthorityName(srs.get(), nullptr);
   if (!authority) OSRAutoIdentifyEPSG(srs.get());
   authority = OSRGetAuthorityName(srs.get(), nullptr);
