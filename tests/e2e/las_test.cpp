@@ -83,7 +83,7 @@ bool write_fixture(const fs::path& dir, const fs::path& pair_dir, const fs::path
   pair.left_source = left;
   pair.right_source = right;
   pair.left_image = pair.right_image = pair_dir / "rectified_ref.tif";
-  pair.inputs = {rpc::read_rpc(left), rpc::read_rpc(right), {1024, 1024}, {1031, 1102}};
+  pair.inputs = {rpc::read_rpc(left), rpc::read_rpc(right), {1024, 1024}, {1031, 1102}, {}, {}};
   rectify::Rectification& r = pair.rectification;
   const Homography pointing = read_matrix(pair_dir.parent_path() / "global_pointing_pair_1.txt");
   r.h_left = read_matrix(pair_dir / "H_ref.txt");
