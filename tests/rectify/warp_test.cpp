@@ -94,5 +94,41 @@ TEST(Warp, FileWarpReadsOnlyTheWindowAndMatchesInMemoryWarp) {
   }
 }
 
+// Masked source pixels are no data on the canvas in both modes: NaN within each kernel's reach
+// of them, the values elsewhere untouched; paper mode keeps 0 outside the source.
+TEST(Warp, MaskedSourcePixelsAreNoDataOnTheCanvasInBothModes) {
+  test::ScratchDir dir;
+  const ImageF src = quadratic(60, 40);
+  io::write_raster(dir / "src.tif", src);
+  ImageU8 block(60, 40, 1, 0);
+  for (int y = 10; y < 20; ++y)
+    for (int x = 20; x < 30; ++x) block(x, y) = 1;
+  io::write_raster(dir / "mask.tif", block);
+  const mask::ImageMask m({{dir / "mask.tif", 0, std::nullopt}}, {60, 40}, {});
+  const Homography shift = Homography::translation(-0.5, 0);  // canvas u = source x − 0.5
+  for (const WarpMode mode : {WarpMode::Float, WarpMode::Paper}) {
+    const ImageF plain = warp_file(dir / "src.tif", shift, 60, 40, mode);
+    const ImageF masked = warp_file(dir / "src.tif", shift, 60, 40, mode, m);
+    // The kernel's reach in source pixels: bicubic 2, bilinear 1 (on a half-pixel shift).
+    const int reach = mode == WarpMode::Float ? 2 : 1;
+    int nan_inside = 0, changed_far = 0;
+    for (int v = 0; v < 40; ++v)
+      for (int u = 0; u < 59; ++u) {
+        const double x = u + 0.5;  // the source column the canvas pixel samples
+        const bool in_block = x > 20 && x < 29 && v >= 10 && v < 20;
+        const bool far = x < 20 - reach || x > 29 + reach || v < 10 - reach || v > 19 + reach;
+        nan_inside += in_block && std::isnan(masked(u, v));
+        if (far &&
+            !(masked(u, v) == plain(u, v) || (std::isnan(masked(u, v)) && std::isnan(plain(u, v)))))
+          ++changed_far;
+      }
+    EXPECT_EQ(nan_inside, 9 * 10) << (mode == WarpMode::Float ? "float" : "paper");
+    EXPECT_EQ(changed_far, 0);
+  }
+  EXPECT_EQ(
+      warp_file(dir / "src.tif", Homography::translation(100, 0), 60, 40, WarpMode::Paper, m)(5, 5),
+      0.0f);
+}
+
 }  // namespace
 }  // namespace diastereo::rectify

@@ -1,7 +1,7 @@
 #pragma once
 // Masks: the pixels of an image that take no part in matching and give no points (clouds and
 // their shadows, water, anything outside an area of interest). docs/masks.md says what a mask
-// file may be and how it is placed; docs/design/masks.md why masked pixels become "no data".
+// file may be, how it is placed, and why masked pixels become "no data".
 //
 // A mask file is a raster (non-zero = excluded) or a vector file OGR reads (polygons = excluded):
 //  - a raster in the image's own pixel grid (same size, no CRS), or georeferenced (any CRS PROJ

@@ -30,9 +30,6 @@ struct ViewSpec {
   bool wet_ground = false;
   std::optional<std::uint64_t> cars_seed;  // default: from the acquisition day
   bool building_absent = false;            // the changeable building does not exist yet
-  // Clouds over this view only (synth/clouds.hpp): blobs and their shadows drawn into the image,
-  // their outlines written as <name>.clouds.geojson.
-  int clouds = 0;
   int width = 512, height = 512;
   double gsd_m = 0.5;
   double gain = 1.0, offset_dn = 30.0, haze = 0.05, noise_dn = 4.0;
@@ -47,6 +44,10 @@ struct ViewSpec {
   // (positive: the pair's heights come out higher). Added to rpc_bias_x/y_px when written.
   double rpc_bias_epipolar_px = 0;
   int rpc_bias_epipolar_view = -1;
+  // Last, so that positional initialisers of the fields above still hold. Clouds over this view
+  // only (synth/clouds.hpp): blobs and their shadows drawn into the image, their outlines written
+  // as <name>.clouds.geojson.
+  int clouds = 0;
 };
 
 struct DatasetSpec {
