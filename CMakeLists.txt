@@ -16,6 +16,9 @@ include(DiastereoModule)
 include(DiastereoVersion)
 
 option(DIASTEREO_BUILD_TESTS "Build the unit and end-to-end tests" ON)
+# Off: the end-to-end gtest executable is not built (scripts/sanitize.sh --unit-only, which runs
+# none of its cases: a quarter of the instrumented build's time); the shell e2e tests stay.
+option(DIASTEREO_BUILD_E2E_TESTS "Build the end-to-end gtest executable (e2e_tests)" ON)
 option(DIASTEREO_BUILD_BENCH "Build the benchmarks in bench/ (they print tables, they are not tests)" ON)
 set(DIASTEREO_TEST_DATA "${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
     CACHE PATH "Default folder of the real test data (overridden by DIASTEREO_TEST_DATA at run time)")

@@ -28,13 +28,15 @@ while [ $# -gt 0 ]; do
   shift
 done
 jobs="$(nproc 2>/dev/null || echo 2)"
+# --unit-only runs no case of the e2e gtest executable: it is not built (minutes of CI).
+e2e_tests=ON; [ $unit_only = 1 ] && e2e_tests=OFF
 start=$(date +%s)
 # -O1 and line tables only: the stack traces sanitizers print, at half the build time of -O2 -g.
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=None -DCMAKE_CXX_FLAGS="-O1 -gline-tables-only" \
   -DCMAKE_C_FLAGS="-O1 -gline-tables-only" \
   -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 \
   -DDIASTEREO_FUZZ=ON -DDIASTEREO_WITH_TORCH=OFF -DDIASTEREO_BUILD_BENCH=OFF \
-  -DDIASTEREO_SANITIZE_RENDERER="$renderer" > /dev/null
+  -DDIASTEREO_SANITIZE_RENDERER="$renderer" -DDIASTEREO_BUILD_E2E_TESTS="$e2e_tests" > /dev/null
 cmake --build "$build" --parallel "$jobs"
 built=$(date +%s)
 echo "sanitize.sh: build took $((built - start)) s"

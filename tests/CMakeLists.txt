@@ -43,7 +43,9 @@ diastereo_add_module_tests(eval LIBS diastereo_eval diastereo_synth)
 diastereo_add_module_tests(pipeline LIBS diastereo_pipeline)
 diastereo_add_module_tests(cli LIBS diastereo_cli)
 # End-to-end tests run the real executables; they need them built first.
-diastereo_add_module_tests(e2e LIBS diastereo_rectify diastereo_synth diastereo_eval diastereo_gt)
+if(DIASTEREO_BUILD_E2E_TESTS)
+  diastereo_add_module_tests(e2e LIBS diastereo_rectify diastereo_synth diastereo_eval diastereo_gt)
+endif()
 if(TARGET e2e_tests)
   add_dependencies(e2e_tests ${DIASTEREO_TOOLS})
   # The learned-path cases write small TorchScript models with LibTorch's own API.

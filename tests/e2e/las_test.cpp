@@ -19,6 +19,7 @@
 #include "diastereo/io/sidecar.hpp"
 #include "diastereo/rectify/sidecar.hpp"
 #include "diastereo/rpc/read.hpp"
+#include "support/s2p_fixture.hpp"
 #include "support/small_synthetic_pair.hpp"
 #include "support/test_support.hpp"
 
@@ -60,44 +61,6 @@ CommandResult compare_with_reader(const fs::path& las, const fs::path& ply, int 
 
 #define DIASTEREO_REQUIRE_LAS_READER() \
   if (const std::string why = install_reader(); !why.empty()) GTEST_SKIP() << why
-
-Homography read_matrix(const fs::path& path) {
-  std::ifstream in(path);
-  std::array<double, 9> m{};
-  for (double& v : m) in >> v;
-  EXPECT_TRUE(in) << path;
-  return Homography::from_row_major(m);
-}
-
-// s2p's triangulation fixture (as tests/e2e/s2p_fixture_test.cpp turns it into our
-// conventions): <dir>/disp.json over <dir>/rect.json, the left image rectified_ref.tif.
-bool write_fixture(const fs::path& dir, const fs::path& pair_dir, const fs::path& left,
-                   const fs::path& right) {
-  const ImageF s2p_disparity = io::read_raster(pair_dir / "rectified_disp.tif");
-  const ImageF mask = io::read_raster(pair_dir / "rectified_mask.png");
-  ImageF disparity(s2p_disparity.width(), s2p_disparity.height(), 1, NAN);
-  for (std::size_t i = 0; i < disparity.size(); ++i)
-    if (mask.data()[i] != 0) disparity.data()[i] = -s2p_disparity.data()[i];
-  io::write_raster(dir / "disp.tif", disparity);
-  rectify::RectifiedPair pair;
-  pair.left_source = left;
-  pair.right_source = right;
-  pair.left_image = pair.right_image = pair_dir / "rectified_ref.tif";
-  pair.inputs = {rpc::read_rpc(left), rpc::read_rpc(right), {1024, 1024}, {1031, 1102}, {}, {}};
-  rectify::Rectification& r = pair.rectification;
-  const Homography pointing = read_matrix(pair_dir.parent_path() / "global_pointing_pair_1.txt");
-  r.h_left = read_matrix(pair_dir / "H_ref.txt");
-  r.h_right = read_matrix(pair_dir / "H_sec.txt") * pointing.inverse();
-  r.width = disparity.width();
-  r.height = disparity.height();
-  r.roi = {500, 150, 350, 350};
-  r.d_min = -30, r.d_max = 41;
-  rectify::write_rectification(dir / "rect.json", pair, json::object(), {"test", "0", "test", ""});
-  io::write_sidecar(dir / "disp.json",
-                    io::make_sidecar("disparity", {"test", "0", "test", ""},
-                                     {{"rectification", "rect.json"}}, json::object()));
-  return true;
-}
 
 class LasOutput : public ::testing::Test {
  protected:

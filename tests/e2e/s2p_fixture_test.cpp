@@ -1,8 +1,8 @@
 // s2p's triangulation fixture (one tile of the Pléiades pair as s2p rectified and matched it)
 // through triangulate and rasterize-dsm, compared with the DSM s2p made of the whole pair.
-// The fixture's conventions are turned into ours (docs/design/s2p-behaviour.md §0, §3.3): s2p's
-// secondary pixel is H_sec⁻¹(x + d, y) followed by the pointing matrix A, so our disparity is −d
-// and our H_right is H_sec·A⁻¹ (then H_right⁻¹(u − d, v) = A·H_sec⁻¹(x + d_s2p, y)).
+// The fixture's conventions are turned into ours by support/s2p_fixture.hpp.
+
+#include "support/s2p_fixture.hpp"
 
 #include <gtest/gtest.h>
 
@@ -21,14 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Homography read_matrix(const fs::path& path) {
-  std::ifstream in(path);
-  std::array<double, 9> m{};
-  for (double& v : m) in >> v;
-  EXPECT_TRUE(in) << path;
-  return Homography::from_row_major(m);
-}
-
 TEST(S2pFixture, TriangulatedTileMatchesS2pDsm) {
   DIASTEREO_REQUIRE_DATA(fixture, "s2p_triangulation/pair_1/rectified_disp.tif");
   DIASTEREO_REQUIRE_DATA(left, "pleiades_pair/img_01.tif");
@@ -37,31 +29,7 @@ TEST(S2pFixture, TriangulatedTileMatchesS2pDsm) {
   const fs::path pair_dir = fixture.parent_path();
   ScratchDir scratch;
 
-  const ImageF s2p_disparity = io::read_raster(fixture);
-  const ImageF mask = io::read_raster(pair_dir / "rectified_mask.png");
-  ImageF disparity(s2p_disparity.width(), s2p_disparity.height(), 1, NAN);
-  for (std::size_t i = 0; i < disparity.size(); ++i)
-    if (mask.data()[i] != 0) disparity.data()[i] = -s2p_disparity.data()[i];
-  io::write_raster(scratch / "disp.tif", disparity);
-
-  rectify::RectifiedPair pair;
-  pair.left_source = left;
-  pair.right_source = right;
-  pair.left_image = pair.right_image = pair_dir / "rectified_ref.tif";
-  pair.inputs = {rpc::read_rpc(left), rpc::read_rpc(right), {1024, 1024}, {1031, 1102}, {}, {}};
-  rectify::Rectification& r = pair.rectification;
-  const Homography pointing = read_matrix(pair_dir.parent_path() / "global_pointing_pair_1.txt");
-  r.h_left = read_matrix(pair_dir / "H_ref.txt");
-  r.h_right = read_matrix(pair_dir / "H_sec.txt") * pointing.inverse();
-  r.width = disparity.width();
-  r.height = disparity.height();
-  r.roi = {500, 150, 350, 350};
-  r.d_min = -30, r.d_max = 41;
-  rectify::write_rectification(scratch / "rect.json", pair, nlohmann::json::object(),
-                               {"test", "0", "test", ""});
-  io::write_sidecar(scratch / "disp.json",
-                    io::make_sidecar("disparity", {"test", "0", "test", ""},
-                                     {{"rectification", "rect.json"}}, nlohmann::json::object()));
+  write_fixture(scratch.path(), pair_dir, left, right);
 
   // s2p: the tile's own pixels (edges included), no epipolar threshold, mean aggregation.
   CommandResult run = run_tool("triangulate", shell_quoted(scratch / "disp.json") + " -o " +
