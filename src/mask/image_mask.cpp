@@ -57,7 +57,7 @@ void grow_by(ImageU8& m, int grow) {
 
 ImageMask::ImageMask(const std::vector<MaskFile>& files, std::array<int, 2> image_size,
                      const Placement& placement)
-    : files_(files), size_(image_size) {
+    : files_(files) {
   for (const MaskFile& f : files) {
     std::error_code ec;
     if (!std::filesystem::is_regular_file(f.file, ec))

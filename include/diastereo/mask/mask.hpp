@@ -94,7 +94,6 @@ class ImageMask {
  private:
   std::vector<MaskFile> files_;
   std::vector<std::shared_ptr<const Layer>> layers_;
-  std::array<int, 2> size_{0, 0};
 };
 
 // What run.json and the sidecars say about one image's masks: each file with its kind
