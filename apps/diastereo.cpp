@@ -40,8 +40,9 @@ int report_failures(const std::vector<int>& failed, const pipeline::Plan* plan) 
 // The failures' first messages, so that the cause is on the terminal and not only in unit.json;
 // the status is the report's (pipeline::RunReport::exit_code).
 int run_failures(const pipeline::RunReport& report) {
+  for (const std::string& f : report.height_failures) std::cerr << "error: " << f << '\n';
   const std::vector<int> failed = report.failed();
-  if (failed.empty()) return 0;
+  if (failed.empty()) return report.exit_code();
   std::size_t shown = 0;
   for (const pipeline::UnitReport& u : report.units)
     if (u.status == "failed" && shown++ < 3)

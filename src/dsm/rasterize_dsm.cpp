@@ -46,7 +46,8 @@ json anchor_to_dem(const io::DemSource& source, const Grid& grid, std::vector<Im
                   {"mad_m", o.mad_m}};
     if (!enough)
       group["skipped"] = cat(o.cells, " DEM cells under this DSM, fewer than the ", kMinAnchorCells,
-                             " an offset needs (it would be ", o.offset_m, " m): none removed");
+                             " an offset needs (it would be ", std::lround(o.offset_m * 10) / 10.0,
+                             " m): none removed");
     groups.push_back(group);
   }
   return {{"dem", source.file.string()}, {"vertical", dem.vertical()}, {"groups", groups}};

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <map>
 
@@ -84,22 +85,65 @@ std::string unchecked_heights_warning(const Config& c) {
              "reference DEM (\"dem\") to check and anchor it");
 }
 
+// The pairs whose survey saw their RPCs disagree by more than kPointingWarningPx across the
+// epipolar lines: the rectification and the triangulation take that part out, but an error of
+// the same size along them is invisible to one pair and moves its heights.
+constexpr double kPointingWarningPx = 2;
+
+std::string one_decimal(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.1f", v);
+  return text;
+}
+
+std::string pointing_warning(const json& surveys) {
+  std::string text;
+  for (const json& s : surveys) {
+    const double r = s.value("residual_median_px", 0.0);
+    if (!(std::abs(r) > kPointingWarningPx)) continue;
+    text += cat(text.empty() ? "" : "; ", "pair ", s["pair"][0].get<int>(), "-",
+                s["pair"][1].get<int>(), ": the RPCs disagree by ", one_decimal(std::abs(r)),
+                " px across the epipolar lines");
+  }
+  if (text.empty()) return "";
+  return text +
+         " (the pair survey); an error of that size along them would move the heights by "
+         "metres: give a reference DEM (\"dem\") to check and anchor them, or three images "
+         "or more to bundle-adjust";
+}
+
+// A pair the merge was to anchor onto the DEM but could not (too few DEM cells under its DSM),
+// whose survey sees it off the DEM beyond the tolerance: nothing moved it there.
+std::string unanchored_failure(const Config& c, const std::array<int, 2> pair, const json& entry) {
+  if (!entry.contains("merge") || !entry["merge"].contains("skipped")) return "";
+  const json& check = entry["survey_check"];
+  if (!check.is_object() || !check.contains("median_m")) return "";
+  const double off = check["median_m"].get<double>();
+  if (std::abs(off) <= c.dem_tolerance()) return "";
+  return cat("pair ", pair[0], "-", pair[1], ": its heights lie ", one_decimal(off),
+             " m from the DEM (the survey's matches) and the merge could not anchor them (",
+             entry["merge"]["skipped"].get<std::string>(),
+             "): its DSM is that far off; give a DEM of finer cells, a larger ROI, or three "
+             "images or more to bundle-adjust");
+}
+
 json absolute_height(const Plan& plan, const json& surveys, const MergeReport& merge) {
   const Config& c = plan.config;
-  if (c.dem.empty())
+  if (c.dem.empty()) {
+    std::string w = unchecked_heights_warning(c);
+    const std::string pointing = pointing_warning(surveys);
+    if (!pointing.empty()) w += (w.empty() ? "" : "; ") + pointing;
     return {{"basis", "relative"},
             {"note", "no reference DEM: the heights carry the RPCs' pointing error"},
-            {"warning", [&] {
-               const std::string w = unchecked_heights_warning(c);
-               return w.empty() ? json(nullptr) : json(w);
-             }()}};
+            {"warning", w.empty() ? json(nullptr) : json(w)}};
+  }
   // The offsets the merge removed, by pair (dsm.json's dem_anchor, in the merge's pair order).
   std::map<std::array<int, 2>, json> removed;
   const json anchor = merge.dsm.is_object() ? merge.dsm.value("dem_anchor", json()) : json();
   if (anchor.is_object() && merge.pairs.size() == anchor.at("groups").size())
     for (std::size_t g = 0; g < merge.pairs.size(); ++g)
       removed[merge.pairs[g]] = anchor["groups"][g];
-  json pairs = json::array();
+  json pairs = json::array(), failures = json::array();
   std::vector<double> offsets;
   for (const json& s : surveys) {
     const std::array<int, 2> pair = s.at("pair").get<std::array<int, 2>>();
@@ -108,6 +152,7 @@ json absolute_height(const Plan& plan, const json& surveys, const MergeReport& m
       entry["merge"] = removed[pair];
       offsets.push_back(removed[pair].at("offset_removed_m").get<double>());
     }
+    if (const std::string f = unanchored_failure(c, pair, entry); !f.empty()) failures.push_back(f);
     pairs.push_back(entry);
   }
   double spread = 0;
@@ -123,6 +168,8 @@ json absolute_height(const Plan& plan, const json& surveys, const MergeReport& m
                                             : "each pair's DSM onto the DEM at the merge"},
           {"tolerance_m", c.dem_tolerance()},
           {"pairs", pairs},
+          {"failures", failures},
+          {"warning", nullptr},
           {"offsets_removed_spread_m", spread}};
 }
 

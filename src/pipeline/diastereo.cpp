@@ -133,7 +133,7 @@ std::vector<int> RunReport::failed() const {
 
 int RunReport::exit_code() const {
   const std::vector<int> failures = failed();
-  if (failures.empty()) return 0;
+  if (failures.empty()) return height_failures.empty() ? 0 : kExitPartial;
   int code = -1;
   bool one_code = true;
   for (const UnitReport& u : units) {
@@ -196,6 +196,10 @@ RunReport run_pipeline(const Config& config, const RunOptions& options,
   doc["bundle_adjustment"] = bundle_summary(bundle_report);
   doc["surveys"] = surveys;
   doc["absolute_height"] = absolute_height(plan, surveys, report.merge);
+  for (const json& f : doc["absolute_height"].value("failures", json::array()))
+    report.height_failures.push_back(f.get<std::string>());
+  if (const json& w = doc["absolute_height"]["warning"]; w.is_string())
+    std::cerr << "warning: " << w.get<std::string>() << '\n';
   doc["units"] = units;
   doc["tiles"] = range_summary(report.units);
   doc["failed"] = report.failed();

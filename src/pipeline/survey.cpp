@@ -152,6 +152,7 @@ json survey_plan(const Plan& plan, bool recompute, const io::Provenance& provena
          {"overview_factor", s.overview_factor},
          {"altitude_range", s.altitude_range},
          {"range_source", s.range_source},
+         {"residual_median_px", s.residual_median_px},
          {"warning", s.warning.empty() ? json(nullptr) : json(s.warning)},
          {"dem_check", s.dem_check ? rectify::to_json(*s.dem_check) : json(nullptr)},
          {"seconds", s.seconds}});

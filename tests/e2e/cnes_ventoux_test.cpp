@@ -66,23 +66,46 @@ fs::path run_pair(const fs::path& dir, const fs::path& first, const fs::path& se
   return dir / name / "dsm.tif";
 }
 
-// End to end from the .tif + .geom as they are. The two products' RPCs disagree by ~4.8 px
-// (bundle-adjust measures 2.4 px RMS before, 0.1 px after), so the pair needs the adjustment
-// (on by request here: no DEM). Listed in either order, the DSMs agree on their common cells
-// (measured: median 0.014 m, 90 % within 0.5 m).
+// End to end from the .tif + .geom as they are, with nothing but the two images in the config.
+// The two products' RPCs disagree by ~4.8 px across the epipolar lines: the rectification's
+// vertical correction takes it out of the matching and the triangulation out of the rays (half
+// from each image), so every order gives the same DSM (measured: median 0.007 m, 90 % within
+// 0.5 m; before, all points were 4.8 px off their curves and the run failed). The DIMAP file of
+// the left product gives the DSM of its .geom bit for bit, and a bundle adjustment (2.4 px RMS
+// before, 0.1 px after) moves the level by a few centimetres.
 TEST(CnesVentoux, PairRunsEndToEndInEitherOrder) {
   DIASTEREO_REQUIRE_DATA(left, "cnes_ventoux/left_image.tif");
   DIASTEREO_REQUIRE_DATA(right, "cnes_ventoux/right_image.tif");
+  DIASTEREO_REQUIRE_DATA(dimap, "cnes_ventoux/RPC_PHR1B_P_201308051042194_SEN_690908101-001.XML");
   ScratchDir dir;
-  const nlohmann::json config = {{"bundle_adjust", true}};
-  const fs::path forward = run_pair(dir.path(), left, right, "forward", config);
-  const fs::path backward = run_pair(dir.path(), right, left, "backward", config);
+  const fs::path forward = run_pair(dir.path(), left, right, "forward", {});
+  const fs::path backward = run_pair(dir.path(), right, left, "backward", {});
   ASSERT_TRUE(fs::exists(forward) && fs::exists(backward));
   long common = 0;
-  const double median = median_difference(forward, backward, &common);
+  EXPECT_LT(std::abs(median_difference(forward, backward, &common)), 0.1);
   EXPECT_GT(common, 40000);
-  EXPECT_LT(std::abs(median), 0.1);
-  const nlohmann::json log = nlohmann::json::parse(read_text(dir / "forward" / "run.json"));
+
+  nlohmann::json with_dimap = {
+      {"images", {{{"image", left.string()}, {"rpc", dimap.string()}}, right.string()}},
+      {"output", (dir / "dimap").string()}};
+  write_text(dir / "dimap.json", with_dimap.dump());
+  const CommandResult r =
+      run_tool("diastereo", "run " + shell_quoted(dir / "dimap.json") + " --quiet");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(read_text(dir / "dimap" / "dsm.tif").size(), read_text(forward).size());
+  EXPECT_EQ(median_difference(forward, dir / "dimap" / "dsm.tif", &common), 0.0);
+  const ImageF a = io::read_raster(forward), b = io::read_raster(dir / "dimap" / "dsm.tif");
+  ASSERT_EQ(a.size(), b.size());
+  long different = 0;
+  for (std::size_t i = 0; i < a.size(); ++i)
+    different +=
+        !(a.data()[i] == b.data()[i] || (std::isnan(a.data()[i]) && std::isnan(b.data()[i])));
+  EXPECT_EQ(different, 0);
+
+  const fs::path adjusted =
+      run_pair(dir.path(), left, right, "adjusted", {{"bundle_adjust", true}});
+  EXPECT_LT(std::abs(median_difference(forward, adjusted, &common)), 0.1);
+  const nlohmann::json log = nlohmann::json::parse(read_text(dir / "adjusted" / "run.json"));
   EXPECT_LT(log["bundle_adjustment"]["rms_after_px"].get<double>(), 0.3);
 }
 
@@ -110,8 +133,10 @@ TEST(CnesVentoux, ADemOfFewCellsUnderTheDsmMovesNoOrder) {
 }
 
 // The biased right model (line_off moved by 60 lines) is beyond what the tie-point search
-// reaches; the adjustment, on by default with a DEM, is skipped with its reason in run.json and
-// the unit fails naming its checks (exit 5), rather than the run stopping on an internal error.
+// reaches: the adjustment, on by default with a DEM, is skipped with its reason in run.json. The
+// pair runs (the vertical part of the error is taken out), but its heights lie ~83 m off the
+// DEM, and the crops cover too few SRTM cells for the merge to anchor them: the run says so and
+// exits 5, rather than writing an 83-m-off DSM with exit 0 (or stopping on an internal error).
 TEST(CnesVentoux, ASkippedAdjustmentIsReported) {
   DIASTEREO_REQUIRE_DATA(left, "cnes_ventoux/left_image.tif");
   DIASTEREO_REQUIRE_DATA(right, "cnes_ventoux/right_image.tif");
@@ -131,6 +156,8 @@ TEST(CnesVentoux, ASkippedAdjustmentIsReported) {
   EXPECT_EQ(r.err.find("json.exception"), std::string::npos) << r.err;
   const nlohmann::json log = nlohmann::json::parse(read_text(dir / "out" / "run.json"));
   EXPECT_TRUE(log["bundle_adjustment"].contains("skipped")) << log["bundle_adjustment"];
+  EXPECT_NE(r.err.find("m from the DEM"), std::string::npos) << r.err;
+  ASSERT_EQ(log["absolute_height"]["failures"].size(), 1u) << log["absolute_height"];
 }
 
 }  // namespace

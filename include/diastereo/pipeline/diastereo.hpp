@@ -90,6 +90,10 @@ std::string list_units(const Plan& plan, const std::vector<int>& indices);
 struct RunReport {
   std::vector<UnitReport> units;
   MergeReport merge;
+  // Pairs whose heights are known to be off the DEM by more than its tolerance and that nothing
+  // anchored (run.json absolute_height.failures): the DSM is written, its level is not to be
+  // trusted there, and the run exits 5.
+  std::vector<std::string> height_failures;
   std::vector<int> failed() const;
   // The run's exit status (docs/architecture.md §7): 0 when every unit succeeded; a run whose
   // every unit failed for one kind of reason (a single unit, or all with the same code) is that
