@@ -6,6 +6,7 @@
 
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
+#include "diastereo/mask/mask.hpp"
 #include "diastereo/stereo/monster_infer.hpp"
 #include "diastereo/stereo/options.hpp"
 
@@ -16,6 +17,7 @@ using namespace diastereo;
 struct Options {
   stereo::MonsterInferJob job;
   std::filesystem::path pair, right;
+  std::vector<std::string> left_masks, right_masks;
   std::vector<int> tile, range;
 };
 
@@ -27,6 +29,8 @@ int run(Options& opt, const cli::Context& ctx) {
   job.input = stereo::pair_source(opt.right.empty() ? std::vector{opt.pair}
                                                     : std::vector{opt.pair, opt.right});
   job.input.nodata = nodata;
+  job.input.left_masks = mask::parse_mask_arguments(opt.left_masks, "--left-mask");
+  job.input.right_masks = mask::parse_mask_arguments(opt.right_masks, "--right-mask");
   const auto progress = ctx.progress("monster-infer");
   const nlohmann::json doc =
       stereo::run_monster_infer(job, ctx.provenance(), ctx.execution(progress.get()));
@@ -74,6 +78,11 @@ int main(int argc, char** argv) {
       ->expected(2);
   app.add_option("--nodata", job.input.nodata,
                  "No-data value of images that declare none (a declared one always counts)");
+  app.add_option(
+      "--left-mask", opt.left_masks,
+      "Mask of the left image as matched, FILE or FILE:GROW (repeat for several): a "
+      "raster of its size (non-zero = excluded) or polygons in its pixels (docs/masks.md)");
+  app.add_option("--right-mask", opt.right_masks, "Mask of the right image (as --left-mask)");
   app.add_option("--tile", opt.tile, "Tile W H: one of the export's shapes (default: the largest)")
       ->expected(2);
   tool.add_output_format(job.raster_format);

@@ -6,6 +6,7 @@
 
 #include "diastereo/cli/options.hpp"
 #include "diastereo/cli/tool.hpp"
+#include "diastereo/mask/mask.hpp"
 #include "diastereo/stereo/options.hpp"
 #include "diastereo/stereo/sgm_match.hpp"
 
@@ -16,6 +17,7 @@ using namespace diastereo;
 struct Options {
   stereo::SgmMatchJob job;
   std::filesystem::path pair, right;
+  std::vector<std::string> left_masks, right_masks;
   std::vector<int> range;
   bool no_confidence = false;
 };
@@ -26,6 +28,8 @@ int run(Options& opt, const cli::Context& ctx) {
   job.input = stereo::pair_source(opt.right.empty() ? std::vector{opt.pair}
                                                     : std::vector{opt.pair, opt.right});
   job.input.nodata = nodata;
+  job.input.left_masks = mask::parse_mask_arguments(opt.left_masks, "--left-mask");
+  job.input.right_masks = mask::parse_mask_arguments(opt.right_masks, "--right-mask");
   job.options.confidence = !opt.no_confidence;
   if (opt.range.size() == 2) job.range = std::array<int, 2>{opt.range[0], opt.range[1]};
   const auto progress = ctx.progress("sgm-match");
@@ -82,6 +86,11 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   app.add_option("--nodata", opt.job.input.nodata,
                  "No-data value of images that declare none (a declared one always counts)");
+  app.add_option(
+      "--left-mask", opt.left_masks,
+      "Mask of the left image as matched, FILE or FILE:GROW (repeat for several): a "
+      "raster of its size (non-zero = excluded) or polygons in its pixels (docs/masks.md)");
+  app.add_option("--right-mask", opt.right_masks, "Mask of the right image (as --left-mask)");
   app.add_option("--bounds-min", opt.job.bounds_min, "Per-pixel minimum disparity raster")
       ->check(CLI::ExistingFile);
   app.add_option("--bounds-max", opt.job.bounds_max, "Per-pixel maximum disparity raster")

@@ -229,8 +229,8 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
     const std::string sha256 = io::sha256_file(job.model);
     const double hash_seconds = seconds_since(step);
     step = Clock::now();
-    const ImageF left = read_pair_image(job.input, pair.left_image);
-    const ImageF right = read_pair_image(job.input, pair.right_image);
+    const ImageF left = read_pair_image(job.input, pair.left_image, job.input.left_masks);
+    const ImageF right = read_pair_image(job.input, pair.right_image, job.input.right_masks);
     const double read_seconds = seconds_since(step);
     const stereo_net::StereoResult result =
         model.run(to_planar(left), to_planar(right), run_options(job, execution, fit));
@@ -249,6 +249,8 @@ nlohmann::json run_monster_infer(const MonsterInferJob& job, const io::Provenanc
     inputs["model"] = io::path_for_sidecar(sidecar_path, fs::absolute(job.model));
     nlohmann::json doc =
         io::make_sidecar(kDisparityKind, provenance, inputs, params_json(job, model));
+    doc["params"]["left_masks"] = mask::to_json(job.input.left_masks);
+    doc["params"]["right_masks"] = mask::to_json(job.input.right_masks);
     doc["method"] = "monster";
     doc["device"] = model.device();
     doc["precision"] = stereo_net::to_string(model.precision());

@@ -127,8 +127,12 @@ nlohmann::json pair_inputs_json(const PairSource& source, const ResolvedPair& pa
   return inputs;
 }
 
-ImageF read_pair_image(const PairSource& source, const fs::path& path) {
+ImageF read_pair_image(const PairSource& source, const fs::path& path,
+                       const std::vector<mask::MaskFile>& masks) {
   ImageF image = io::read_raster(path);
+  if (!masks.empty())
+    mask::ImageMask(masks, {image.width(), image.height()}, {})
+        .blank(image, Window{0, 0, image.width(), image.height()});
   if (!source.nodata) return image;
   // Compared in float: the value as the file's type holds it, read into float32.
   const float nodata = static_cast<float>(*source.nodata);

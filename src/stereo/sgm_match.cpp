@@ -40,8 +40,9 @@ DisparityWindows make_windows(const SgmMatchJob& job, const ResolvedPair& pair) 
       read_single_band(job.bounds_max, pair.width, pair.height, "bounds raster"), d_min, d_max);
 }
 
-ImageF read_matched_band(const SgmMatchJob& job, const fs::path& path) {
-  return matching_band(read_pair_image(job.input, path), job.band, path);
+ImageF read_matched_band(const SgmMatchJob& job, const fs::path& path,
+                         const std::vector<mask::MaskFile>& masks) {
+  return matching_band(read_pair_image(job.input, path, masks), job.band, path);
 }
 
 // The table's options as they ran (stereo/options.hpp), with what they resolve to.
@@ -107,8 +108,8 @@ nlohmann::json run_sgm_match(const SgmMatchJob& job, const io::Provenance& prove
       estimate_memory(pair.width, pair.height, windows.span, job.options, threads);
   check_memory(memory, job.options, pair.width, pair.height, windows.span);
 
-  const ImageF left = read_matched_band(job, pair.left_image);
-  const ImageF right = read_matched_band(job, pair.right_image);
+  const ImageF left = read_matched_band(job, pair.left_image, job.input.left_masks);
+  const ImageF right = read_matched_band(job, pair.right_image, job.input.right_masks);
   const SgmResult result = match_sgm(left, right, windows, job.options, execution);
 
   const fs::path sidecar_path = io::sidecar_path_for(job.output);
@@ -122,6 +123,8 @@ nlohmann::json run_sgm_match(const SgmMatchJob& job, const io::Provenance& prove
   }
   nlohmann::json doc = io::make_sidecar(kDisparityKind, provenance, inputs,
                                         params_json(job.options, job.band, threads));
+  doc["params"]["left_masks"] = mask::to_json(job.input.left_masks);
+  doc["params"]["right_masks"] = mask::to_json(job.input.right_masks);
   const SgmStats& s = result.stats;
   doc["method"] = job.options.mgm ? "census-mgm" : "census-sgm";
   doc["device"] = "cpu";

@@ -370,6 +370,17 @@ TEST_F(SgmMatch, NodataOfAnImagePairIsHonoured) {
   EXPECT_TRUE(same_bytes(output("declared"), output("given")));
   ASSERT_EQ(match_images(without, right, output("plain"), range).exit_code, 0);
   EXPECT_FALSE(same_bytes(output("declared"), output("plain")));  // the block was matched
+  // A mask over the block (--left-mask, docs/masks.md) is the same no data.
+  ImageU8 block(left.width(), left.height(), 1, 0);
+  for (int y = y0; y < y0 + 40; ++y)
+    for (int x = x0; x < x0 + 40; ++x) block(x, y) = 1;
+  const fs::path mask = scratch_->path() / "block_mask.tif";
+  io::write_raster(mask, block);
+  ASSERT_EQ(
+      match_images(without, right, output("masked"), range + " --left-mask " + shell_quoted(mask))
+          .exit_code,
+      0);
+  EXPECT_TRUE(same_bytes(output("declared"), output("masked")));
 }
 
 TEST_F(SgmMatch, AnImagePairIsRefusedWhenItIsNotOne) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "diastereo/core/image.hpp"
+#include "diastereo/mask/mask.hpp"
 
 namespace diastereo::stereo {
 
@@ -22,6 +23,9 @@ struct PairSource {
   // No-data value of images that declare none (in their own values); a declared nodata is
   // always honoured.
   std::optional<double> nodata;
+  // Masks of the two images as matched (mask/mask.hpp: rasters of their size, or polygons in
+  // their pixel coordinates; they have no RPC to place ground masks): their pixels are no data.
+  std::vector<mask::MaskFile> left_masks, right_masks;
 };
 
 struct ResolvedPair {
@@ -53,8 +57,10 @@ std::vector<std::filesystem::path> pair_files(const PairSource& source, const Re
 nlohmann::json pair_inputs_json(const PairSource& source, const ResolvedPair& pair,
                                 const std::filesystem::path& sidecar);
 
-// One image of the pair, every band, its nodata (declared, or `source.nodata`) as NaN.
-ImageF read_pair_image(const PairSource& source, const std::filesystem::path& path);
+// One image of the pair, every band, its nodata (declared, or `source.nodata`) and what `masks`
+// (the source's left_masks or right_masks) exclude as NaN.
+ImageF read_pair_image(const PairSource& source, const std::filesystem::path& path,
+                       const std::vector<mask::MaskFile>& masks = {});
 
 // One band to match on: band `band` (1-based), or with band 0 the mean of all bands (NaN where
 // any band is). A one-band image is returned as it is read. Input error for a band out of range.
