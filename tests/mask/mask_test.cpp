@@ -153,6 +153,22 @@ TEST(ImageMask, FilesThatAreNoMaskAreRefusedNamingThem) {
   refused(dir / "square.geojson", "RPC");  // on the ground, and no RPC to place it with
 }
 
+// A CRS PROJ cannot bring to lon/lat (a local engineering grid) is refused naming the file,
+// not read as image coordinates.
+TEST(ImageMask, ACrsThatCannotReachLonLatIsRefused) {
+  DIASTEREO_REQUIRE_DATA(rpc_file, "rpc/rpc_PLEIADES.xml");
+  ScratchDir dir;
+  write_image_polygon(dir / "site.shp", {square(10, 20, 30, 40)});
+  write_text(dir / "site.prj", R"(LOCAL_CS["site grid",UNIT["metre",1]])");
+  mask::Placement placement;
+  placement.rpc = rpc::read_rpc(rpc_file);
+  const Error e = error_from([&] {
+    mask::ImageMask({{dir / "site.shp", 0, {}}}, {64, 64}, placement);
+  });
+  EXPECT_EQ(e.kind(), ErrorKind::Input) << e.what();
+  EXPECT_NE(std::string(e.what()).find("site"), std::string::npos) << e.what();
+}
+
 TEST(MaskFile, CommandLineAndConfigForms) {
   const mask::MaskFile a = mask::parse_mask_argument("clouds.gml:4", "--left-mask");
   EXPECT_EQ(a.file.filename(), "clouds.gml");
