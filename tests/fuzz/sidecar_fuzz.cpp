@@ -19,7 +19,8 @@ using namespace diastereo;
 const pipeline::Plan& one_unit_plan() {
   static const pipeline::Plan plan = [] {
     pipeline::Plan p;
-    p.config.images = {{fuzz::scratch() / "a.tif", {}, ""}, {fuzz::scratch() / "b.tif", {}, ""}};
+    p.config.images = {{fuzz::scratch() / "a.tif", {}, "", {}},
+                       {fuzz::scratch() / "b.tif", {}, "", {}}};
     p.config.output = fuzz::scratch() / "run";
     p.pairs = {{0, 1}};
     p.units = {{0, 0, 1, {0, 0, 64, 64}, "pairs/00_01/tile"}};
@@ -65,7 +66,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     case 5: {
       fuzz::write_input(data, size, "ba/bundle.json");
       bundle::BundleJob job;
-      job.images = {{fuzz::scratch() / "a.tif", {}}, {fuzz::scratch() / "b.tif", {}}};
+      job.images = {{fuzz::scratch() / "a.tif", {}, {}}, {fuzz::scratch() / "b.tif", {}, {}}};
       job.output_dir = fuzz::scratch() / "ba";
       fuzz::expect_clean_refusal([&] { bundle::reusable_result(job); });
       break;
