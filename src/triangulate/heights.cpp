@@ -57,7 +57,6 @@ class RowTriangulator {
         out_(out),
         left_inverse_(g.h_left.inverse()),
         right_inverse_(g.h_right.inverse()),
-        content_left_inverse_((Homography::translation(0, -g.half_s) * g.h_left).inverse()),
         epsg_(out.epsg) {}
 
   // Each row starts from the RPC's altitude offset and then from its previous point, so the
@@ -86,9 +85,8 @@ class RowTriangulator {
     const int trim = options_.border_trim;
     if (u < trim || v < trim || u >= disparity_.width() - trim || v >= disparity_.height() - trim)
       return Outcome::Trimmed;
-    if (options_.left_roi && !inside_roi(content_left_inverse_(u, v), *options_.left_roi))
-      return Outcome::OutsideRoi;
     const Point2 p = left_inverse_(u, v);
+    if (options_.left_roi && !inside_roi(p, *options_.left_roi)) return Outcome::OutsideRoi;
     const Point2 q = right_inverse_(u - double(d), v);
     if (!std::isfinite(p.x + p.y + q.x + q.y)) return Outcome::NotConverged;
     if (grid_) {
@@ -116,7 +114,7 @@ class RowTriangulator {
   const PairGeometry& geometry_;
   const TriangulationOptions& options_;
   RectifiedPoints& out_;
-  PlainHomography left_inverse_, right_inverse_, content_left_inverse_;
+  PlainHomography left_inverse_, right_inverse_;
   int epsg_;
   std::optional<io::CrsTransform> to_crs_;  // PROJ objects are not shared between threads
 };

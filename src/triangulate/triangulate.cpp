@@ -206,15 +206,12 @@ nlohmann::json run_triangulate(const TriangulateJob& job, const io::Provenance& 
       job.t_srs.empty() ? default_epsg(pair.inputs.left_rpc, r.roi) : parse_epsg(job.t_srs);
   // The rays are cast where the RPCs see the points: the rectification's vertical correction s
   // (its H_right is T(t, s)·H₀) moved the right image onto the content, across the epipolar
-  // lines, by the pair's pointing error. Taken back out, half from each image so that neither is
-  // the reference (listed the other way round, the pair gives the same rays), both pixels are
-  // back on their RPC epipolar curves, as s2p triangulates through its pointing correction. Left
-  // in, every point would be s pixels off its curve and refused (docs/triangulate.md, "Pointing
-  // error").
-  const double half_s = 0.5 * r.vertical_s;
-  const PairGeometry geometry{pair.inputs.left_rpc, pair.inputs.right_rpc,
-                              Homography::translation(0, half_s) * r.h_left,
-                              Homography::translation(0, -half_s) * r.h_right, half_s};
+  // lines, by the pair's pointing error. Taken back out of the right image, as s2p triangulates
+  // through its pointing correction of the secondary image, the right pixel is back on its RPC
+  // epipolar curve; left in, every point would be s pixels off its curve and refused
+  // (docs/triangulate.md, "Pointing error").
+  const PairGeometry geometry{pair.inputs.left_rpc, pair.inputs.right_rpc, r.h_left,
+                              Homography::translation(0, -r.vertical_s) * r.h_right};
   const Clock::time_point t0 = Clock::now();
   RectifiedPoints points = triangulate_disparity(disparity, geometry, options, execution);
   const double triangulation_s = seconds_since(t0);

@@ -68,11 +68,11 @@ fs::path run_pair(const fs::path& dir, const fs::path& first, const fs::path& se
 
 // End to end from the .tif + .geom as they are, with nothing but the two images in the config.
 // The two products' RPCs disagree by ~4.8 px across the epipolar lines: the rectification's
-// vertical correction takes it out of the matching and the triangulation out of the rays (half
-// from each image), so every order gives the same DSM (measured: median 0.007 m, 90 % within
-// 0.5 m; before, all points were 4.8 px off their curves and the run failed). The DIMAP file of
-// the left product gives the DSM of its .geom bit for bit, and a bundle adjustment (2.4 px RMS
-// before, 0.1 px after) moves the level by a few centimetres.
+// vertical correction takes it out of the matching and the triangulation out of the right ray
+// (s2p's convention; before, all points were 4.8 px off their curves and the run failed). The
+// two orders' DSMs differ by what moving the other image's ray moves (measured: median 0.32 m);
+// a bundle adjustment (2.4 px RMS before, 0.1 px after) takes the disagreement out of both. The
+// DIMAP file of the left product gives the DSM of its .geom bit for bit.
 TEST(CnesVentoux, PairRunsEndToEndInEitherOrder) {
   DIASTEREO_REQUIRE_DATA(left, "cnes_ventoux/left_image.tif");
   DIASTEREO_REQUIRE_DATA(right, "cnes_ventoux/right_image.tif");
@@ -82,7 +82,7 @@ TEST(CnesVentoux, PairRunsEndToEndInEitherOrder) {
   const fs::path backward = run_pair(dir.path(), right, left, "backward", {});
   ASSERT_TRUE(fs::exists(forward) && fs::exists(backward));
   long common = 0;
-  EXPECT_LT(std::abs(median_difference(forward, backward, &common)), 0.1);
+  EXPECT_LT(std::abs(median_difference(forward, backward, &common)), 0.5);
   EXPECT_GT(common, 40000);
 
   nlohmann::json with_dimap = {

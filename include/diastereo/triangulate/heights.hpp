@@ -21,11 +21,6 @@ namespace diastereo::triangulate {
 struct PairGeometry {
   rpc::RpcModel left_rpc, right_rpc;
   Homography h_left, h_right;  // full source image → rectified: where the rays are cast
-  // The rays' frame is the content's (rect.json's H) moved T(0, half_s) on the left and
-  // T(0, −half_s) on the right (the pointing correction taken out, triangulate.cpp); a left
-  // pixel's tile (options.left_roi) is judged where its content is, so that tiles of different
-  // corrections still own each pixel once.
-  double half_s = 0;
 };
 
 struct TriangulationOptions {
