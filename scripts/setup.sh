@@ -38,9 +38,11 @@ fi
 # copc.js at the version the lock file pins, into the build folder (nothing committed).
 install_las_reader() {
   local dest="${DIASTEREO_BUILD_DIR:-$root/build}/tests/las_reader"
+  # A registry that cannot be reached leaves the LAS tests to skip, saying so (exit 77), rather
+  # than stopping every other test.
   if ! bash "$root/tests/las/install_reader.sh" "$dest"; then
-    echo "setup: could not install the LAS reader (npm copc) into $dest" >&2
-    exit 1
+    echo "setup: warning: could not install the LAS reader (npm copc) into $dest;" \
+         "the LAS read-back tests will skip" >&2
   fi
 }
 
