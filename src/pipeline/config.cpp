@@ -19,13 +19,14 @@ using nlohmann::json;
 
 using Section = io::JsonSection;
 
-// "masks": a file name, or a list of file names and {"file", "grow_px", "height"} objects.
+// "masks": a file name or a {"file", "grow_px", "height"} object, or a list of them.
 std::vector<mask::MaskFile> parse_masks(Section& s, const char* key, const fs::path& base) {
   std::vector<mask::MaskFile> masks;
   const json* value = s.find(key);
   if (!value || value->is_null()) return masks;
   const std::string where = s.source() + ": " + s.pointer() + "/" + key;
-  if (value->is_string()) return {mask::mask_file_from_json(*value, base, where)};
+  if (value->is_string() || value->is_object())  // one mask, not in a list
+    return {mask::mask_file_from_json(*value, base, where)};
   if (!value->is_array()) s.fail(key, "a mask file or a list of them");
   for (std::size_t i = 0; i < value->size(); ++i)
     masks.push_back(mask::mask_file_from_json((*value)[i], base, where + "/" + std::to_string(i)));

@@ -189,7 +189,7 @@ TEST(RunReport, MissingFilesStillGiveAPage) {
   ScratchDir dir;
   // run.json alone: no plan, no records, no DSM.
   json run = io::make_sidecar("run", kProvenance, {{"config", "c.json"}}, json::object());
-  run["units"] = {unit_entry(0, "failed", json::object(), "boom")};
+  run["units"] = json::array({unit_entry(0, "failed", json::object(), "boom")});
   run["dsm"] = nullptr;
   io::write_sidecar(dir / "run.json", run);
   write_report(dir.path());
