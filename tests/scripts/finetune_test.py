@@ -5,7 +5,7 @@
                  scripts/make_dataset.py, and random MonSter-vits weights in the released layout
                  (tests/stereo_net/monster_parity.py's random_checkpoint)
   overfit WORK [--full]
-                 one batch, 128×128, --train-iters 4, 20 steps (--full: 40, ~2.5 min on 2
+                 one batch, 96×96, --train-iters 4, 20 steps (--full: 40, ~2.5 min on 2
                  cores, too long for CI): the last loss at most half the first; the run folder's
                  files (checkpoint layout, state, log, val, curves, config)
   resume   WORK  12 steps straight (64×64, augmented) against 6 (--stop-after) + 6 resumed:
@@ -106,7 +106,7 @@ def overfit(work: Path, full: bool) -> None:
         shutil.rmtree(out)
     steps = 40 if full else 20
     result, seconds = finetune(repo, work, out, "--overfit-batch", "--steps", str(steps),
-                               "--batch", "1", "--crop", "128", "128", "--train-iters", "4",
+                               "--batch", "1", "--crop", "96", "96", "--train-iters", "4",
                                "--lr", "1e-3", "--val-every", "0", "--val-iters", "8",
                                "--save-every", str(steps // 2), "--quiet")
     if result.stderr.strip() or result.stdout.strip():
@@ -146,7 +146,7 @@ def check_run_folder(out: Path, steps: int) -> None:
         fail("curves.png is not a PNG")
     config = json.loads((out / "config.json").read_text())
     pairs = config["dataset"]["pairs"]
-    if (config["options"]["crop"] != [128, 128] or config["torch_version"] != torch.__version__
+    if (config["options"]["crop"] != [96, 96] or config["torch_version"] != torch.__version__
             or sum(pairs["val"].values()) == 0 or pairs["val_aois"] != [VAL_AOI]):
         fail(f"config.json {config}")
     leftovers = [p for p in out.rglob("*") if ".partial" in p.name]
