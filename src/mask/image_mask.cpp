@@ -1,9 +1,8 @@
 // ImageMask: every file's layer burnt into the window asked for, each grown or shrunk by its
 // own number of pixels (a distance transform, so a disc, not a square), then combined.
 
-#include <opencv2/imgproc.hpp>
-
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 #include "diastereo/core/error.hpp"
 #include "internal.hpp"
@@ -150,6 +149,15 @@ ImageU8 ImageMask::excluded_by(std::size_t i, const Window& window) const {
   return layer_excluded(*layers_.at(i), files_.at(i).grow_px, window);
 }
 
-std::string ImageMask::kind(std::size_t i) const { return layers_.at(i)->kind(); }
+std::string ImageMask::file_names() const {
+  std::string names;
+  for (const MaskFile& f : files_)
+    names += (names.empty() ? "" : ", ") + f.file.filename().string();
+  return names;
+}
+
+std::string ImageMask::kind(std::size_t i) const {
+  return layers_.at(i)->kind();
+}
 
 }  // namespace diastereo::mask

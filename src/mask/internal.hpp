@@ -2,6 +2,7 @@
 // The mask layers behind mask::ImageMask: one per file, each burning its excluded pixels into a
 // window of the image's grid (before its grow; image_mask.cpp grows and combines them).
 
+#include <array>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -20,6 +21,10 @@ struct ImageMask::Layer {
 };
 
 namespace detail {
+
+// Map coordinates (e, n) → pixel coordinates (GDAL's corner convention) of a grid with
+// geotransform `t` (rotated ones included).
+Point2 map_to_pixel(const std::array<double, 6>& t, double e, double n);
 
 // Each returns null when the file is not of its kind (a raster for the vector opener and so
 // on), so that the caller can say "neither".

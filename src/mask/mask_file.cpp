@@ -14,7 +14,8 @@ namespace fs = std::filesystem;
 std::optional<int> whole_number(const std::string& text) {
   int value = 0;
   const char* end = text.data() + text.size();
-  const auto [ptr, ec] = std::from_chars(text.data() + (!text.empty() && text[0] == '+'), end, value);
+  const auto [ptr, ec] =
+      std::from_chars(text.data() + (!text.empty() && text[0] == '+'), end, value);
   if (ec != std::errc() || ptr != end || text.empty()) return std::nullopt;
   return value;
 }

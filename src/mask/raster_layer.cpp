@@ -22,7 +22,9 @@ namespace fs = std::filesystem;
 
 constexpr int kNodeStep = 8;  // image pixels between the nodes placed through the RPC
 
-bool excluded_value(float v) { return std::isfinite(v) && v != 0; }
+bool excluded_value(float v) {
+  return std::isfinite(v) && v != 0;
+}
 
 struct GridRaster final : ImageMask::Layer {
   fs::path file;
@@ -57,9 +59,10 @@ struct GeoRaster final : ImageMask::Layer {
   io::GeoBox ground_box(const Window& w) const {
     io::GeoBox box{1e300, 1e300, -1e300, -1e300};
     const double h = mask.height.value_or(placement.height);
-    for (const Point2 c : {Point2{double(w.x), double(w.y)}, Point2{double(w.x + w.width), double(w.y)},
-                           Point2{double(w.x), double(w.y + w.height)},
-                           Point2{double(w.x + w.width), double(w.y + w.height)}}) {
+    for (const Point2 c :
+         {Point2{double(w.x), double(w.y)}, Point2{double(w.x + w.width), double(w.y)},
+          Point2{double(w.x), double(w.y + w.height)},
+          Point2{double(w.x + w.width), double(w.y + w.height)}}) {
       const rpc::Localization g = rpc::localize(*placement.rpc, c, h);
       if (!g.converged) continue;
       box.lon_min = std::min(box.lon_min, g.lon), box.lon_max = std::max(box.lon_max, g.lon);
@@ -92,17 +95,13 @@ Point2 GeoRaster::node(double x, double y, const GroundHeight& height) const {
 }
 
 Point2 GeoRaster::mask_pixel(double e, double n) const {
-  const std::array<double, 6>& t = *info.geotransform;
-  const double det = t[1] * t[5] - t[2] * t[4];
-  const double dx = e - t[0], dy = n - t[3];
-  return {(t[5] * dx - t[2] * dy) / det, (-t[4] * dx + t[1] * dy) / det};
+  return map_to_pixel(*info.geotransform, e, n);
 }
 
 void GeoRaster::burn(ImageU8& out, const Window& w) const {
   const int nx = w.width / kNodeStep + 2, ny = w.height / kNodeStep + 2;
   std::vector<Point2> nodes(static_cast<std::size_t>(nx) * ny);
-  const GroundHeight height(mask, placement,
-                            placement.grid ? io::GeoBox{} : ground_box(w));
+  const GroundHeight height(mask, placement, placement.grid ? io::GeoBox{} : ground_box(w));
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
   for (int b = 0; b < ny; ++b)
     for (int a = 0; a < nx; ++a) {
@@ -124,10 +123,13 @@ void GeoRaster::burn(ImageU8& out, const Window& w) const {
       const double fx = double(i % kNodeStep) / kNodeStep, fy = double(j % kNodeStep) / kNodeStep;
       const Point2 p00 = nodes[b * nx + a], p10 = nodes[b * nx + a + 1];
       const Point2 p01 = nodes[(b + 1) * nx + a], p11 = nodes[(b + 1) * nx + a + 1];
-      const double px = (1 - fy) * ((1 - fx) * p00.x + fx * p10.x) + fy * ((1 - fx) * p01.x + fx * p11.x);
-      const double py = (1 - fy) * ((1 - fx) * p00.y + fx * p10.y) + fy * ((1 - fx) * p01.y + fx * p11.y);
+      const double px =
+          (1 - fy) * ((1 - fx) * p00.x + fx * p10.x) + fy * ((1 - fx) * p01.x + fx * p11.x);
+      const double py =
+          (1 - fy) * ((1 - fx) * p00.y + fx * p10.y) + fy * ((1 - fx) * p01.y + fx * p11.y);
       if (!std::isfinite(px) || !std::isfinite(py)) continue;
-      const int ci = static_cast<int>(std::floor(px)) - rx0, cj = static_cast<int>(std::floor(py)) - ry0;
+      const int ci = static_cast<int>(std::floor(px)) - rx0,
+                cj = static_cast<int>(std::floor(py)) - ry0;
       if (ci >= 0 && cj >= 0 && ci < m.width() && cj < m.height() && excluded_value(m(ci, cj)))
         out(i, j) = 1;
     }
@@ -135,7 +137,9 @@ void GeoRaster::burn(ImageU8& out, const Window& w) const {
 
 // A pure pixel offset without a CRS is a crop of the image's grid (the CNES convention,
 // rpc/read.hpp): the same grid as the image only when its size is the image's too.
-bool in_image_grid(const io::RasterInfo& info) { return info.crs_wkt.empty(); }
+bool in_image_grid(const io::RasterInfo& info) {
+  return info.crs_wkt.empty();
+}
 
 }  // namespace
 
@@ -154,7 +158,8 @@ std::shared_ptr<const ImageMask::Layer> open_raster_mask(const MaskFile& mask,
     if (info.width != image_size[0] || info.height != image_size[1])
       throw_input_error(where, ": a ", info.width, " x ", info.height,
                         " raster without a CRS is read in the image's pixel grid, but the image "
-                        "is ", image_size[0], " x ", image_size[1],
+                        "is ",
+                        image_size[0], " x ", image_size[1],
                         "; give a mask of the image's size, or georeference it");
     auto layer = std::make_shared<GridRaster>();
     layer->file = mask.file;

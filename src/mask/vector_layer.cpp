@@ -98,13 +98,6 @@ io::GeoBox lonlat_box(const std::vector<Polygon>& polygons) {
   return box;
 }
 
-// Map coordinates → corner-convention pixel coordinates of a north-up or rotated grid.
-Point2 grid_pixel(const std::array<double, 6>& t, double e, double n) {
-  const double det = t[1] * t[5] - t[2] * t[4];
-  const double dx = e - t[0], dy = n - t[3];
-  return {(t[5] * dx - t[2] * dy) / det, (-t[4] * dx + t[1] * dy) / det};
-}
-
 void place_on_grid(std::vector<Polygon>& polygons, const std::string& crs, const MaskFile& mask,
                    const GridPlacement& grid) {
   const io::CrsTransform to_grid(crs, grid.crs);
@@ -114,7 +107,7 @@ void place_on_grid(std::vector<Polygon>& polygons, const std::string& crs, const
         if (!to_grid.forward(v.x, v.y))
           throw_input_error(mask.file.string(), ": a vertex (", v.x, ", ", v.y,
                             ") cannot be transformed to the grid's CRS");
-        v = grid_pixel(grid.geotransform, v.x, v.y);
+        v = map_to_pixel(grid.geotransform, v.x, v.y);
       }
 }
 
@@ -155,6 +148,12 @@ void bound(Polygon& p) {
 }
 
 }  // namespace
+
+Point2 map_to_pixel(const std::array<double, 6>& t, double e, double n) {
+  const double det = t[1] * t[5] - t[2] * t[4];
+  const double dx = e - t[0], dy = n - t[3];
+  return {(t[5] * dx - t[2] * dy) / det, (-t[4] * dx + t[1] * dy) / det};
+}
 
 std::shared_ptr<const ImageMask::Layer> open_vector_mask(const MaskFile& mask,
                                                          std::array<int, 2> /*image_size*/,

@@ -26,10 +26,7 @@ std::string fully_masked_tile(const Plan& plan, const Unit& unit) {
   const ImageU8 excluded = m.excluded(tile);
   for (std::uint8_t v : excluded.values())
     if (!v) return "";
-  std::string files;
-  for (const mask::MaskFile& f : m.files())
-    files += (files.empty() ? "" : ", ") + f.file.filename().string();
-  return "the masks of image " + std::to_string(unit.left) + " (" + files +
+  return "the masks of image " + std::to_string(unit.left) + " (" + m.file_names() +
          ") exclude every pixel of this tile: nothing left to match";
 }
 

@@ -210,10 +210,7 @@ void refuse_fully_masked(const ImageF& image, const mask::ImageMask& mask, const
   if (mask.empty()) return;
   for (float v : image.values())
     if (std::isfinite(v)) return;
-  std::string files;
-  for (const mask::MaskFile& f : mask.files())
-    files += (files.empty() ? "" : ", ") + f.file.filename().string();
-  throw_input_error(path.string(), ": its masks (", files,
+  throw_input_error(path.string(), ": its masks (", mask.file_names(),
                     ") exclude every pixel of this tile: nothing left to match");
 }
 

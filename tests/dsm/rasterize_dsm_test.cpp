@@ -18,13 +18,11 @@ namespace {
 namespace fs = std::filesystem;
 using test::error_from;
 using test::ScratchDir;
+using test::contains;
 
 const io::Provenance kProvenance{"rasterize-dsm", "test", "rasterize-dsm test", ""};
 constexpr double kX0 = 500000, kY0 = 4000000;  // UTM 31N, near 36°N 3°E
 
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
 
 // Points at the centres of cells (col, row) of the 1 m grid with top-left corner (kX0, kY0).
 io::PlyCloud cloud_at(const std::vector<std::array<double, 3>>& col_row_z, int epsg = 32631) {

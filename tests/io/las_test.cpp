@@ -21,10 +21,8 @@ namespace {
 namespace fs = std::filesystem;
 using test::error_from;
 using test::ScratchDir;
+using test::contains;
 
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
 
 const std::vector<LasExtraDimension> kExtras = {
     {"epipolar_error", LasExtraType::Float32, "epipolar error (px)"},

@@ -20,10 +20,8 @@ namespace {
 namespace fs = std::filesystem;
 using test::error_from;
 using test::ScratchDir;
+using test::contains;
 
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
 
 PlyCloud example_cloud(std::size_t n) {
   PlyCloud cloud;

@@ -17,12 +17,10 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using test::ScratchDir;
+using test::contains;
 
 using test::error_from;
 
-bool contains(const std::string& text, const std::string& part) {
-  return text.find(part) != std::string::npos;
-}
 
 Provenance example_provenance() {
   return {"rpc-rectify", "0.1.0", "rpc-rectify left.tif right.tif -o out", "2024-05-01T10:20:30Z"};

@@ -32,6 +32,9 @@ class ScratchDir {
 };
 
 void write_text(const std::filesystem::path& path, const std::string& text);
+inline bool contains(const std::string& text, const std::string& part) {
+  return text.find(part) != std::string::npos;
+}
 std::string read_text(const std::filesystem::path& path);
 
 struct CommandResult {

@@ -60,7 +60,7 @@ struct GridPlacement {
 
 // How ground masks reach the image: through its RPC (at a height), or onto a georeferenced grid.
 struct Placement {
-  std::optional<rpc::RpcModel> rpc;   // the image's; without it (or a grid) a ground mask is refused
+  std::optional<rpc::RpcModel> rpc;  // the image's; without it (or a grid) a ground mask is refused
   std::optional<GridPlacement> grid;  // instead of an RPC: a map grid
   double height = 0;                  // where no DEM (or no DEM cell) says otherwise
   io::DemSource dem;                  // optional
@@ -79,6 +79,8 @@ class ImageMask {
 
   bool empty() const { return layers_.empty(); }
   const std::vector<MaskFile>& files() const { return files_; }
+  // "a.geojson, b.tif": the files' names, for messages.
+  std::string file_names() const;
 
   // 1 where a pixel of `window` (in the image's pixels) is excluded, 0 elsewhere.
   ImageU8 excluded(const Window& window) const;
